@@ -1,0 +1,51 @@
+"""`paddy`: the command line of the core library (plan, simulate, bench, ...).
+
+A thin shell: each subcommand lives in its own module under `paddy.commands`, parses its
+arguments, calls one core function and prints. Modules are imported only when their
+subcommand runs, so `paddy plan` never pays for torch. Any `PaddyError` becomes a one-line
+message on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from paddy.errors import PaddyError
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "plan": ("paddy.commands.plan", "plan a complete-coverage route for a field"),
+    "bench": ("paddy.commands.bench", "run a benchmark and print its figures as JSON"),
+}
+"""Subcommand name -> (module, one-line help). Each module defines
+`add_arguments(parser)` and `run(args) -> int`."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="paddy", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (module, help_text) in COMMANDS.items():
+        command = sub.add_parser(name, help=help_text, description=help_text)
+        command.set_defaults(_module=module)
+        _load(module).add_arguments(command)
+    return parser
+
+
+def _load(module: str):  # noqa: ANN202 - a module object
+    return importlib.import_module(module)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(_load(args._module).run(args) or 0)
+    except PaddyError as exc:
+        print(f"paddy {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

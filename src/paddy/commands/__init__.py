@@ -1,0 +1,1 @@
+"""Subcommands of the `paddy` CLI, one module each (see `paddy.cli.COMMANDS`)."""

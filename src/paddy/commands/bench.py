@@ -1,0 +1,40 @@
+"""`paddy bench NAME --json`: benchmarks that check results, then print measured figures.
+
+Each benchmark module under `paddy.bench` defines `add_arguments(parser)` and
+`run(args) -> list[dict]`; it raises `PaddyError` (exit 2) when a result is wrong, before
+any figure is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import platform
+import sys
+
+BENCHMARKS: dict[str, tuple[str, str]] = {
+    "planner": ("paddy.bench.planner", "tillage planner on the reference fields"),
+}
+"""Benchmark name -> (module, one-line help)."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    sub = parser.add_subparsers(dest="benchmark", required=True, metavar="BENCHMARK")
+    for name, (module, help_text) in BENCHMARKS.items():
+        bench = sub.add_parser(name, help=help_text, description=help_text)
+        bench.add_argument("--json", action="store_true", help="print the figures as JSON")
+        bench.set_defaults(_bench_module=module)
+        importlib.import_module(module).add_arguments(bench)
+
+
+def run(args: argparse.Namespace) -> int:
+    rows = importlib.import_module(args._bench_module).run(args)
+    if args.json:
+        json.dump(rows, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(f"# {args.benchmark} on {platform.node()} ({platform.processor() or platform.machine()})")
+        for row in rows:
+            print("  ".join(f"{k}={v}" for k, v in row.items()))
+    return 0

@@ -1,0 +1,69 @@
+"""Georeference: the link between the local `map` frame and the earth.
+
+The planner works in a local metric frame (ENU, metres) whose origin is an offset inside a
+projected CRS: the field's transverse Mercator coordinates for the dissertation's TM files,
+or a transverse Mercator centred on the field for WGS84 GeoJSON input. Small local numbers
+keep float32 consumers (plots, some message fields) precise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from pyproj import CRS, Transformer
+
+from paddy.errors import FieldError
+
+
+@dataclass(frozen=True)
+class Georeference:
+    """`local = projected - origin`; `crs` is the projected CRS, or None when unknown."""
+
+    origin_e: float
+    """Easting of the local origin in the projected CRS, metres."""
+    origin_n: float
+    """Northing of the local origin in the projected CRS, metres."""
+    crs: str | None = None
+    """Projected CRS (e.g. 'EPSG:5186' or a PROJ string); None: lat/lon cannot be given."""
+
+    @classmethod
+    def centred_on(cls, lon: float, lat: float) -> Georeference:
+        """A transverse Mercator frame tangent at (lon, lat): east/north metres, scale 1."""
+        proj = f"+proj=tmerc +lat_0={lat:.9f} +lon_0={lon:.9f} +k=1 +x_0=0 +y_0=0 +ellps=WGS84"
+        return cls(0.0, 0.0, proj)
+
+    @cached_property
+    def _to_wgs84(self) -> Transformer:
+        if self.crs is None:
+            raise FieldError("the field has no CRS, so lat/lon cannot be computed")
+        try:
+            return Transformer.from_crs(CRS.from_user_input(self.crs), "EPSG:4326", always_xy=True)
+        except Exception as exc:  # pyproj raises CRSError and ProjError
+            raise FieldError(f"unusable CRS {self.crs!r}: {exc}") from exc
+
+    @property
+    def has_crs(self) -> bool:
+        return self.crs is not None
+
+    def to_projected(self, xy: np.ndarray) -> np.ndarray:
+        """Local (n, 2) -> projected CRS coordinates (n, 2)."""
+        return np.asarray(xy, dtype=float) + np.array([self.origin_e, self.origin_n])
+
+    def to_local(self, en: np.ndarray) -> np.ndarray:
+        """Projected CRS coordinates (n, 2) -> local (n, 2)."""
+        return np.asarray(en, dtype=float) - np.array([self.origin_e, self.origin_n])
+
+    def to_lonlat(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Local (n, 2) -> (lon, lat) arrays in degrees (WGS84)."""
+        en = self.to_projected(xy)
+        lon, lat = self._to_wgs84.transform(en[:, 0], en[:, 1])
+        return np.asarray(lon), np.asarray(lat)
+
+    def from_lonlat(self, lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
+        """(lon, lat) in degrees -> local (n, 2)."""
+        e, n = self._to_wgs84.transform(
+            np.asarray(lon, dtype=float), np.asarray(lat, dtype=float), direction="INVERSE"
+        )
+        return self.to_local(np.column_stack([e, n]))
