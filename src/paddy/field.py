@@ -8,9 +8,14 @@ vertex.
 
 from __future__ import annotations
 
+import importlib.resources
+import json
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
@@ -180,4 +185,298 @@ def _refuse_degrees(points: np.ndarray, georef: Georeference | None) -> None:
         raise FieldError(
             f"vertex 0 {tuple(absolute[0])} looks like degrees (lat/lon) but metres are expected; "
             "give the field as WGS84 GeoJSON or in projected (TM/UTM) metres"
+        )
+
+
+# --- field files -------------------------------------------------------------------------
+
+REFERENCE_FIELDS: tuple[str, ...] = (
+    "triangle", "quadrilateral", "pentagon", "trapezoid", "rectangle", "field_test", "ten_ha",
+)
+"""Names of the reference fields shipped in `paddy/data/` (see tests/fixtures/README.md)."""
+DEFAULT_FIELD = "pentagon"
+"""The embedded field the CLI and demos use when none is given."""
+GEOJSON_SUFFIXES = (".geojson", ".json")
+UNSUPPORTED_SUFFIXES = (".shp", ".kml", ".kmz", ".gpkg", ".gpx", ".zip", ".dxf")
+DEGREE_SPAN = 1.0
+"""A text field whose coordinates all lie within +-180 and span less than this is in degrees."""
+
+
+def read_field(
+    path: str | Path,
+    *,
+    crs: str | None = None,
+    entrance: tuple[float, float] | None = None,
+    name: str | None = None,
+) -> Field:
+    """Read a field file: WGS84 GeoJSON or the dissertation's projected text format.
+
+    GeoJSON (RFC 7946, lon/lat degrees): a Polygon, a Feature or a FeatureCollection holding
+    exactly one polygon, without holes. It is projected onto a transverse Mercator tangent at
+    the polygon's centroid (`Georeference.centred_on`); the local origin is that centroid.
+    The entrance comes from the feature property `entrance: [lon, lat]` or from `entrance`
+    (lon, lat).
+
+    Text (sec. 3.2 input, Table 6 coordinates): one `easting northing` vertex per line in
+    metres, separated by whitespace or commas; `#` starts a comment; optional lines
+    `entrance E N` and `crs EPSG:5186`. The local origin is the floor of the smallest
+    easting and northing; `crs` (option first, then the file's line) may stay None, in which
+    case lat/lon cannot be computed. `entrance` is then (E, N) in metres.
+
+    Raises FieldError naming the file and the offending line or vertex.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise FieldError(f"cannot read field file {path}: {exc.strerror or exc}") from exc
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FieldError(
+            f"{path}: unknown field format (not a text file); give GeoJSON or "
+            "'easting northing' text"
+        ) from exc
+    head = text.lstrip()[:1]
+    suffix = path.suffix.lower()
+    try:
+        if suffix in GEOJSON_SUFFIXES or head == "{":
+            if crs is not None:
+                raise FieldError(f"crs {crs!r} given for GeoJSON, which is always WGS84 lon/lat")
+            try:
+                obj = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise FieldError(f"not valid JSON: {exc}") from exc
+            return _field_from_geojson(obj, entrance=entrance, name=name, fallback_name=path.stem)
+        if suffix in UNSUPPORTED_SUFFIXES or head == "<":
+            raise FieldError(
+                f"unknown field format {suffix or head!r}; give GeoJSON (.geojson/.json) or "
+                "the projected text format (.txt, 'easting northing' per line)"
+            )
+        return field_from_text(text, crs=crs, entrance=entrance, name=name or path.stem)
+    except FieldError as exc:
+        raise FieldError(f"{path}: {exc}") from exc
+
+
+def field_from_text(
+    text: str,
+    *,
+    crs: str | None = None,
+    entrance: tuple[float, float] | None = None,
+    name: str = "field",
+) -> Field:
+    """A field from the projected text format (see `read_field`); entrance as (E, N) metres."""
+    vertices: list[tuple[float, float]] = []
+    lines: list[int] = []
+    file_entrance: tuple[float, float] | None = None
+    file_crs: str | None = None
+    for number, raw_line in enumerate(text.splitlines(), start=1):
+        tokens = [t for t in re.split(r"[\s,;]+", raw_line.split("#", 1)[0].strip()) if t]
+        if not tokens:
+            continue
+        keyword = tokens[0].lower()
+        if keyword == "crs":
+            if len(tokens) != 2:
+                raise FieldError(f"line {number}: expected 'crs NAME', got {raw_line.strip()!r}")
+            file_crs = tokens[1]
+        elif keyword == "entrance":
+            file_entrance = _text_pair(tokens[1:], number, raw_line, "entrance E N")
+        elif not vertices and all(t.lower() in _HEADER_WORDS for t in tokens):
+            continue  # a CSV header such as "easting,northing"
+        else:
+            vertices.append(_text_pair(tokens, number, raw_line, "easting northing"))
+            lines.append(number)
+    if not vertices:
+        raise FieldError(
+            "unknown field format: no 'easting northing' vertex lines found "
+            "(give GeoJSON or the projected text format)"
+        )
+    points = np.array(vertices, dtype=float)
+    labels = [f"line {n}" for n in lines]
+    if len(points) < 3:
+        raise FieldError(f"a field needs at least 3 vertices, got {len(points)}")
+    if np.all(np.abs(points) <= 180.0) and float(np.ptp(points, axis=0).max()) < DEGREE_SPAN:
+        raise FieldError(
+            f"{labels[0]}: {vertices[0]} looks like lon/lat degrees, but the text format takes "
+            "projected metres (easting northing); give WGS84 fields as GeoJSON"
+        )
+    _refuse_crossing_edges(points, labels)
+    origin = np.floor(points.min(axis=0))
+    georef = Georeference(float(origin[0]), float(origin[1]), crs or file_crs)
+    entrance_en = entrance if entrance is not None else file_entrance
+    local_entrance = None if entrance_en is None else georef.to_local(np.array(entrance_en))
+    return Field.from_vertices(
+        georef.to_local(points), entrance=local_entrance, georef=georef, name=name
+    )
+
+
+def field_from_geojson(
+    obj: dict[str, Any],
+    *,
+    entrance: tuple[float, float] | None = None,
+    name: str | None = None,
+) -> Field:
+    """A field from an in-memory GeoJSON object (see `read_field`); entrance as (lon, lat).
+
+    The name is `name`, else the feature's `name` property, else "field".
+    """
+    return _field_from_geojson(obj, entrance=entrance, name=name, fallback_name="field")
+
+
+def _field_from_geojson(
+    obj: dict[str, Any],
+    *,
+    entrance: tuple[float, float] | None,
+    name: str | None,
+    fallback_name: str,
+) -> Field:
+    if not isinstance(obj, dict) or "type" not in obj:
+        raise FieldError("GeoJSON must be an object with a 'type' member")
+    crs_name = str(((obj.get("crs") or {}).get("properties") or {}).get("name", "CRS84"))
+    if not crs_name.upper().endswith(("CRS84", "4326")):
+        raise FieldError(f"GeoJSON crs {crs_name!r} is not WGS84; RFC 7946 GeoJSON is lon/lat")
+    geometry, properties = _single_polygon(obj)
+    ring = _polygon_ring(geometry)
+    labels = [f"vertex {k}" for k in range(len(ring))]
+    _refuse_crossing_edges(ring, labels)
+    unique = ring[:-1] if len(ring) > 1 and np.allclose(ring[0], ring[-1]) else ring
+    lon0, lat0 = (float(v) for v in unique.mean(axis=0))
+    georef = Georeference.centred_on(lon0, lat0)
+    local = georef.from_lonlat(ring[:, 0], ring[:, 1])
+    lonlat_entrance = entrance if entrance is not None else properties.get("entrance")
+    local_entrance = None
+    if lonlat_entrance is not None:
+        lon, lat = _lonlat(lonlat_entrance, "entrance")
+        local_entrance = georef.from_lonlat(np.array([lon]), np.array([lat]))[0]
+    label = name or str(properties.get("name") or fallback_name)
+    return Field.from_vertices(local, entrance=local_entrance, georef=georef, name=label)
+
+
+def reference_field(name: str) -> Field:
+    """One of `REFERENCE_FIELDS`, loaded from the package's `data/` folder."""
+    if name not in REFERENCE_FIELDS:
+        raise FieldError(f"unknown reference field {name!r}; known: {', '.join(REFERENCE_FIELDS)}")
+    resource = importlib.resources.files("paddy") / "data" / f"{name}.txt"
+    try:
+        return field_from_text(resource.read_text(encoding="utf-8"), name=name)
+    except FieldError as exc:
+        raise FieldError(f"reference field {name}: {exc}") from exc
+
+
+def default_field() -> Field:
+    """The embedded default field (the pentagon, 4361.3 m2)."""
+    return reference_field(DEFAULT_FIELD)
+
+
+_HEADER_WORDS = frozenset({"easting", "northing", "e", "n", "x", "y"})
+
+
+def _text_pair(tokens: list[str], number: int, raw_line: str, form: str) -> tuple[float, float]:
+    if len(tokens) != 2:
+        raise FieldError(f"line {number}: expected '{form}', got {raw_line.strip()!r}")
+    try:
+        e, n = float(tokens[0]), float(tokens[1])
+    except ValueError:
+        raise FieldError(
+            f"line {number}: cannot read {raw_line.strip()!r} as '{form}' (metres)"
+        ) from None
+    if not (math.isfinite(e) and math.isfinite(n)):
+        raise FieldError(f"line {number}: ({e}, {n}) is not a finite point")
+    return e, n
+
+
+def _is_polygon_feature(feature: Any) -> bool:
+    geometry = feature.get("geometry") if isinstance(feature, dict) else None
+    return isinstance(geometry, dict) and geometry.get("type") in ("Polygon", "MultiPolygon")
+
+
+def _single_polygon(obj: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The one polygon geometry of a GeoJSON object and its feature's properties."""
+    kind = obj["type"]
+    if kind == "FeatureCollection":
+        features = obj.get("features") or []
+        polygons = [f for f in features if _is_polygon_feature(f)]
+        if len(polygons) != 1:
+            raise FieldError(
+                f"a FeatureCollection must hold exactly one polygon feature, found {len(polygons)}"
+            )
+        return _single_polygon(polygons[0])
+    if kind == "Feature":
+        geometry = obj.get("geometry")
+        if not isinstance(geometry, dict):
+            raise FieldError("GeoJSON Feature has no geometry")
+        return geometry, dict(obj.get("properties") or {})
+    if kind in ("Polygon", "MultiPolygon"):
+        return obj, {}
+    raise FieldError(
+        f"GeoJSON {kind!r} is not a field: give a Polygon, Feature or FeatureCollection"
+    )
+
+
+def _polygon_ring(geometry: dict[str, Any]) -> np.ndarray:
+    """The exterior ring (n, 2) lon/lat of a Polygon (or single-part MultiPolygon)."""
+    kind = geometry.get("type")
+    coords = geometry.get("coordinates")
+    if kind == "MultiPolygon":
+        if not isinstance(coords, list) or len(coords) != 1:
+            parts = len(coords) if isinstance(coords, list) else 0
+            raise FieldError(f"MultiPolygon with {parts} parts: a field is one polygon")
+        coords = coords[0]
+    elif kind != "Polygon":
+        raise FieldError(f"GeoJSON geometry {kind!r} is not a Polygon")
+    if not isinstance(coords, list) or not coords:
+        raise FieldError("GeoJSON Polygon has no coordinates")
+    if len(coords) > 1:
+        raise FieldError(
+            f"the polygon has {len(coords) - 1} hole(s): holes (in-field obstacles) are not "
+            "supported"
+        )
+    ring = coords[0]
+    if not isinstance(ring, list):
+        raise FieldError("GeoJSON Polygon ring is not a list of positions")
+    points = np.array([_lonlat(p, f"vertex {k}") for k, p in enumerate(ring)], dtype=float)
+    if len(points) < 3:
+        raise FieldError(f"a field needs at least 3 vertices, got {len(points)}")
+    return points
+
+
+def _lonlat(position: Any, label: str) -> tuple[float, float]:
+    """A GeoJSON position [lon, lat(, alt)] checked to be WGS84 degrees."""
+    try:
+        lon, lat = float(position[0]), float(position[1])
+    except (TypeError, ValueError, IndexError, KeyError):
+        raise FieldError(f"{label} {position!r} is not a [lon, lat] position") from None
+    if not (math.isfinite(lon) and math.isfinite(lat)):
+        raise FieldError(f"{label} ({lon}, {lat}) is not finite")
+    if abs(lon) > 180.0 or abs(lat) > 90.0:
+        raise FieldError(
+            f"{label} ({lon}, {lat}) is not WGS84 lon/lat: GeoJSON coordinates are degrees "
+            "(RFC 7946); give projected metres in the text format"
+        )
+    return lon, lat
+
+
+def _refuse_crossing_edges(points: np.ndarray, labels: Sequence[str]) -> None:
+    """Raise if two non-adjacent boundary edges cross; the message names their end vertices.
+
+    Only proper crossings are found here (vectorised over all edge pairs); touching and
+    overlapping edges are left to shapely's validity check in `Field.from_vertices`.
+    """
+    n = len(points)
+    start, end = points, np.roll(points, -1, axis=0)
+    i, j = np.triu_indices(n, k=2)
+    keep = ~((i == 0) & (j == n - 1))  # edges 0 and n-1 share vertex 0
+    i, j = i[keep], j[keep]
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return (a[:, 0] - o[:, 0]) * (b[:, 1] - o[:, 1]) - (a[:, 1] - o[:, 1]) * (b[:, 0] - o[:, 0])
+
+    a, b, c, d = start[i], end[i], start[j], end[j]
+    crossing = (cross(a, b, c) * cross(a, b, d) < 0.0) & (cross(c, d, a) * cross(c, d, b) < 0.0)
+    hits = np.flatnonzero(crossing)
+    if hits.size:
+        k, m = int(i[hits[0]]), int(j[hits[0]])
+        raise FieldError(
+            f"self-intersection: the edge {labels[k]} -> {labels[(k + 1) % n]} crosses the edge "
+            f"{labels[m]} -> {labels[(m + 1) % n]}"
         )
