@@ -11,6 +11,11 @@ VENV=$ROOT/.venv
 PY=${PYTHON:-python3}
 
 log() { printf '[setup] %s\n' "$*" >&2; }
+# Quiet pip: its full output goes to .venv/setup.log, shown only when it fails.
+pip_install() {
+  "$VENV/bin/python" -m pip install --progress-bar off "$@" >>"$VENV/setup.log" 2>&1 \
+    || { grep -v '^WARNING: Location' "$VENV/setup.log" | tail -40 >&2; log "pip install $* failed"; exit 1; }
+}
 
 ros_from_apt() { [ -n "${ROS_DISTRO:-}" ] && [ -d "/opt/ros/${ROS_DISTRO}" ]; }
 if [ -z "${ROS_DISTRO:-}" ] && [ -f /opt/ros/jazzy/setup.bash ]; then
@@ -30,20 +35,20 @@ if [ ! -f "$stamp" ]; then
   else
     [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
   fi
-  "$VENV/bin/python" -m pip install -q --upgrade "pip>=24" "setuptools<80" wheel
+  pip_install --upgrade "pip>=24" "setuptools<80" wheel
   if ! ros_from_apt; then
-    "$VENV/bin/python" -m pip install -q -r requirements/ros-jazzy.txt
+    pip_install -r requirements/ros-jazzy.txt
     # The message wheels' CMake exports name include folders of the machine they were built
     # on; point them at this interpreter's (see shared notes, ROS_ON_PYPI.md, step 3).
     py_inc=$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
     np_inc=$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')
-    grep -rl '/opt/python/cp311-cp311' "$VENV/share" --include='*.cmake' 2>/dev/null \
+    { grep -rl '/opt/python/cp311-cp311' "$VENV/share" --include='*.cmake' || true; } \
       | xargs -r sed -i \
           -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#${np_inc}#g" \
           -e "s#/opt/python/cp311-cp311/include/python3.11#${py_inc}#g"
   fi
-  "$VENV/bin/python" -m pip install -q -r requirements/core.txt
-  "$VENV/bin/python" -m pip install -q -e ".[rl,devices,bag,test]"
+  pip_install -r requirements/core.txt
+  pip_install -e ".[rl,devices,bag,test]"
   rm -f "$VENV"/.paddy-venv-*
   touch "$stamp"
 fi

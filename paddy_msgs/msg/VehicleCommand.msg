@@ -5,7 +5,7 @@ int8 NEUTRAL=0
 int8 REVERSE=-1
 
 std_msgs/Header header
-float64 steering_angle         # front wheel angle, rad, positive turns left (REP 103)
+float64 steering_angle         # front wheel angle, rad, positive turns left (REP 103); NaN = hold
 float64 speed                  # target speed magnitude, m/s; 0 = stop
 float64 throttle               # hand-throttle position 0..1 for the throttle servo
 int8 direction                 # FORWARD, NEUTRAL or REVERSE

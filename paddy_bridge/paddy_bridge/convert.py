@@ -1,0 +1,146 @@
+"""Message <-> core conversions. Pure functions; no node state.
+
+Frames: every position is in `map` (ENU, metres) unless the message says WGS84; yaw is
+REP 103 (0 = east, counter-clockwise positive).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+from nav_msgs.msg import Path
+from std_msgs.msg import Header
+
+from paddy import route as core_route
+from paddy.errors import FieldError, RouteError
+from paddy.field import Field
+from paddy.geo import Georeference
+from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint
+
+
+def yaw_to_quaternion(yaw: float) -> Quaternion:
+    """A rotation of `yaw` radians about z."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+
+
+def quaternion_to_yaw(q: Quaternion) -> float:
+    """Yaw (rad) of a quaternion, ignoring roll and pitch."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def pose_to_xy_yaw(pose: Pose) -> tuple[float, float, float]:
+    return pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
+
+
+# --- field ---------------------------------------------------------------------------------
+
+def field_from_msg(msg: FieldBoundary) -> Field:
+    """The core field of a `FieldBoundary`; raises `FieldError` on unusable content."""
+    xy = np.array([(p.x, p.y) for p in msg.vertices], dtype=float).reshape(-1, 2)
+    if len(xy) < 3:
+        raise FieldError(f"a field needs at least 3 vertices, got {len(xy)}")
+    entrance = (msg.entrance.x, msg.entrance.y) if msg.has_entrance else None
+    name = msg.name or "field"
+    if msg.frame == FieldBoundary.FRAME_WGS84:
+        lon, lat = xy[:, 0], xy[:, 1]
+        if not (np.all(np.abs(lat) <= 90.0) and np.all(np.abs(lon) <= 180.0)):
+            raise FieldError("FRAME_WGS84 vertices must be x = longitude, y = latitude in degrees")
+        georef = Georeference.centred_on(float(np.mean(lon)), float(np.mean(lat)))
+        local = georef.from_lonlat(lon, lat)
+        if entrance is not None:
+            entrance = tuple(georef.from_lonlat(np.array(entrance[:1]), np.array(entrance[1:]))[0])
+        return Field.from_vertices(local, entrance=entrance, georef=georef, name=name)
+    if msg.frame != FieldBoundary.FRAME_MAP:
+        raise FieldError(f"unknown FieldBoundary frame {msg.frame}")
+    georef = Georeference(msg.origin_easting, msg.origin_northing, msg.crs or None)
+    return Field.from_vertices(xy, entrance=entrance, georef=georef, name=name)
+
+
+def field_to_msg(field: Field, *, header: Header | None = None) -> FieldBoundary:
+    """A `FieldBoundary` in FRAME_MAP carrying the field's georeference."""
+    msg = FieldBoundary(header=header or Header(frame_id="map"), name=field.name)
+    msg.frame = FieldBoundary.FRAME_MAP
+    msg.vertices = [Point(x=float(x), y=float(y)) for x, y in field.vertices]
+    if field.entrance is not None:
+        msg.has_entrance = True
+        msg.entrance = Point(x=field.entrance.x, y=field.entrance.y)
+    if field.georef is not None:
+        msg.crs = field.georef.crs or ""
+        msg.origin_easting = field.georef.origin_e
+        msg.origin_northing = field.georef.origin_n
+    return msg
+
+
+# --- route ---------------------------------------------------------------------------------
+
+def route_to_msg(
+    route: core_route.Route, *, header: Header, georef: Georeference | None = None
+) -> Route:
+    """A `paddy_msgs/Route` with lat/lon filled where the georeference has a CRS."""
+    xy = route.xy
+    if georef is not None and georef.has_crs:
+        lon, lat = georef.to_lonlat(xy)
+    else:
+        lon = lat = np.full(len(route), math.nan)
+    msg = Route(header=header)
+    msg.operation = str(route.info.get("operation", ""))
+    msg.pattern = str(route.info.get("pattern", ""))
+    if georef is not None:
+        msg.crs = georef.crs or ""
+        msg.origin_easting, msg.origin_northing = georef.origin_e, georef.origin_n
+    msg.waypoints = [
+        RouteWaypoint(
+            position=Point(x=float(x), y=float(y)), heading=w.heading,
+            latitude=float(la), longitude=float(lo), lbo=w.lbo_m, speed=w.speed_mps,
+            hitch_down=w.hitch, wings_unfolded=w.wings, reverse=w.reverse, segment=w.kind.code,
+        )
+        for w, (x, y), la, lo in zip(route.waypoints, xy, lat, lon, strict=True)
+    ]
+    msg.summary = summary_to_msg(route)
+    return msg
+
+
+def summary_to_msg(route: core_route.Route) -> RouteSummary:
+    predicted = route.predicted()
+    info = route.info
+    msg = RouteSummary()
+    for group in (*core_route.GROUPS, "total"):
+        setattr(msg, f"{group}_distance", predicted["distance_m"][group])
+        setattr(msg, f"{group}_time", predicted["time_s"][group])
+    msg.headland_passes = int(info.get("n_h", 0))
+    msg.inner_tracks = int(info.get("n_i", 0))
+    msg.overlap = float(info.get("w_o_m", 0.0))
+    msg.field_area = float(info.get("field_area_m2", 0.0))
+    msg.field_efficiency_distance = float(info.get("field_efficiency_distance", 0.0))
+    msg.field_efficiency_time = float(info.get("field_efficiency_time", 0.0))
+    msg.plan_time = float(info.get("plan_ms", 0.0)) / 1000.0
+    return msg
+
+
+def route_from_msg(msg: Route) -> core_route.Route:
+    """The core route of a `paddy_msgs/Route`; raises `RouteError` when malformed."""
+    waypoints = []
+    for i, w in enumerate(msg.waypoints):
+        try:
+            waypoints.append(core_route.Waypoint(
+                x=w.position.x, y=w.position.y, heading=w.heading,
+                kind=core_route.SegmentKind.from_code(w.segment), speed_mps=w.speed,
+                lbo_m=w.lbo, hitch=w.hitch_down, wings=w.wings_unfolded, reverse=w.reverse,
+            ))
+        except RouteError as exc:
+            raise RouteError(f"waypoint {i}: {exc}") from exc
+    info = {"operation": msg.operation, "pattern": msg.pattern}
+    return core_route.Route(tuple(waypoints), info)
+
+
+def route_to_path(route: core_route.Route, *, header: Header) -> Path:
+    """The route as `nav_msgs/Path` (implement-centre poses, body yaw) for RViz and Nav2 tools."""
+    path = Path(header=header)
+    for w in route.waypoints:
+        pose = PoseStamped(header=header)
+        pose.pose.position = Point(x=w.x, y=w.y)
+        pose.pose.orientation = yaw_to_quaternion(w.heading)
+        path.poses.append(pose)
+    return path

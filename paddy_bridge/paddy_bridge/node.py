@@ -1,0 +1,188 @@
+"""Plumbing every Paddy node shares: parameters from core configs and the standard main().
+
+A core config is a frozen dataclass whose `__post_init__` judges its values
+(`paddy.errors.ConfigError`). `ConfigParameters` declares one ROS parameter per field
+(nested dataclasses flattened as `implement.width_m`), with the field's docstring as the
+parameter description, builds the config from them, and refuses a `ros2 param set` that the
+config would refuse.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import enum
+import inspect
+import itertools
+import math
+import types
+import typing
+from collections.abc import Callable
+from functools import cache
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from paddy.errors import PaddyError
+
+
+@cache
+def field_docs(cls: type) -> dict[str, str]:
+    """Attribute docstrings (the string literal under each field) of a dataclass."""
+    try:
+        tree = ast.parse(inspect.getsource(cls))
+    except (OSError, TypeError):
+        return {}
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    docs = {}
+    for node, following in itertools.pairwise(body):
+        if (
+            isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+            and isinstance(following, ast.Expr) and isinstance(following.value, ast.Constant)
+            and isinstance(following.value.value, str)
+        ):
+            docs[node.target.id] = " ".join(following.value.value.split())
+    return docs
+
+
+def _leaf_type(hint: Any) -> tuple[type, bool]:
+    """(scalar type, optional) of a field's type hint."""
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return args[0], True
+    return hint, False
+
+
+def _flatten(cls: type, config: Any, prefix: str = "") -> dict[str, tuple[Any, str, type, bool]]:
+    """name -> (ROS value, description, scalar type, optional), nested dataclasses flattened."""
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    out: dict[str, tuple[Any, str, type, bool]] = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        value = getattr(config, f.name)
+        leaf, optional = _leaf_type(hints[f.name])
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(leaf):
+            out.update(_flatten(leaf, value, f"{name}."))
+            continue
+        out[name] = (_to_ros(value, leaf), docs.get(f.name, ""), leaf, optional)
+    return out
+
+
+def _to_ros(value: Any, leaf: type) -> Any:
+    if isinstance(value, enum.Enum):
+        return str(value.value)
+    if value is None:
+        return math.nan if leaf is float else ("" if leaf is str else -1)
+    if leaf is float:
+        return float(value)
+    return value
+
+
+def _from_ros(value: Any, leaf: type, optional: bool) -> Any:
+    if optional and (
+        (leaf is float and isinstance(value, float) and math.isnan(value))
+        or (leaf is str and value == "") or (leaf is int and value == -1)
+    ):
+        return None
+    if isinstance(leaf, type) and issubclass(leaf, enum.Enum):
+        return leaf(value)
+    if leaf is float:
+        return float(value)
+    return value
+
+
+def _build(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        leaf, optional = _leaf_type(hints[f.name])
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(leaf):
+            kwargs[f.name] = _build(leaf, values, f"{name}.")
+        else:
+            kwargs[f.name] = _from_ros(values[name], leaf, optional)
+    return cls(**kwargs)
+
+
+class ConfigParameters:
+    """ROS parameters mirroring one core config dataclass, under `prefix` (e.g. 'tracker.')."""
+
+    def __init__(self, node: Node, cls: type, *, prefix: str = "", default: Any = None) -> None:
+        self._node, self._cls, self._prefix = node, cls, prefix
+        self._default = default if default is not None else cls()
+        self._spec = _flatten(cls, self._default)
+        for name, (value, doc, _leaf, optional) in self._spec.items():
+            descriptor = ParameterDescriptor(
+                description=doc + (" (NaN/empty = automatic)" if optional else ""),
+                dynamic_typing=optional,
+            )
+            node.declare_parameter(prefix + name, value, descriptor)
+        self.config = self._build_or_default()
+        self._listeners: list[Callable[[Any], None]] = []
+        node.add_on_set_parameters_callback(self._check)
+
+    def on_change(self, listener: Callable[[Any], None]) -> None:
+        """Call `listener(config)` after an accepted parameter change."""
+        self._listeners.append(listener)
+
+    def _values(self, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+        values = {
+            name: self._node.get_parameter(self._prefix + name).value for name in self._spec
+        }
+        values.update(overrides or {})
+        return values
+
+    def _build_or_default(self) -> Any:
+        try:
+            return _build(self._cls, self._values())
+        except (PaddyError, ValueError, TypeError) as exc:
+            self._node.get_logger().error(
+                f"invalid {self._cls.__name__} parameters, using the defaults instead: {exc}"
+            )
+            return self._default
+
+    def _check(self, params: list[Parameter]) -> SetParametersResult:
+        n = len(self._prefix)
+        mine = {
+            p.name[n:]: p.value
+            for p in params
+            if p.name.startswith(self._prefix) and p.name[n:] in self._spec
+        }
+        if not mine:
+            return SetParametersResult(successful=True)
+        try:
+            config = _build(self._cls, self._values(mine))
+        except (PaddyError, ValueError, TypeError) as exc:
+            reason = f"rejected {sorted(mine)}: {exc}"
+            self._node.get_logger().error(reason)
+            return SetParametersResult(successful=False, reason=reason)
+        self.config = config
+        for listener in self._listeners:
+            listener(config)
+        return SetParametersResult(successful=True)
+
+
+def run(node_class: Callable[[], Node], args: list[str] | None = None) -> int:
+    """The standard rclpy main(): spin until SIGINT or shutdown, then clean up; exit 0."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.get_logger().info("shutting down")
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,1 @@
+"""Bring-up of the Paddy node graph: launch files, launcher, demo."""

@@ -1,0 +1,1 @@
+"""Hardware-facing Paddy nodes."""

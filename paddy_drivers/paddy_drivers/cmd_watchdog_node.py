@@ -1,0 +1,95 @@
+"""cmd_watchdog: passes `cmd` on to `cmd_safe` while fresh, the safe state once stale.
+
+Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes `cmd_safe` at `rate_hz`, and a
+`/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with the age).
+The safe state is speed 0, NEUTRAL, steering held at the last commanded angle (NaN,
+"hold", before any command), hitch and wings unchanged, `safe_stop` set.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from paddy_bridge.node import ConfigParameters, run
+from rclpy.node import Node
+from std_msgs.msg import Header
+
+from paddy.devices.watchdog import CommandWatchdog, WatchdogConfig
+from paddy_msgs.msg import VehicleCommand
+
+
+def safe_command(last: VehicleCommand | None) -> VehicleCommand:
+    """The safe state derived from the last command (or from nothing)."""
+    safe = VehicleCommand()
+    safe.steering_angle = last.steering_angle if last is not None else math.nan
+    safe.speed = 0.0
+    safe.throttle = 0.0
+    safe.direction = VehicleCommand.NEUTRAL
+    safe.hitch_down = last.hitch_down if last is not None else False
+    safe.wings_unfolded = last.wings_unfolded if last is not None else False
+    safe.safe_stop = True
+    return safe
+
+
+class CommandWatchdogNode(Node):
+    def __init__(self) -> None:
+        super().__init__("cmd_watchdog")
+        self._params = ConfigParameters(self, WatchdogConfig)
+        self._watchdog: CommandWatchdog[VehicleCommand] = CommandWatchdog(self._params.config)
+        self._params.on_change(self._reconfigure)
+        self._out = self.create_publisher(VehicleCommand, "cmd_safe", 10)
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10)
+        self._timer = self.create_timer(1.0 / self._params.config.rate_hz, self._tick)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self._was_stale = True
+        self.get_logger().info(
+            f"watching 'cmd', timeout {self._params.config.timeout_s} s, "
+            f"sending 'cmd_safe' at {self._params.config.rate_hz} Hz"
+        )
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _reconfigure(self, config: WatchdogConfig) -> None:
+        self._watchdog.config = config
+        self._timer.timer_period_ns = int(1e9 / config.rate_hz)
+
+    def _on_command(self, msg: VehicleCommand) -> None:
+        self._watchdog.feed(msg, self._now_s())
+
+    def _tick(self) -> None:
+        now = self._now_s()
+        stale = self._watchdog.is_stale(now)
+        last = self._watchdog.last
+        command = safe_command(last) if stale or last is None else last
+        command.header.stamp = self.get_clock().now().to_msg()
+        self._out.publish(command)
+        if stale != self._was_stale:
+            log = self.get_logger().warning if stale else self.get_logger().info
+            log("commands stale: safe state" if stale else "commands fresh: passing through")
+            self._was_stale = stale
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        now = self._now_s()
+        stale, age_s = self._watchdog.is_stale(now), self._watchdog.age_s(now)
+        status = DiagnosticStatus(
+            name=f"{self.get_name()}: vehicle command",
+            hardware_id="tractor",
+            level=DiagnosticStatus.ERROR if stale else DiagnosticStatus.OK,
+            message=f"stale ({age_s:.2f} s): safe state" if stale else "fresh",
+            values=[KeyValue(key="age_s", value=f"{age_s:.3f}")],
+        )
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(CommandWatchdogNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,27 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "paddy_planner"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
+        (f"share/{package_name}", ["package.xml"]),
+        (f"share/{package_name}/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Paddy developers",
+    maintainer_email="paddy-dev@example.com",
+    description="Planner node: serves complete-coverage (tillage, puddling/leveling) and entry-exit route planning for the tablet, and publishes the current route.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "planner = paddy_planner.planner_node:main",
+        ],
+    },
+)

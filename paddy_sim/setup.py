@@ -1,0 +1,27 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "paddy_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
+        (f"share/{package_name}", ["package.xml"]),
+        (f"share/{package_name}/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Paddy developers",
+    maintainer_email="paddy-dev@example.com",
+    description="Kinematic-slip tractor simulator node standing in for the tractor and its Ellipse-D GNSS/INS.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "simulator = paddy_sim.simulator_node:main",
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""The tractor's devices without ROS: wire protocols, transports, emulators, watchdogs."""

@@ -1,0 +1,60 @@
+"""Fixtures for tests that start real node processes and talk to them over DDS.
+
+Each test module gets its own ROS_DOMAIN_ID (so parallel runs cannot hear each other) and
+its own rclpy Context with a client node; graphs are started from the installed
+executables, exactly as `ros2 run` would find them.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
+
+from paddy_bringup.launcher import Graph, LaunchDescription, NodeAction
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def domain_id() -> Iterator[int]:
+    """A ROS domain of our own for this module's processes and client."""
+    previous = os.environ.get("ROS_DOMAIN_ID")
+    domain = 1 + (os.getpid() * 7 + int(time.time() * 1000)) % 100
+    os.environ["ROS_DOMAIN_ID"] = str(domain)
+    yield domain
+    if previous is None:
+        os.environ.pop("ROS_DOMAIN_ID", None)
+    else:
+        os.environ["ROS_DOMAIN_ID"] = previous
+
+
+@pytest.fixture(scope="module")
+def client(domain_id: int) -> Iterator[Node]:
+    """A client node in its own Context, spun by `spin_until`."""
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = rclpy.create_node("test_client", context=context)
+    yield node
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def start_graph(domain_id: int) -> Iterator[Callable[..., Graph]]:
+    """Start node processes; every one is stopped (SIGINT) at the end of the test."""
+    graphs: list[Graph] = []
+
+    def start(*nodes: NodeAction) -> Graph:
+        graph = Graph(LaunchDescription(list(nodes)), env={"ROS_DOMAIN_ID": str(domain_id)})
+        graphs.append(graph)
+        return graph
+
+    yield start
+    for graph in graphs:
+        graph.stop()

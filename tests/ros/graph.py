@@ -1,0 +1,41 @@
+"""Helpers for graph tests: spin a client until something holds; describe a node to start."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from paddy_bringup.launcher import NodeAction
+
+
+def spin_until(node: Node, condition: Callable[[], bool], timeout_s: float = 15.0) -> bool:
+    """Spin `node` until `condition()` holds or the timeout passes; returns the condition."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            executor.spin_once(timeout_sec=0.05)
+        return condition()
+    finally:
+        executor.remove_node(node)
+
+
+def node_action(
+    pkg: str, executable: str, *, name: str | None = None, params: dict | None = None,
+    params_file: Path | None = None, remaps: dict | None = None,
+) -> NodeAction:
+    args: list[str] = ["-r", f"__node:={name or executable}"]
+    if params_file is not None:
+        args += ["--params-file", str(params_file)]
+    for key, value in (params or {}).items():
+        args += ["-p", f"{key}:={value}"]
+    for src, dst in (remaps or {}).items():
+        args += ["-r", f"{src}:={dst}"]
+    return NodeAction(pkg, executable, name or executable, tuple(args))
