@@ -15,6 +15,7 @@ import sys
 
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "planner": ("paddy.bench.planner", "tillage planner on the reference fields"),
+    "entry-exit": ("paddy.bench.entry_exit", "entry-exit A* planner, chapter 5 pentagon case"),
 }
 """Benchmark name -> (module, one-line help)."""
 

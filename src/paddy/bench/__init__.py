@@ -1,0 +1,1 @@
+"""Benchmarks run by `paddy bench NAME`: each module checks its results, then returns figures."""

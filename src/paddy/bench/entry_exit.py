@@ -1,0 +1,82 @@
+"""`paddy bench entry-exit`: the chapter 5 simulation case on the pentagon (Figure 55).
+
+The entrance is the pentagon's own (on edge 0). In the entrance-edge frame (along the edge
+in its counter-clockwise direction, and into the field) the work route starts 15 m along
+and 10 m in, and ends 20 m along and 15 m in. For each start-goal direction difference
+(SGDDA: the angle counter-clockwise from the departure vector at the start to the arrival
+vector at the goal) 0, 45, ..., 315 deg, the entry path (entrance -> start) and the exit
+path (end -> entrance) are planned with and without the U-shaped obstacles.
+
+A row is `ok` when the path lies in the search space, keeps 0.5 w off the levee and, with
+the U obstacles, arrives within 5 deg of the required heading with CNS keeping at most 20 %
+of the A* nodes. Any path outside the search space aborts the benchmark.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from paddy.errors import PlanningError
+from paddy.field import reference_field
+from paddy.planning.entry_exit import (
+    EntryExitConfig,
+    Pose2D,
+    entrance_poses,
+    entry_path,
+    exit_path,
+)
+
+START_ALONG_IN_M = (15.0, 10.0)
+"""Work-route start relative to the entrance: along the entrance edge, into the field."""
+END_ALONG_IN_M = (20.0, 15.0)
+"""Work-route end relative to the entrance."""
+MAX_ARRIVAL_ERROR_DEG = 5.0
+MAX_CNS_RATIO = 0.2
+TARGET_MS = 500.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--field", default="pentagon", help="reference field with an entrance")
+    parser.add_argument("--grid-m", type=float, default=0.1, help="grid size r, metres")
+    parser.add_argument("--sgdda-step-deg", type=float, default=45.0,
+                        help="step of the start-goal direction differences, degrees")
+
+
+def run(args: argparse.Namespace) -> list[dict[str, Any]]:
+    field = reference_field(args.field)
+    inward, outward = entrance_poses(field)
+    into = inward.direction
+    along = np.array([into[1], -into[0]])  # the entrance edge's direction (interior on its left)
+    entrance = np.array([field.entrance.x, field.entrance.y])
+    start = entrance + START_ALONG_IN_M[0] * along + START_ALONG_IN_M[1] * into
+    end = entrance + END_ALONG_IN_M[0] * along + END_ALONG_IN_M[1] * into
+    rows = []
+    for u_obstacles in (True, False):
+        config = EntryExitConfig(grid_m=args.grid_m, u_obstacles=u_obstacles)
+        for sgdda in np.arange(0.0, 360.0 - 1e-9, args.sgdda_step_deg):
+            turn = math.radians(float(sgdda))
+            for path in ("entry", "exit"):
+                if path == "entry":
+                    result = entry_path(field, Pose2D(*start, inward.yaw + turn), config)
+                else:
+                    result = exit_path(field, Pose2D(*end, outward.yaw - turn), config)
+                if not result.inside:
+                    raise PlanningError(
+                        f"{path} path at SGDDA {sgdda:g} deg leaves the search space"
+                    )
+                stats = result.stats()
+                ratio = result.wp_cns / result.wp_astar
+                heading_ok = (stats["arrival_heading_err_deg"] <= MAX_ARRIVAL_ERROR_DEG
+                              and ratio <= MAX_CNS_RATIO)
+                clear = result.min_clearance_m >= 0.5 * config.implement_width_m - 1e-6
+                rows.append({
+                    "field": field.name, "path": path, "sgdda_deg": float(sgdda),
+                    "u_obstacles": u_obstacles, "grid_m": config.grid_m, **stats,
+                    "cns_ratio": round(ratio, 3), "within_target_ms": result.ms <= TARGET_MS,
+                    "ok": bool(result.inside and clear and (heading_ok or not u_obstacles)),
+                })
+    return rows
