@@ -296,6 +296,9 @@ class EntryExitResult:
     """|heading of the last look-ahead length - required arrival heading|."""
     departure_heading_error_rad: float
     """|heading of the first look-ahead length - required departure heading|."""
+    max_turn_rad: float
+    """Largest heading change at a waypoint, start and goal yaw included (a turn in place
+    where the path ignores them)."""
     inside: bool
     """Every segment of the path lies in the search space."""
     expanded: int
@@ -310,6 +313,7 @@ class EntryExitResult:
             "ms": round(self.ms, 1), "min_clearance_m": round(self.min_clearance_m, 3),
             "arrival_heading_err_deg": round(math.degrees(self.arrival_heading_error_rad), 3),
             "departure_heading_err_deg": round(math.degrees(self.departure_heading_error_rad), 3),
+            "max_turn_deg": round(math.degrees(self.max_turn_rad), 3),
             "inside": self.inside, "expanded": self.expanded,
         }
 
@@ -397,6 +401,7 @@ def plan_path(
         arrival_heading_error_rad=_heading_error(points[::-1], goal.yaw + math.pi,
                                                  config.lookahead_m),
         departure_heading_error_rad=_heading_error(points, start.yaw, config.lookahead_m),
+        max_turn_rad=_max_turn(points, start.yaw, goal.yaw),
         inside=bool(space.buffer(1e-6).covers(path)), expanded=found.expanded, grid=grid,
     )
 
@@ -629,6 +634,12 @@ def _clearance(field: Field, path: LineString) -> float:
     others = MultiLineString([[verts[k], verts[(k + 1) % len(verts)]]
                               for k in range(len(verts)) if k != edge])
     return float(path.distance(others))
+
+
+def _max_turn(points: np.ndarray, start_yaw: float, goal_yaw: float) -> float:
+    steps = np.diff(points, axis=0)
+    yaws = np.concatenate([[start_yaw], np.arctan2(steps[:, 1], steps[:, 0]), [goal_yaw]])
+    return float(np.max(np.abs(np.remainder(np.diff(yaws) + math.pi, math.tau) - math.pi)))
 
 
 def _heading_error(points: np.ndarray, yaw: float, length: float) -> float:

@@ -1,0 +1,313 @@
+"""Entry-exit planner (dissertation chapter 5): A*, smoothers, U obstacles, routes, errors."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Point, Polygon
+
+from paddy.errors import ConfigError, FieldError, PlanningError
+from paddy.field import Field, reference_field
+from paddy.planning.entry_exit import (
+    EntryExitConfig,
+    Pose2D,
+    SearchGrid,
+    astar,
+    cns,
+    complete_route,
+    entrance_poses,
+    entry_path,
+    exit_path,
+    lops,
+    plan_path,
+)
+from paddy.route import KMH, Route, SegmentKind, Waypoint
+
+COARSE = EntryExitConfig(grid_m=0.2)
+"""20 cm cells keep the pentagon cases fast; the bench runs the dissertation's 10 cm."""
+
+
+@pytest.fixture(scope="module")
+def pentagon() -> Field:
+    return reference_field("pentagon")
+
+
+def _frame(field: Field) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entrance, unit vector along the entrance edge and unit vector into the field."""
+    inward, _ = entrance_poses(field)
+    into = inward.direction
+    return inward.xy, np.array([into[1], -into[0]]), into
+
+
+def _work_pose(field: Field, along_m: float, in_m: float, yaw_from_inward: float) -> Pose2D:
+    entrance, along, into = _frame(field)
+    x, y = entrance + along_m * along + in_m * into
+    return Pose2D(x, y, entrance_poses(field)[0].yaw + yaw_from_inward)
+
+
+def _free_grid(blocked: np.ndarray) -> SearchGrid:
+    """Unit cells with the origin at (0, 0): cell (i, j) is [j, j+1) x [i, i+1)."""
+    return SearchGrid(np.zeros(2), 1.0, blocked, Polygon(), Polygon())
+
+
+def _dijkstra_cost(
+    blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
+) -> int | None:
+    """Plain 8-connected Dijkstra with costs 10/14, the reference for A*."""
+    ny, nx = blocked.shape
+    best = {start: 0}
+    heap = [(0, start)]
+    while heap:
+        cost, (i, j) = heapq.heappop(heap)
+        if (i, j) == goal:
+            return cost
+        if cost > best[(i, j)]:
+            continue
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                a, b = i + di, j + dj
+                if (di or dj) and 0 <= a < ny and 0 <= b < nx and not blocked[a, b]:
+                    step = cost + (14 if di and dj else 10)
+                    if step < best.get((a, b), 1 << 60):
+                        best[(a, b)] = step
+                        heapq.heappush(heap, (step, (a, b)))
+    return None
+
+
+# --- A* --------------------------------------------------------------------------------
+
+WALL = np.zeros((5, 5), dtype=bool)
+WALL[0:4, 2] = True  # column 2 open only at row 4
+
+
+@pytest.mark.parametrize(("blocked", "start", "goal", "cost"), [
+    (np.zeros((5, 7), dtype=bool), (0, 0), (2, 6), 68),  # 2 diagonal + 4 straight: 2*14 + 4*10
+    (np.zeros((5, 7), dtype=bool), (4, 3), (4, 3), 0),
+    (np.zeros((1, 9), dtype=bool), (0, 8), (0, 0), 80),  # 8 straight
+    (WALL, (0, 0), (0, 4), 96),  # through the gap (4, 2): octile 48 there + 48 back up
+])
+def test_astar_finds_the_known_shortest_path_cost(blocked, start, goal, cost):
+    found = astar(blocked, start, goal)
+    assert found is not None
+    assert found.cost == cost
+    steps = np.abs(np.diff(found.cells, axis=0))
+    assert np.all(steps.max(axis=1) == 1) if len(steps) else True
+    moves = np.where(steps.sum(axis=1) == 2, 14, 10)
+    assert int(moves.sum()) == cost
+    assert tuple(found.cells[0]) == start and tuple(found.cells[-1]) == goal
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_astar_matches_dijkstra_and_never_enters_blocked_cells(seed):
+    rng = np.random.default_rng(seed)
+    blocked = rng.random((14, 17)) < 0.3
+    blocked[0, 0] = blocked[-1, -1] = False
+    found = astar(blocked, (0, 0), (13, 16))
+    expected = _dijkstra_cost(blocked, (0, 0), (13, 16))
+    if expected is None:
+        assert found is None
+    else:
+        assert found is not None and found.cost == expected
+        assert not blocked[found.cells[:, 0], found.cells[:, 1]].any()
+
+
+def test_astar_returns_none_when_the_goal_is_walled_off():
+    blocked = np.zeros((6, 6), dtype=bool)
+    blocked[:, 3] = True
+    assert astar(blocked, (0, 0), (5, 5)) is None
+    assert astar(blocked, (0, 3), (5, 5)) is None  # a blocked start
+
+
+# --- smoothers -------------------------------------------------------------------------
+
+def test_lops_never_cuts_through_blocked_cells():
+    blocked = np.zeros((20, 20), dtype=bool)
+    blocked[4:16, 8:11] = True  # a block between start and goal
+    grid = _free_grid(blocked)
+    found = astar(blocked, (10, 1), (10, 18))
+    points = grid.centres(found.cells)
+    smooth = lops(points, grid)
+    assert len(smooth) < len(points)
+    assert np.allclose(smooth[0], points[0]) and np.allclose(smooth[-1], points[-1])
+    for a, b in itertools.pairwise(smooth):
+        samples = a + np.outer(np.linspace(0.0, 1.0, 400), b - a)
+        cells = np.floor(samples).astype(int)
+        assert not blocked[cells[:, 1], cells[:, 0]].any()
+
+
+def test_lops_makes_a_free_staircase_one_straight():
+    grid = _free_grid(np.zeros((10, 10), dtype=bool))
+    stairs = np.array([[0.5, 0.5], [1.5, 0.5], [2.5, 1.5], [3.5, 1.5], [4.5, 2.5]])
+    assert lops(stairs, grid).tolist() == [[0.5, 0.5], [4.5, 2.5]]
+
+
+@pytest.mark.parametrize(("points", "kept"), [
+    ([(0, 0), (1, 0), (2, 0), (3, 1)], [(0, 0), (2, 0), (3, 1)]),  # drops the collinear (1, 0)
+    ([(0, 0), (1, 1), (2, 2), (3, 3)], [(0, 0), (3, 3)]),
+    ([(0, 0), (1, 0), (1, 1), (2, 1)], [(0, 0), (1, 0), (1, 1), (2, 1)]),  # corners stay
+    ([(0, 0), (2, 0), (1, 0)], [(0, 0), (2, 0), (1, 0)]),  # a reversal is not collinear travel
+])
+def test_cns_removes_only_collinear_points(points, kept):
+    assert cns(np.array(points, dtype=float)).tolist() == [list(map(float, p)) for p in kept]
+
+
+# --- paths on the pentagon --------------------------------------------------------------
+
+def test_u_obstacles_force_the_arrival_heading(pentagon):
+    goal = _work_pose(pentagon, 15.0, 10.0, math.radians(90.0))  # SGDDA 90 deg
+    with_u = entry_path(pentagon, goal, COARSE)
+    without = entry_path(pentagon, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
+    assert with_u.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-9)
+    assert math.degrees(without.arrival_heading_error_rad) > 30.0
+    # the straight A* path turns in place at both ends; the U path bends round the 45 deg arc
+    # points (plus the cell staircase), never more than 60 deg at one waypoint
+    assert math.degrees(without.max_turn_rad) > 90.0
+    assert math.degrees(with_u.max_turn_rad) < 60.0
+    assert with_u.length_m > without.length_m
+
+
+@pytest.mark.parametrize("kind", ["entry", "exit"])
+@pytest.mark.parametrize("sgdda_deg", [0.0, 90.0, 180.0, 270.0])
+def test_all_waypoints_lie_in_the_search_space(pentagon, kind, sgdda_deg):
+    turn = math.radians(sgdda_deg)
+    if kind == "entry":
+        result = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, turn), COARSE)
+    else:
+        result = exit_path(pentagon, _work_pose(pentagon, 20.0, 15.0, math.pi - turn), COARSE)
+    space = result.grid.space.buffer(1e-6)
+    assert result.inside
+    assert all(space.covers(Point(w.x, w.y)) for w in result.route)
+    assert space.covers(LineString(result.route.xy))
+    assert result.min_clearance_m >= 0.5 * COARSE.implement_width_m
+    assert result.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-9)
+    assert result.wp_cns <= 0.2 * result.wp_astar
+
+
+def test_entry_starts_at_the_entrance_facing_into_the_field(pentagon):
+    result = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, 0.0), COARSE)
+    route = result.route
+    inward, _ = entrance_poses(pentagon)
+    assert (route[0].x, route[0].y) == pytest.approx((pentagon.entrance.x, pentagon.entrance.y))
+    assert route[0].heading == pytest.approx(inward.yaw)
+    first_step = route.xy[1] - route.xy[0]
+    assert math.atan2(first_step[1], first_step[0]) == pytest.approx(inward.yaw)
+    # perpendicular to the entrance edge
+    edge = pentagon.edge_vectors()[pentagon.entrance.edge]
+    assert float(edge @ first_step) == pytest.approx(0.0, abs=1e-9)
+    assert {w.kind for w in route} == {SegmentKind.ENTRY}
+    assert not any(w.hitch or w.wings or w.reverse for w in route)
+
+
+def test_exit_ends_at_the_entrance_heading_out(pentagon):
+    work_end = _work_pose(pentagon, 20.0, 15.0, math.radians(135.0))
+    route = exit_path(pentagon, work_end, COARSE).route
+    _, outward = entrance_poses(pentagon)
+    assert (route[-1].x, route[-1].y) == pytest.approx((pentagon.entrance.x, pentagon.entrance.y))
+    assert route[-1].heading == pytest.approx(outward.yaw)
+    last = route.xy[-1] - route.xy[-2]  # the buffer track, one look-ahead long
+    assert np.hypot(*last) == pytest.approx(COARSE.lookahead_m)
+    assert math.atan2(last[1], last[0]) == pytest.approx(outward.yaw)
+    assert (route[0].x, route[0].y) == pytest.approx((work_end.x, work_end.y))
+    assert math.remainder(route[0].heading - work_end.yaw, math.tau) == pytest.approx(0.0, abs=1e-9)
+    assert {w.kind for w in route} == {SegmentKind.EXIT}
+
+
+def test_headings_are_the_direction_of_travel_and_turning_zones_are_slow(pentagon):
+    route = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, math.pi / 2), COARSE).route
+    steps = np.diff(route.xy, axis=0)
+    assert route.headings[1:] == pytest.approx(np.arctan2(steps[:, 1], steps[:, 0]))
+    speeds = route.column("speed_mps")
+    assert set(np.round(speeds, 9)) == {round(1.0 * KMH, 9), round(4.0 * KMH, 9)}
+    assert speeds[-1] == pytest.approx(COARSE.turn_speed_mps)  # the buffer track
+
+
+def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
+    track = _work_pose(pentagon, 15.0, 10.0, -math.pi / 2)  # along the entrance edge
+    end = track.xy + 20.0 * track.direction
+    coverage = Route((
+        Waypoint(x=track.x, y=track.y, heading=track.yaw, kind=SegmentKind.INNER_TRACK, hitch=True),
+        Waypoint(x=end[0], y=end[1], heading=track.yaw, kind=SegmentKind.INNER_TRACK, hitch=True),
+    ), {"operation": "tillage"})
+    route = complete_route(pentagon, coverage, COARSE)
+    kinds = [w.kind for w in route]
+    assert kinds[0] is SegmentKind.ENTRY and kinds[-1] is SegmentKind.EXIT
+    assert kinds.count(SegmentKind.INNER_TRACK) == 1  # the shared joint is the entry's
+    entrance = (pentagon.entrance.x, pentagon.entrance.y)
+    assert (route[0].x, route[0].y) == pytest.approx(entrance)
+    assert (route[-1].x, route[-1].y) == pytest.approx(entrance)
+    joint = kinds.index(SegmentKind.INNER_TRACK) - 1
+    assert (route[joint].x, route[joint].y) == pytest.approx((track.x, track.y))
+    assert route.info["operation"] == "tillage"
+    assert route.info["entry"]["wp_astar"] > 0 and route.info["exit"]["wp_astar"] > 0
+    predicted = route.predicted()["distance_m"]
+    assert predicted["inner_track"] == pytest.approx(20.0)
+    assert predicted["entry_exit"] == pytest.approx(
+        route.info["entry"]["length_m"] + route.info["exit"]["length_m"], abs=2e-3)
+
+
+# --- errors ----------------------------------------------------------------------------
+
+NARROW = Field.from_vertices([(0, 0), (60, 0), (60, 7), (0, 7)], entrance=(30, 0), name="narrow")
+"""7 m wide: the 8 m turning circles of the U obstacles do not fit."""
+DUMBBELL = Field.from_vertices(
+    [(0, 0), (20, 0), (20, 9.25), (25, 9.25), (25, 0), (45, 0), (45, 20), (25, 20),
+     (25, 10.75), (20, 10.75), (20, 20), (0, 20)],
+    entrance=(10, 0), name="dumbbell",
+)
+"""Two lobes joined by a 1.5 m neck, narrower than the 2.2 m implement."""
+SQUARE = Field.from_vertices([(0, 0), (30, 0), (30, 30), (0, 30)], name="square")
+
+
+def test_a_field_without_entrance_is_refused():
+    with pytest.raises(FieldError, match="field 'square' has no entrance"):
+        entry_path(SQUARE, Pose2D(15.0, 15.0, 0.0), COARSE)
+
+
+@pytest.mark.parametrize("u_obstacles", [True, False])
+def test_an_unreachable_goal_is_refused(u_obstacles):
+    config = EntryExitConfig(grid_m=0.2, u_obstacles=u_obstacles)
+    with pytest.raises(PlanningError, match=r"goal \(35.00, 10.00\) is unreachable .* inside the "
+                                            "search space"):
+        entry_path(DUMBBELL, Pose2D(35.0, 10.0, math.pi / 2), config)
+
+
+def test_a_goal_outside_the_search_space_is_refused():
+    with pytest.raises(PlanningError, match=r"goal \(10.00, 19.50\) lies outside the search space"):
+        entry_path(DUMBBELL, Pose2D(10.0, 19.5, 0.0), COARSE)
+
+
+@pytest.mark.parametrize(("goal", "message"), [
+    # heading -y: the buffer track would start 6.5 m up, beyond the search space's 5.9 m
+    (Pose2D(45.0, 3.5, -math.pi / 2), r"buffer track at the goal \(45.00, 3.50\) leaves"),
+    # heading +x fits its buffer track, but no way round the 8 m circles in 5.9 m
+    (Pose2D(45.0, 3.0, 0.0), r"unreachable from start .* around them \(R = 4 m"),
+])
+def test_a_field_too_narrow_for_the_u_obstacles_is_refused(goal, message):
+    with pytest.raises(PlanningError, match="too narrow for the U-shaped obstacles.*" + message):
+        entry_path(NARROW, goal, COARSE)
+    found = entry_path(NARROW, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
+    assert found.inside
+
+
+def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
+    inward, _ = entrance_poses(pentagon)
+    with pytest.raises(ConfigError, match="ENTRY or EXIT"):
+        plan_path(pentagon, inward, inward, COARSE, kind=SegmentKind.INNER_TRACK)
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    ({"grid_m": 0.0}, "grid_m must be a positive number, got 0.0"),
+    ({"implement_width_m": -2.2}, "implement_width_m must be a positive number"),
+    ({"min_turn_radius_m": math.nan}, "min_turn_radius_m must be a positive number"),
+    ({"grid_m": 1.0}, "grid_m 1.0 m is too coarse"),
+    ({"turn_speed_mps": 2.0, "speed_mps": 1.0}, "turn_speed_mps 2.0 exceeds speed_mps 1.0"),
+    ({"lbo_m": 3.0}, "lbo_m 3.0 must be below lookahead_m 3.0"),
+    ({"turning_zone_m": -1.0}, "turning_zone_m must be >= 0"),
+])
+def test_impossible_configs_are_refused(options, message):
+    with pytest.raises(ConfigError, match=message):
+        EntryExitConfig(**options)
