@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Paddy developers",
     maintainer_email="paddy-dev@example.com",
-    description="Planner node: serves complete-coverage (tillage, puddling/leveling) and entry-exit route planning for the tablet, and publishes the current route.",
+    description="Coverage and entry-exit route planning service",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

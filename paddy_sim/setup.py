@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Paddy developers",
     maintainer_email="paddy-dev@example.com",
-    description="Kinematic-slip tractor simulator node standing in for the tractor and its Ellipse-D GNSS/INS.",
+    description="Kinematic-slip tractor and GNSS/INS simulator",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Paddy developers",
     maintainer_email="paddy-dev@example.com",
-    description="Path-tracker node: follows the route from GNSS/INS pose and commands steering, speed, hitch and wings, with its safety states.",
+    description="Path tracker: route following from GNSS/INS pose",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -9,15 +9,18 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
-from nav_msgs.msg import Path
+from nav_msgs.msg import Odometry, Path
+from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint, TrackingStatus
+from paddy_msgs.msg import VehicleCommand as VehicleCommandMsg
 from std_msgs.msg import Header
 
 from paddy import route as core_route
 from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
-from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint
+from paddy.tracking.records import PoseSample, TrackerStatus, VehicleCommand
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:
@@ -144,3 +147,45 @@ def route_to_path(route: core_route.Route, *, header: Header) -> Path:
         pose.pose.orientation = yaw_to_quaternion(w.heading)
         path.poses.append(pose)
     return path
+
+
+# --- tracking ------------------------------------------------------------------------------
+
+def command_to_msg(command: VehicleCommand, *, header: Header) -> VehicleCommandMsg:
+    return VehicleCommandMsg(
+        header=header, steering_angle=command.steering_rad, speed=command.speed_mps,
+        throttle=command.throttle, direction=command.direction, hitch_down=command.hitch,
+        wings_unfolded=command.wings, safe_stop=command.safe_stop,
+    )
+
+
+def command_from_msg(msg: VehicleCommandMsg) -> VehicleCommand:
+    return VehicleCommand(
+        steering_rad=msg.steering_angle, speed_mps=msg.speed, throttle=msg.throttle,
+        direction=msg.direction, hitch=msg.hitch_down, wings=msg.wings_unfolded,
+        safe_stop=msg.safe_stop,
+    )
+
+
+def status_to_msg(status: TrackerStatus, *, header: Header) -> TrackingStatus:
+    return TrackingStatus(
+        header=header, state=int(status.state), reason=status.reason,
+        lateral_error=status.lateral_error_m, heading_error=status.heading_error_rad,
+        lookahead=status.lookahead_m, waypoint_index=status.waypoint_index,
+        waypoint_count=status.waypoint_count,
+        segment=0 if status.segment is None else status.segment.code,
+        sideslip_front=status.sideslip_front_rad, sideslip_rear=status.sideslip_rear_rad,
+    )
+
+
+def stamp_to_s(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def pose_from_odometry(msg: Odometry, *, rtk_fixed: bool) -> PoseSample:
+    """The tracker's pose sample of an `Odometry` of the rear-axle centre in `map`."""
+    x, y, yaw = pose_to_xy_yaw(msg.pose.pose)
+    return PoseSample(
+        x=x, y=y, yaw=yaw, speed=msg.twist.twist.linear.x,
+        stamp_s=stamp_to_s(msg.header.stamp), rtk_fixed=rtk_fixed,
+    )

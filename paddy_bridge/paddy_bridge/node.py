@@ -57,6 +57,12 @@ def _leaf_type(hint: Any) -> tuple[type, bool]:
     return hint, False
 
 
+def _settable(leaf: Any) -> bool:
+    """A type a ROS parameter can carry (others, e.g. tuples of intervals, keep defaults)."""
+    is_enum = isinstance(leaf, type) and issubclass(leaf, enum.Enum)
+    return is_enum or leaf in (float, int, bool, str)
+
+
 def _flatten(cls: type, config: Any, prefix: str = "") -> dict[str, tuple[Any, str, type, bool]]:
     """name -> (ROS value, description, scalar type, optional), nested dataclasses flattened."""
     hints = typing.get_type_hints(cls)
@@ -70,8 +76,8 @@ def _flatten(cls: type, config: Any, prefix: str = "") -> dict[str, tuple[Any, s
         name = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(leaf):
             out.update(_flatten(leaf, value, f"{name}."))
-            continue
-        out[name] = (_to_ros(value, leaf), docs.get(f.name, ""), leaf, optional)
+        elif _settable(leaf):
+                out[name] = (_to_ros(value, leaf), docs.get(f.name, ""), leaf, optional)
     return out
 
 
@@ -86,6 +92,7 @@ def _to_ros(value: Any, leaf: type) -> Any:
 
 
 def _from_ros(value: Any, leaf: type, optional: bool) -> Any:
+    """The config value of a ROS parameter value; TypeError/ValueError when it does not fit."""
     if optional and (
         (leaf is float and isinstance(value, float) and math.isnan(value))
         or (leaf is str and value == "") or (leaf is int and value == -1)
@@ -93,12 +100,19 @@ def _from_ros(value: Any, leaf: type, optional: bool) -> Any:
         return None
     if isinstance(leaf, type) and issubclass(leaf, enum.Enum):
         return leaf(value)
-    if leaf is float:
-        return float(value)
-    return value
+    if leaf is bool or leaf is str:
+        if not isinstance(value, leaf):
+            raise TypeError(f"expected {leaf.__name__}, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"expected a number, got {value!r}")
+    if leaf is int and not float(value).is_integer():
+        raise TypeError(f"expected an integer, got {value!r}")
+    return leaf(value)
 
 
-def _build(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
+def _build(cls: type, values: dict[str, Any], default: Any, prefix: str = "") -> Any:
+    """A new `cls` from the flattened `values`; fields ROS cannot carry keep `default`'s."""
     hints = typing.get_type_hints(cls)
     kwargs = {}
     for f in dataclasses.fields(cls):
@@ -107,9 +121,11 @@ def _build(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
         leaf, optional = _leaf_type(hints[f.name])
         name = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(leaf):
-            kwargs[f.name] = _build(leaf, values, f"{name}.")
-        else:
+            kwargs[f.name] = _build(leaf, values, getattr(default, f.name), f"{name}.")
+        elif name in values:
             kwargs[f.name] = _from_ros(values[name], leaf, optional)
+        else:
+            kwargs[f.name] = getattr(default, f.name)
     return cls(**kwargs)
 
 
@@ -121,9 +137,11 @@ class ConfigParameters:
         self._default = default if default is not None else cls()
         self._spec = _flatten(cls, self._default)
         for name, (value, doc, _leaf, optional) in self._spec.items():
+            # Dynamic typing: a YAML `1` for a float must not kill the node at start-up; the
+            # config build below converts, and refuses what does not fit, with a message.
             descriptor = ParameterDescriptor(
                 description=doc + (" (NaN/empty = automatic)" if optional else ""),
-                dynamic_typing=optional,
+                dynamic_typing=True,
             )
             node.declare_parameter(prefix + name, value, descriptor)
         self.config = self._build_or_default()
@@ -143,7 +161,7 @@ class ConfigParameters:
 
     def _build_or_default(self) -> Any:
         try:
-            return _build(self._cls, self._values())
+            return _build(self._cls, self._values(), self._default)
         except (PaddyError, ValueError, TypeError) as exc:
             self._node.get_logger().error(
                 f"invalid {self._cls.__name__} parameters, using the defaults instead: {exc}"
@@ -160,7 +178,7 @@ class ConfigParameters:
         if not mine:
             return SetParametersResult(successful=True)
         try:
-            config = _build(self._cls, self._values(mine))
+            config = _build(self._cls, self._values(mine), self._default)
         except (PaddyError, ValueError, TypeError) as exc:
             reason = f"rejected {sorted(mine)}: {exc}"
             self._node.get_logger().error(reason)

@@ -13,11 +13,11 @@ import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from paddy_bridge.node import ConfigParameters, run
+from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from std_msgs.msg import Header
 
 from paddy.devices.watchdog import CommandWatchdog, WatchdogConfig
-from paddy_msgs.msg import VehicleCommand
 
 
 def safe_command(last: VehicleCommand | None) -> VehicleCommand:

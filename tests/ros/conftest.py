@@ -13,10 +13,9 @@ from collections.abc import Callable, Iterator
 
 import pytest
 import rclpy
+from paddy_bringup.launcher import Graph, LaunchDescription, NodeAction
 from rclpy.context import Context
 from rclpy.node import Node
-
-from paddy_bringup.launcher import Graph, LaunchDescription, NodeAction
 
 pytestmark = pytest.mark.ros
 

@@ -6,10 +6,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from paddy_bringup.launcher import NodeAction
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-
-from paddy_bringup.launcher import NodeAction
 
 
 def spin_until(node: Node, condition: Callable[[], bool], timeout_s: float = 15.0) -> bool:

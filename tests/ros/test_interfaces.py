@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from rclpy.serialization import deserialize_message, serialize_message
-
 from paddy_msgs.msg import (
     FieldBoundary,
     Route,
@@ -16,6 +14,7 @@ from paddy_msgs.msg import (
     VehicleCommand,
 )
 from paddy_msgs.srv import PlanCoverage, PlanEntryExit
+from rclpy.serialization import deserialize_message, serialize_message
 
 pytestmark = pytest.mark.ros
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from paddy_msgs.msg import VehicleCommand
 
 from .graph import node_action, spin_until

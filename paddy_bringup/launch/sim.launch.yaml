@@ -1,0 +1,45 @@
+# The Paddy graph against the simulator: planner, simulator, command watchdog, tracker.
+# Here:               install/paddy_bringup/lib/paddy_bringup/launch paddy_bringup sim.launch.yaml
+# On a Jazzy install: ros2 launch paddy_bringup sim.launch.yaml rate_factor:=10.0
+launch:
+- arg: {name: rate_factor, default: "1.0"}
+- arg: {name: use_sim_time, default: "true"}
+- arg: {name: soil, default: "wet"}
+- arg: {name: seed, default: "0"}
+
+- node:
+    pkg: paddy_planner
+    exec: planner
+    name: planner
+    param:
+    - {from: "$(find-pkg-share paddy_planner)/config/planner.yaml"}
+    - {name: use_sim_time, value: "$(var use_sim_time)"}
+
+- node:
+    pkg: paddy_sim
+    exec: simulator
+    name: simulator
+    param:
+    - {from: "$(find-pkg-share paddy_sim)/config/simulator.yaml"}
+    - {name: rate_factor, value: "$(var rate_factor)"}
+    - {name: publish_clock, value: "$(var use_sim_time)"}
+    - {name: soil, value: "$(var soil)"}
+    - {name: seed, value: "$(var seed)"}
+    remap:
+    - {from: cmd, to: cmd_safe}
+
+- node:
+    pkg: paddy_drivers
+    exec: cmd_watchdog
+    name: cmd_watchdog
+    param:
+    - {from: "$(find-pkg-share paddy_drivers)/config/cmd_watchdog.yaml"}
+    - {name: use_sim_time, value: "$(var use_sim_time)"}
+
+- node:
+    pkg: paddy_tracker
+    exec: tracker
+    name: tracker
+    param:
+    - {from: "$(find-pkg-share paddy_tracker)/config/tracker.yaml"}
+    - {name: use_sim_time, value: "$(var use_sim_time)"}

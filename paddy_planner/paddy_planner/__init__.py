@@ -1,0 +1,1 @@
+"""The Paddy planner node."""

@@ -1,0 +1,1 @@
+"""The Paddy simulator node."""

@@ -1,0 +1,223 @@
+"""simulator: the kinematic-slip tractor and its Ellipse-D GNSS/INS, in place of the hardware.
+
+Subscribes
+  cmd              paddy_msgs/VehicleCommand  (remapped to the watchdog's cmd_safe in bringup)
+  route            paddy_msgs/Route (transient local; its georeference gives lat/lon, and
+                   with `start_at_route` the tractor is placed at the route's first waypoint)
+Publishes (as the Ellipse driver does, so the tracker cannot tell them apart)
+  ins/odometry     nav_msgs/Odometry     rear-axle centre in `map`, child `base_link`
+  ins/nav_sat_fix  sensor_msgs/NavSatFix STATUS_GBAS_FIX while RTK is fixed
+  ins/imu          sensor_msgs/Imu
+and, from the simulator only,
+  sim/ground_truth nav_msgs/Odometry     the true pose
+  joint_states     sensor_msgs/JointState front_wheel_steer (rad), hitch and wings (0/1)
+  /clock           rosgraph_msgs/Clock   when `publish_clock` (run with use_sim_time)
+Services
+  ~/set_rtk_fixed  std_srvs/SetBool  (false: an RTK outage from now on)
+  ~/set_dropout    std_srvs/SetBool  (true: no GNSS/INS output from now on)
+
+Simulated time advances one sensor period per timer tick; the timer runs `rate_factor`
+times faster than that period in wall time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+
+import numpy as np
+from geometry_msgs.msg import Point, Vector3
+from nav_msgs.msg import Odometry
+from paddy_bridge.convert import command_from_msg, route_from_msg, yaw_to_quaternion
+from paddy_bridge.node import ConfigParameters, run
+from paddy_msgs.msg import Route as RouteMsg
+from paddy_msgs.msg import VehicleCommand
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
+from std_msgs.msg import Header
+from std_srvs.srv import SetBool
+
+from paddy.errors import PaddyError
+from paddy.geo import Georeference
+from paddy.sim.scenario import SimConfig, start_state
+from paddy.sim.sensors import GnssIns, GnssInsConfig
+from paddy.sim.vehicle import SOILS, Soil, Vehicle, VehicleState
+from paddy.tracking.records import PoseSample
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+NODE_PARAMETERS = {
+    "rate_factor": (1.0, "simulated seconds per wall-clock second"),
+    "publish_clock": (False, "publish /clock with the simulated time (nodes use_sim_time)"),
+    "soil": ("wet", "soil condition: dry, wet or flooded"),
+    "seed": (0, "seed of the noise generators"),
+    "start_at_route": (True, "place the tractor at the first waypoint of each new route"),
+    "initial_x": (0.0, "initial rear-axle x in map, m"),
+    "initial_y": (0.0, "initial rear-axle y in map, m"),
+    "initial_yaw": (0.0, "initial body yaw, rad, ENU"),
+    "frame_id": ("map", "frame of the published poses"),
+}
+
+
+class SimulatorNode(Node):
+    def __init__(self) -> None:
+        super().__init__("simulator")
+        for name, (value, description) in NODE_PARAMETERS.items():
+            self.declare_parameter(name, value, ParameterDescriptor(description=description))
+        self._sensor_params = ConfigParameters(self, GnssInsConfig, prefix="gnss.")
+        p = {name: self.get_parameter(name).value for name in NODE_PARAMETERS}
+        if p["rate_factor"] <= 0.0:
+            self.get_logger().error(f"rate_factor {p['rate_factor']} must be positive; using 1.0")
+            p["rate_factor"] = 1.0
+        try:
+            soil = SOILS[Soil(p["soil"])]
+        except ValueError:
+            self.get_logger().error(f"unknown soil {p['soil']!r} (dry, wet, flooded); using wet")
+            soil = SOILS[Soil.WET]
+        base = SimConfig()
+        self._config = dataclasses.replace(
+            base, vehicle=dataclasses.replace(base.vehicle, soil=soil),
+            sensors=self._sensor_params.config,
+        )
+        self._frame = p["frame_id"]
+        self._publish_clock = p["publish_clock"]
+        self._start_at_route = p["start_at_route"]
+        rng = np.random.default_rng(p["seed"])
+        state = VehicleState(x=p["initial_x"], y=p["initial_y"], heading=p["initial_yaw"])
+        self._vehicle = Vehicle(self._config.vehicle, state, rng=rng)
+        self._sensor = GnssIns(self._config.sensors, rng=rng)
+        self._georef: Georeference | None = None
+        self._steps_per_tick = round(self._config.sensors.period_s / self._config.vehicle.step_s)
+
+        self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
+        self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
+        self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
+        self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
+        self._joints = self.create_publisher(JointState, "joint_states", 10)
+        self._clock = self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
+        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10)
+        self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
+        self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
+        self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
+        period = self._config.sensors.period_s / p["rate_factor"]
+        self.create_timer(period, self._tick)
+        self.get_logger().info(
+            f"simulating a {soil.name} paddy at {p['rate_factor']}x real time, "
+            f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
+        )
+
+    # --- inputs --------------------------------------------------------------------------
+
+    def _on_command(self, msg: VehicleCommand) -> None:
+        command = command_from_msg(msg)
+        if math.isnan(command.steering_rad):  # "hold": keep the wheels where they are
+            command = dataclasses.replace(command, steering_rad=self._vehicle.state.steer)
+        self._vehicle.apply(command)
+
+    def _on_route(self, msg: RouteMsg) -> None:
+        self._georef = (
+            Georeference(msg.origin_easting, msg.origin_northing, msg.crs) if msg.crs else None
+        )
+        if not self._start_at_route:
+            return
+        try:
+            route = route_from_msg(msg)
+        except PaddyError as exc:
+            self.get_logger().error(f"route ignored: {exc}")
+            return
+        start = start_state(route, self._config)
+        state = self._vehicle.state
+        state.x, state.y, state.heading = start.x, start.y, start.heading
+        state.speed = state.wheel_speed = state.steer = state.yaw_rate = 0.0
+        self.get_logger().info(f"tractor placed at the route start ({start.x:.2f}, {start.y:.2f})")
+
+    def _on_set_rtk(self, request: SetBool.Request, response: SetBool.Response):
+        now = self._vehicle.state.t
+        outages = () if request.data else ((now, math.inf),)
+        self._sensor.config = dataclasses.replace(self._sensor.config, rtk_outages=outages)
+        response.success, response.message = True, "RTK fixed" if request.data else "RTK lost"
+        self.get_logger().warning(f"GNSS/INS: {response.message}")
+        return response
+
+    def _on_set_dropout(self, request: SetBool.Request, response: SetBool.Response):
+        now = self._vehicle.state.t
+        dropouts = ((now, math.inf),) if request.data else ()
+        self._sensor.config = dataclasses.replace(self._sensor.config, dropouts=dropouts)
+        response.success = True
+        response.message = "output stopped" if request.data else "output restored"
+        self.get_logger().warning(f"GNSS/INS: {response.message}")
+        return response
+
+    # --- the tick ------------------------------------------------------------------------
+
+    def _stamp(self, t: float) -> Header:
+        stamp = Time(nanoseconds=int(t * 1e9)) if self._publish_clock else self.get_clock().now()
+        return Header(stamp=stamp.to_msg(), frame_id=self._frame)
+
+    def _tick(self) -> None:
+        s = self._vehicle.state
+        sample = self._sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
+        truth = PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t)
+        self._vehicle.advance(self._steps_per_tick)
+        if self._clock is not None:
+            self._clock.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
+        self._truth.publish(self._odometry_msg(truth, self._stamp(truth.stamp_s)))
+        self._joints.publish(JointState(
+            header=self._stamp(s.t), name=["front_wheel_steer", "hitch", "wings"],
+            position=[s.steer, float(s.hitch), float(s.wings)],
+        ))
+        if sample is None:
+            return
+        header = self._stamp(sample.stamp_s)
+        self._odometry.publish(self._odometry_msg(sample, header))
+        self._fix.publish(self._fix_msg(sample, header))
+        self._imu.publish(Imu(
+            header=Header(stamp=header.stamp, frame_id="base_link"),
+            orientation=yaw_to_quaternion(sample.yaw),
+            angular_velocity=Vector3(z=s.yaw_rate),
+            linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
+        ))
+
+    def _odometry_msg(self, pose: PoseSample, header: Header) -> Odometry:
+        msg = Odometry(header=header, child_frame_id="base_link")
+        msg.pose.pose.position = Point(x=pose.x, y=pose.y)
+        msg.pose.pose.orientation = yaw_to_quaternion(pose.yaw)
+        sigma = self._position_sigma(pose)
+        heading_var = self._sensor.config.heading_noise_rad ** 2
+        covariance = np.diag([sigma**2, sigma**2, (2 * sigma) ** 2, 1e-4, 1e-4, heading_var])
+        msg.pose.covariance = covariance.ravel().tolist()
+        msg.twist.twist.linear = Vector3(x=pose.speed)
+        msg.twist.twist.angular = Vector3(z=self._vehicle.state.yaw_rate)
+        return msg
+
+    def _position_sigma(self, pose: PoseSample) -> float:
+        config = self._sensor.config
+        return config.position_noise_m if pose.rtk_fixed else config.float_noise_m
+
+    def _fix_msg(self, pose: PoseSample, header: Header) -> NavSatFix:
+        status = NavSatStatus(
+            status=NavSatStatus.STATUS_GBAS_FIX if pose.rtk_fixed else NavSatStatus.STATUS_FIX,
+            service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS,
+        )
+        msg = NavSatFix(header=Header(stamp=header.stamp, frame_id="gnss"), status=status)
+        if self._georef is not None:
+            lon, lat = self._georef.to_lonlat(np.array([[pose.x, pose.y]]))
+            msg.latitude, msg.longitude = float(lat[0]), float(lon[0])
+        else:
+            msg.latitude = msg.longitude = math.nan
+        variance = self._position_sigma(pose) ** 2
+        msg.position_covariance = np.diag([variance, variance, 4.0 * variance]).ravel().tolist()
+        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+        return msg
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(SimulatorNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

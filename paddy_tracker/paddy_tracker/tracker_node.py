@@ -1,0 +1,170 @@
+"""tracker: follows the current route from GNSS/INS pose; commands steering, speed, hitch.
+
+Subscribes
+  route            paddy_msgs/Route        (transient local: the planner's latest route)
+  ins/odometry     nav_msgs/Odometry       (sensor QoS; rear-axle centre in `map`)
+  ins/nav_sat_fix  sensor_msgs/NavSatFix   (sensor QoS; RTK fixed = STATUS_GBAS_FIX)
+  estop            std_msgs/Bool           (true engages the e-stop; false releases it)
+Publishes
+  cmd              paddy_msgs/VehicleCommand   (one per control step)
+  tracking_status  paddy_msgs/TrackingStatus
+  /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz)
+Services
+  ~/start, ~/resume  std_srvs/Trigger
+
+The control step runs on every pose, and a timer runs it with the last pose when poses stop
+coming, so a stale pose is noticed (the core tracker then enters SAFE_STOP).
+"""
+
+from __future__ import annotations
+
+import sys
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from paddy_bridge.convert import command_to_msg, pose_from_odometry, route_from_msg, status_to_msg
+from paddy_bridge.node import ConfigParameters, run
+from paddy_msgs.msg import Route as RouteMsg
+from paddy_msgs.msg import TrackingStatus, VehicleCommand
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from sensor_msgs.msg import NavSatFix, NavSatStatus
+from std_msgs.msg import Bool, Header
+from std_srvs.srv import Trigger
+
+from paddy.errors import PaddyError
+from paddy.tracking.records import PoseSample, TrackerState, TrackerStatus
+from paddy.tracking.tracker import Tracker, TrackerConfig
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+WATCH_PERIOD_S = 0.05
+"""How often the timer checks for missing poses."""
+
+
+class TrackerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("tracker")
+        self._params = ConfigParameters(self, TrackerConfig)
+        self._params.on_change(self._reconfigure)
+        self._tracker = Tracker(self._params.config)
+        self._pose: PoseSample | None = None
+        self._rtk_fixed = False
+        self._last_step_s = -1.0
+        self._pending_config: TrackerConfig | None = None
+        self._last_status: TrackerStatus | None = None
+        self._cmd = self.create_publisher(VehicleCommand, "cmd", 10)
+        self._status = self.create_publisher(TrackingStatus, "tracking_status", 10)
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
+        sensor = qos_profile_sensor_data
+        self.create_subscription(Odometry, "ins/odometry", self._on_odometry, sensor)
+        self.create_subscription(NavSatFix, "ins/nav_sat_fix", self._on_fix, sensor)
+        self.create_subscription(Bool, "estop", self._on_estop, 10)
+        self.create_service(Trigger, "~/start", self._on_start)
+        self.create_service(Trigger, "~/resume", self._on_resume)
+        self.create_timer(WATCH_PERIOD_S, self._on_watch)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(
+            f"tracker ready: look-ahead {self._params.config.lookahead_m} m, pose timeout "
+            f"{self._params.config.pose_timeout_s} s; waiting for a route"
+        )
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _reconfigure(self, config: TrackerConfig) -> None:
+        if self._tracker.state == TrackerState.FOLLOWING:
+            self.get_logger().warning("new tracker parameters take effect with the next route")
+        self._pending_config = config
+
+    # --- inputs --------------------------------------------------------------------------
+
+    def _on_route(self, msg: RouteMsg) -> None:
+        try:
+            route = route_from_msg(msg)
+            if self._pending_config is not None and self._tracker.state != TrackerState.FOLLOWING:
+                self._tracker = Tracker(self._pending_config)
+                self._pending_config = None
+            self._tracker.load(route)
+        except PaddyError as exc:
+            self.get_logger().error(f"route refused: {exc}")
+            return
+        self.get_logger().info(f"route loaded: {len(route)} waypoints ({msg.operation})")
+        if self._pose is not None:
+            self._step()
+
+    def _on_fix(self, msg: NavSatFix) -> None:
+        self._rtk_fixed = msg.status.status == NavSatStatus.STATUS_GBAS_FIX
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        self._pose = pose_from_odometry(msg, rtk_fixed=self._rtk_fixed)
+        self._step()
+
+    def _on_estop(self, msg: Bool) -> None:
+        self._tracker.estop(msg.data)
+        self.get_logger().warning("e-stop engaged" if msg.data else "e-stop released")
+        if self._pose is not None:
+            self._step()
+
+    def _on_watch(self) -> None:
+        if self._pose is not None and self._now_s() - self._last_step_s > WATCH_PERIOD_S:
+            self._step()
+
+    # --- services ------------------------------------------------------------------------
+
+    def _on_start(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if self._pose is None:
+            response.success, response.message = False, "no pose received yet"
+        else:
+            response.success = self._tracker.start()
+            response.message = (
+                "following" if response.success
+                else f"cannot start in state {self._tracker.state.name}"
+            )
+        self.get_logger().info(f"start: {response.message}")
+        return response
+
+    def _on_resume(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        response.success = self._tracker.resume()
+        state = self._tracker.state.name
+        response.message = "following" if response.success else f"cannot resume in state {state}"
+        self.get_logger().info(f"resume: {response.message}")
+        return response
+
+    # --- outputs -------------------------------------------------------------------------
+
+    def _step(self) -> None:
+        now = self._now_s()
+        self._last_step_s = now
+        before = self._tracker.state
+        command, status = self._tracker.step(self._pose, now)
+        if status.state != before:
+            self.get_logger().info(f"{before.name} -> {status.state.name} {status.reason}")
+        header = Header(stamp=self.get_clock().now().to_msg(), frame_id="map")
+        self._cmd.publish(command_to_msg(command, header=header))
+        self._status.publish(status_to_msg(status, header=header))
+        self._last_status = status
+
+    def _publish_diagnostics(self) -> None:
+        status = self._last_status
+        state = self._tracker.state
+        level = DiagnosticStatus.ERROR if state == TrackerState.SAFE_STOP else DiagnosticStatus.OK
+        values = [KeyValue(key="state", value=state.name)]
+        if status is not None:
+            values += [
+                KeyValue(key="lateral_error_m", value=f"{status.lateral_error_m:.3f}"),
+                KeyValue(key="waypoint", value=f"{status.waypoint_index}/{status.waypoint_count}"),
+            ]
+        message = state.name if status is None or not status.reason else status.reason
+        diag = DiagnosticStatus(name=f"{self.get_name()}: tracking", hardware_id="tractor",
+                                level=level, message=message, values=values)
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[diag]))
+
+
+def main(args: list[str] | None = None) -> int:
+    return run(TrackerNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

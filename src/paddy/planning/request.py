@@ -1,0 +1,104 @@
+"""One planning request, as the tablet (planner service) and the CLI both make it.
+
+`plan(field, request)` is the single entry point behind `paddy plan` and the planner
+node's `plan_coverage` service, so both return the same route for the same input: the
+coverage route of the operation (tillage, chapter 3; puddling and leveling, chapter 4),
+and, when asked, the entry and exit paths from and back to the entrance (chapter 5).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+from paddy.errors import ConfigError
+from paddy.route import KMH
+
+
+class Operation(enum.Enum):
+    TILLAGE = "tillage"
+    """Rotary tillage of the dry field (chapter 3)."""
+    PUDDLING = "puddling"
+    """Puddling and two leveling passes of the wet field (chapter 4)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlanRequest:
+    """What to plan and with which machine; SI units, angles in radians."""
+
+    operation: Operation = Operation.TILLAGE
+    """tillage or puddling."""
+    pattern: str = "C"
+    """Headland-turn pattern for tillage: X (one-way) or C; puddling always uses C."""
+    sequence: str = ""
+    """Track order: '' (the operation's default), one_way, gathering, ga or exact."""
+    implement_width_m: float = 2.2
+    """Working width w of the implement (wings folded)."""
+    wings_width_m: float = 5.64
+    """Working width with the harrow's wings unfolded (puddling/leveling)."""
+    min_turn_radius_m: float = 4.0
+    """Minimum turning radius R of the tractor."""
+    overlap_init_m: float = 0.1
+    """Initial overlap w_o-init (eq. 3.1)."""
+    overlap_min_m: float = 0.07
+    """Lower limit of the adaptive overlap."""
+    driving_angle_rad: float | None = None
+    """Direction of the inner tracks, ENU; None: along the longest edge."""
+    search_driving_angle: bool = False
+    """Search the driving angle that minimises the predicted time."""
+    headland_passes: int | None = None
+    """n_h; None: the smallest that passes the diagnostics."""
+    work_speed_mps: float = 4.0 * KMH
+    """Speed on work segments."""
+    turn_speed_mps: float = 2.0 * KMH
+    """Speed in turns."""
+    lbo_m: float = 0.1
+    """Limit of boundary offset of every waypoint."""
+    entry_exit: bool = False
+    """Add the entry path from and the exit path back to the field's entrance."""
+    seed: int = 0
+    """Seed of the genetic algorithm."""
+
+    FIELD_OF_SERVICE: ClassVar[dict[str, str]] = {
+        "implement_width": "implement_width_m", "wings_width": "wings_width_m",
+        "min_turn_radius": "min_turn_radius_m", "overlap_init": "overlap_init_m",
+        "overlap_min": "overlap_min_m", "work_speed": "work_speed_mps",
+        "turn_speed": "turn_speed_mps", "lbo": "lbo_m",
+    }
+    """`paddy_msgs/PlanCoverage` request field -> request attribute."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.operation, Operation):
+            try:
+                object.__setattr__(self, "operation", Operation(self.operation))
+            except ValueError:
+                raise ConfigError(
+                    f"unknown operation {self.operation!r}; use tillage or puddling"
+                ) from None
+        if self.pattern not in ("X", "C"):
+            raise ConfigError(f"unknown headland-turn pattern {self.pattern!r}; use X or C")
+        if self.sequence not in ("", "one_way", "gathering", "ga", "exact"):
+            raise ConfigError(
+                f"unknown sequence {self.sequence!r}; use one_way, gathering, ga or exact"
+            )
+        for name in ("implement_width_m", "wings_width_m", "min_turn_radius_m",
+                     "work_speed_mps", "turn_speed_mps", "lbo_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        if not 0.0 <= self.overlap_min_m <= self.overlap_init_m < self.implement_width_m:
+            raise ConfigError(
+                f"overlaps must satisfy 0 <= overlap_min_m ({self.overlap_min_m}) <= "
+                f"overlap_init_m ({self.overlap_init_m}) < implement_width_m "
+                f"({self.implement_width_m})"
+            )
+        if self.headland_passes is not None and self.headland_passes < 1:
+            raise ConfigError(f"headland_passes must be >= 1, got {self.headland_passes}")
+        if self.driving_angle_rad is not None and not math.isfinite(self.driving_angle_rad):
+            raise ConfigError(f"driving_angle_rad must be finite, got {self.driving_angle_rad}")
+
+    def replace(self, **changes: object) -> PlanRequest:
+        return dataclasses.replace(self, **changes)
