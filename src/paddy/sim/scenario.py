@@ -1,0 +1,332 @@
+"""The closed loop in process: the tracker drives the simulated tractor along a route.
+
+Each sensor period (20 Hz) the GNSS/INS measures the true pose; `latency_s` later the sample
+reaches the tracker, whose command the vehicle takes from that instant. The tracker runs every
+period even when no new sample arrived (a dropout), so that it sees the pose go stale, as the
+ROS node's timer does. Nothing is written to disk; `SimResult` holds the true trajectory and
+`SimResult.metrics()` the figures of issue 6 (eqs. 3.9-3.12, coverage, boundary).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+
+from paddy.errors import ConfigError
+from paddy.field import Field
+from paddy.route import Route, SegmentKind
+from paddy.sim.sensors import GnssIns, GnssInsConfig
+from paddy.sim.vehicle import Vehicle, VehicleConfig, VehicleState
+from paddy.tracking.geometry import segment_errors, travel_yaw
+from paddy.tracking.records import PoseSample, TrackerState, VehicleCommand
+from paddy.tracking.tracker import Tracker, TrackerConfig
+
+WORK_KINDS = (SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_PASS)
+"""Straight work segments: where the lateral and heading RMSE are taken (with the hitch down)."""
+
+TRAJECTORY_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "heading",
+    "impl_x",
+    "impl_y",
+    "hitch",
+    "wings",
+    "speed",
+    "steer",
+    "sideslip_front",
+    "sideslip_rear",
+    "est_sideslip_front",
+    "est_sideslip_rear",
+    "waypoint",
+    "state",
+    "lateral_error",
+    "lookahead",
+)
+"""trajectory.csv header: true state (SI, map frame) then what the tracker reported."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """The simulated world and how the run starts and ends."""
+
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    sensors: GnssInsConfig = field(default_factory=GnssInsConfig)
+    start_lateral_m: float = 0.0
+    """Implement start offset from waypoint 0, right of travel positive."""
+    start_heading_rad: float = 0.0
+    """Start heading error, right of travel positive (eq. 3.10)."""
+    max_time_s: float | None = None
+    """End the run here; None: 2 x the route's predicted time + 120 s."""
+    settle_after_stop_s: float = 3.0
+    """Keep simulating this long after a safe stop, then end the run."""
+
+    def __post_init__(self) -> None:
+        ratio = self.sensors.period_s / self.vehicle.step_s
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ConfigError(
+                f"sensor period {self.sensors.period_s} s must be a whole number of "
+                f"integration steps ({self.vehicle.step_s} s)"
+            )
+        if self.sensors.latency_s >= self.sensors.period_s:
+            raise ConfigError(
+                f"sensor latency {self.sensors.latency_s} s must be below its period "
+                f"{self.sensors.period_s} s"
+            )
+        if self.max_time_s is not None and not self.max_time_s > 0.0:
+            raise ConfigError(f"max_time_s must be positive, got {self.max_time_s!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """The true trajectory at the sensor rate, plus what the tracker said (arrays, SI)."""
+
+    route: Route
+    columns: dict[str, np.ndarray]
+    """One array per `TRAJECTORY_COLUMNS` name."""
+    step_s: np.ndarray
+    """Wall time of each tracker step, s."""
+    wall_s: float
+    final_state: TrackerState
+    reason: str
+    vehicle_config: VehicleConfig
+    field: Field | None = None
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            return self.__dict__["columns"][name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def work_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Implement lateral (m) and heading (rad) errors on straight work segments (eq. 3.9)."""
+        index = self.columns["waypoint"].astype(int)
+        kinds = np.array([w.kind in WORK_KINDS and w.hitch for w in self.route.waypoints])
+        mask = kinds[index] & (self.columns["state"] == TrackerState.FOLLOWING)
+        xy = self.route.xy
+        reverse = self.route.column("reverse").astype(bool)[index[mask]]
+        yaw = travel_yaw(self.columns["heading"][mask], reverse)
+        return segment_errors(
+            xy[index[mask] - 1],
+            xy[index[mask]],
+            self.columns["impl_x"][mask],
+            self.columns["impl_y"][mask],
+            yaw,
+        )
+
+    def metrics(self) -> dict[str, Any]:
+        """Figures of the run: tracking RMSE/max (eqs. 3.9-3.10), time, efficiency, coverage."""
+        c = self.columns
+        lateral, heading = self.work_errors()
+        t = c["t"]
+        duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+        step = np.hypot(np.diff(c["x"]), np.diff(c["y"]))
+        working = c["hitch"][1:].astype(bool)
+        dt = np.diff(t)
+        out: dict[str, Any] = {
+            "lateral_rmse_m": _rmse(lateral),
+            "lateral_max_m": float(np.max(np.abs(lateral))) if lateral.size else 0.0,
+            "heading_rmse_deg": math.degrees(_rmse(heading)),
+            "heading_max_deg": math.degrees(float(np.max(np.abs(heading))))
+            if heading.size
+            else 0.0,
+            "work_samples": int(lateral.size),
+            "time_s": duration,
+            "distance_m": float(step.sum()),
+            "field_efficiency_time_pct": _percent(float(dt[working].sum()), duration),
+            "field_efficiency_distance_pct": _percent(
+                float(step[working].sum()), float(step.sum())
+            ),
+            "predicted_time_s": self.route.predicted()["time_s"]["total"],
+            "finished": self.final_state == TrackerState.FINISHED,
+            "final_state": self.final_state.name,
+            "reason": self.reason,
+            "realtime_factor": duration / self.wall_s if self.wall_s > 0 else math.inf,
+            "step_p99_ms": float(np.percentile(self.step_s, 99) * 1e3) if self.step_s.size else 0.0,
+            "step_mean_ms": float(self.step_s.mean() * 1e3) if self.step_s.size else 0.0,
+        }
+        if self.field is not None:
+            out.update(self._field_metrics())
+        return out
+
+    def _field_metrics(self) -> dict[str, Any]:
+        from paddy.sim.coverage import CoverageRaster
+
+        c, implement = self.columns, self.vehicle_config.implement
+        wings = c["wings"].astype(bool)
+        widths = np.where(wings, implement.working_width(True), implement.working_width(False))
+        raster = CoverageRaster(self.field)
+        raster.sweep(
+            np.column_stack([c["impl_x"], c["impl_y"]]),
+            c["heading"],
+            widths,
+            c["hitch"].astype(bool),
+        )
+        report = raster.report()
+        return {
+            "covered_pct": report.covered_pct,
+            "skipped_pct": report.skipped_pct,
+            "overlapped_m2": report.overlapped_m2,
+            "outside_m2": report.outside_m2,
+            "boundary_violations": self.boundary_violations(),
+        }
+
+    def boundary_violations(self) -> int:
+        """Recorded poses at which a corner of the tractor or implement outline is off the field."""
+        if self.field is None:
+            return 0
+        c, cfg = self.columns, self.vehicle_config
+        body = cfg.tractor.outline(0.0, 0.0, 0.0)
+        folded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=False)
+        unfolded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=True)
+        wings = c["wings"].astype(bool)[:, None, None]
+        local = np.concatenate(
+            [np.broadcast_to(body, (len(wings), 4, 2)), np.where(wings, unfolded, folded)], axis=1
+        )
+        cos, sin = np.cos(c["heading"])[:, None], np.sin(c["heading"])[:, None]
+        xs = c["x"][:, None] + local[..., 0] * cos - local[..., 1] * sin
+        ys = c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos
+        inside = shapely.contains_xy(self.field.boundary, xs.ravel(), ys.ravel()).reshape(xs.shape)
+        return int(np.count_nonzero(~inside.all(axis=1)))
+
+
+def _rmse(errors: np.ndarray) -> float:
+    """Eqs. 3.9-3.10: sqrt(sum e^2 / (n - 1)) against a desired value of zero."""
+    if errors.size < 2:
+        return 0.0
+    return float(math.sqrt(np.sum(errors * errors) / (errors.size - 1)))
+
+
+def _percent(part: float, whole: float) -> float:
+    return 100.0 * part / whole if whole > 0 else 0.0
+
+
+def start_state(route: Route, config: SimConfig) -> VehicleState:
+    """Rear-axle pose that puts the implement at waypoint 0, offset as the config says."""
+    w = route[0]
+    reverse = route[1].reverse
+    yaw = w.heading - config.start_heading_rad
+    travel = w.heading + (math.pi if reverse else 0.0)
+    ix = w.x + config.start_lateral_m * math.sin(travel)
+    iy = w.y - config.start_lateral_m * math.cos(travel)
+    x, y = config.vehicle.implement.rear_axle_from_centre(ix, iy, yaw)
+    return VehicleState(x=x, y=y, heading=yaw, hitch=False)
+
+
+def simulate(
+    route: Route,
+    *,
+    tracker_config: TrackerConfig | None = None,
+    sim_config: SimConfig | None = None,
+    seed: int = 0,
+    field: Field | None = None,
+    tracker: Tracker | None = None,
+) -> SimResult:
+    """Drive `route` with the tracker against the simulator; returns the true trajectory.
+
+    `tracker` overrides `tracker_config` (e.g. a tracker with a learned look-ahead policy).
+    """
+    sim_config = sim_config or SimConfig()
+    tracker = tracker or Tracker(tracker_config or TrackerConfig())
+    rng = np.random.default_rng(seed)
+    vehicle = Vehicle(sim_config.vehicle, start_state(route, sim_config), rng=rng)
+    sensor = GnssIns(sim_config.sensors, rng=rng)
+    step = sim_config.vehicle.step_s
+    per_tick = round(sim_config.sensors.period_s / step)
+    latency = min(round(sim_config.sensors.latency_s / step), per_tick - 1)
+    limit = sim_config.max_time_s or 2.0 * route.predicted()["time_s"]["total"] + 120.0
+    tracker.load(route)
+    tracker.start()
+    pending: deque[PoseSample] = deque()
+    pose: PoseSample | None = None
+    command = VehicleCommand()
+    rows: list[tuple[float, ...]] = []
+    timings: list[int] = []
+    stopped_at: float | None = None
+    wall = time.perf_counter()
+    s = vehicle.state
+    while s.t < limit:
+        ix, iy = vehicle.implement_centre()
+        truth = (
+            s.t,
+            s.x,
+            s.y,
+            s.heading,
+            ix,
+            iy,
+            float(s.hitch),
+            float(s.wings),
+            s.speed,
+            s.steer,
+            s.sideslip_front,
+            s.sideslip_rear,
+        )
+        sample = sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
+        if sample is not None:
+            pending.append(sample)
+        if latency:
+            vehicle.advance(latency)
+        while pending:
+            pose = pending.popleft()
+        if pose is not None:
+            began = time.perf_counter_ns()
+            command, status = tracker.step(pose, s.t)
+            timings.append(time.perf_counter_ns() - began)
+            vehicle.apply(command)
+            rows.append(
+                (
+                    *truth,
+                    status.sideslip_front_rad,
+                    status.sideslip_rear_rad,
+                    status.waypoint_index,
+                    int(status.state),
+                    status.lateral_error_m,
+                    status.lookahead_m,
+                )
+            )
+            if status.state == TrackerState.FINISHED:
+                break
+            if status.state == TrackerState.SAFE_STOP:
+                stopped_at = s.t if stopped_at is None else stopped_at
+                if s.t - stopped_at >= sim_config.settle_after_stop_s:
+                    break
+            else:
+                stopped_at = None
+        vehicle.advance(per_tick - latency)
+    wall = time.perf_counter() - wall
+    data = np.array(rows, dtype=float).reshape(-1, len(TRAJECTORY_COLUMNS))
+    return SimResult(
+        route=route,
+        columns={name: data[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)},
+        step_s=np.array(timings, dtype=float) * 1e-9,
+        wall_s=wall,
+        final_state=tracker.state,
+        reason=tracker.status.reason if tracker.state != TrackerState.FOLLOWING else "time limit",
+        vehicle_config=sim_config.vehicle,
+        field=field,
+    )
+
+
+def write_trajectory_csv(result: SimResult, path: Path) -> None:
+    """trajectory.csv: one row per sensor period, `TRAJECTORY_COLUMNS`."""
+    integer = {"hitch", "wings", "waypoint", "state"}
+    with Path(path).open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(TRAJECTORY_COLUMNS)
+        columns = [result.columns[name] for name in TRAJECTORY_COLUMNS]
+        for row in zip(*columns, strict=True):
+            writer.writerow(
+                [
+                    str(int(v)) if name in integer else f"{v:.5f}"
+                    for name, v in zip(TRAJECTORY_COLUMNS, row, strict=True)
+                ]
+            )

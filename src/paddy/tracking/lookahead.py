@@ -1,0 +1,106 @@
+"""Look-ahead distance: a pluggable policy, and the driving-status vector an RL policy reads.
+
+A `LookaheadPolicy` maps what the tracker sees (`LookaheadInput`) to the look-ahead distance D
+(m), measured from the implement centre along the direction of travel (Fig. 64). The fixed
+policy is the chapter's baseline; the RL issue adds a DQN policy whose state is
+`driving_status` (Fig. 67): lateral and heading errors at 151 points every 5 cm from the
+implement to 7.5 m ahead, normalised by 3 m and 90 deg (SPEC "Path tracking").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from paddy.errors import ConfigError
+from paddy.tracking.geometry import RouteGeometry, segment_errors
+
+STATUS_POINTS = 151
+"""Points in each driving-status array (0 .. 7.5 m every 5 cm)."""
+STATUS_SPACING_M = 0.05
+STATUS_LATERAL_SCALE_M = 3.0
+STATUS_HEADING_SCALE_RAD = math.pi / 2
+
+
+@dataclass(frozen=True, slots=True)
+class LookaheadInput:
+    """What a policy may look at, at one tracker step (map frame, SI units)."""
+
+    geometry: RouteGeometry
+    segment: int
+    """Current target segment (waypoint segment-1 -> segment)."""
+    x: float
+    """Implement centre, m."""
+    y: float
+    yaw: float
+    """Direction of travel, rad (the body yaw, plus pi when reversing)."""
+    speed_mps: float
+    lateral_m: float
+    """Implement lateral error (eq. 3.9), m."""
+    heading_rad: float
+    """Implement heading error (eq. 3.10), rad."""
+
+
+class LookaheadPolicy(Protocol):
+    def lookahead_m(self, state: LookaheadInput) -> float:
+        """Look-ahead distance D (m, > 0) for this step."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class FixedLookahead:
+    """The constant look-ahead of the chapter's baseline controller."""
+
+    distance_m: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not self.distance_m > 0.0:
+            raise ConfigError(f"look-ahead distance must be positive, got {self.distance_m!r} m")
+
+    def lookahead_m(self, state: LookaheadInput) -> float:
+        return self.distance_m
+
+
+def driving_status(
+    state: LookaheadInput,
+    *,
+    points: int = STATUS_POINTS,
+    spacing_m: float = STATUS_SPACING_M,
+    normalise: bool = True,
+) -> np.ndarray:
+    """The two driving-status arrays of Fig. 67 as a (2 * points,) vector: lateral then heading.
+
+    Point k lies k * `spacing_m` ahead of the implement centre along the direction of travel
+    (the tractor "virtually located" there); its errors are taken against the nearest segment
+    of the current driving block (the last one extended past its end). Normalised by 3 m and
+    pi/2 when `normalise`, else metres and radians.
+    """
+    g = state.geometry
+    reach = (points - 1) * spacing_m
+    first = max(1, state.segment - 1)
+    if g.reverse[first] != g.reverse[state.segment]:
+        first = state.segment
+    last = g.window_end(
+        state.segment, reach + (g.arc_m[state.segment] - g.arc_m[state.segment - 1])
+    )
+    distance = np.arange(points) * spacing_m
+    px = state.x + distance * math.cos(state.yaw)
+    py = state.y + distance * math.sin(state.yaw)
+    a = g.xy[first - 1 : last][:, None, :]
+    b = g.xy[first : last + 1][:, None, :]
+    d = b - a
+    length_sq = np.maximum(np.sum(d * d, axis=-1), 1e-12)
+    t = ((px - a[..., 0]) * d[..., 0] + (py - a[..., 1]) * d[..., 1]) / length_sq
+    t[:-1] = np.clip(t[:-1], 0.0, 1.0)
+    t[-1] = np.maximum(t[-1], 0.0)
+    gap = np.hypot(a[..., 0] + t * d[..., 0] - px, a[..., 1] + t * d[..., 1] - py)
+    nearest = np.argmin(gap, axis=0)
+    lateral, heading = segment_errors(a[nearest, 0], b[nearest, 0], px, py, state.yaw)
+    if normalise:
+        return np.concatenate(
+            [lateral / STATUS_LATERAL_SCALE_M, heading / STATUS_HEADING_SCALE_RAD]
+        )
+    return np.concatenate([lateral, heading])

@@ -1,0 +1,400 @@
+"""The path tracker: composes progression, look-ahead, eq. 5.2, the observer and safety.
+
+`Tracker.step(pose, now_s)` takes the GNSS/INS pose of the tractor reference point (rear-axle
+centre), computes the implement centre (a rigid point `Implement.offset_m` behind it), and
+returns the `VehicleCommand` and `TrackerStatus` for this instant. States:
+IDLE -load-> READY -start-> FOLLOWING -> FINISHED (end of route) or SAFE_STOP (e-stop, stale
+pose, RTK lost, lateral error beyond its limit) -resume-> FOLLOWING.
+
+Per step while following: advance the target waypoint (LBO rule, `waypoints`); at a cusp
+(the end of a forward or reverse block) stop, then drive the other way; errors at the
+implement (status, safety), at the look-ahead point D ahead of the implement along the
+direction of travel (steering, eq. 5.2) and at the rear axle (observer, eqs. 5.3-5.5);
+speed from the target waypoint, slowed on the approach to a cusp or the end; hitch and wings
+from the route, looked up `delay * speed` ahead so the implement drops and rises where the
+route says. Reversing uses the same law on the mirrored bicycle: with the direction of travel
+opposite the body, the rear axle moves as a forward bicycle's rear axle steered by -delta.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paddy.errors import ConfigError
+from paddy.route import KMH, Route
+from paddy.tracking import safety
+from paddy.tracking.geometry import RouteGeometry, point_ahead, segment_errors, wrap_angle
+from paddy.tracking.lookahead import FixedLookahead, LookaheadInput, LookaheadPolicy
+from paddy.tracking.records import (
+    FORWARD,
+    REVERSE,
+    PoseSample,
+    TrackerState,
+    TrackerStatus,
+    VehicleCommand,
+)
+from paddy.tracking.safety import SafeHitch
+from paddy.tracking.sideslip import SideslipObserver
+from paddy.tracking.steering import rear_axle_curvature, steering_angle
+from paddy.tracking.waypoints import advance
+from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackerConfig:
+    """Every tracker setting (SI units); checked when built."""
+
+    tractor: Tractor = field(default_factory=Tractor)
+    implement: Implement = ROTARY_CULTIVATOR
+    gain_p: float = 0.8
+    """K_P of eq. 5.2 (1/m^2 in the travelled distance)."""
+    gain_d: float = 0.3
+    """K_D of eq. 5.2 (1/m)."""
+    lookahead_m: float = 3.0
+    """Look-ahead distance D of the default fixed policy, from the implement centre."""
+    curvature_feedforward: bool = True
+    """Use the route's curvature at the look-ahead point (Lenain's law before eq. 5.2's c = 0
+    simplification); False is eq. 5.2 exactly."""
+    pose_timeout_s: float = 0.3
+    """A pose older than this stops the tractor."""
+    require_rtk: bool = True
+    """Stop when the GNSS/INS reports no RTK fixed solution."""
+    max_lateral_error_m: float = 2.5
+    """Stop when the implement is farther than this from its segment."""
+    safe_hitch: SafeHitch = SafeHitch.HOLD
+    """Hitch in the safe state (default: held as it is)."""
+    initial_hitch: bool = False
+    """Hitch command before the first start (False: raised, as the tractor is parked)."""
+    hitch_delay_s: float = 1.0
+    """Time from a hitch command to the implement reaching its new position."""
+    wings_delay_s: float = 3.0
+    """Time from a wings command to the wings reaching their new position."""
+    observer: bool = True
+    """Estimate the sideslip (eqs. 5.3-5.5); False uses beta_f = beta_r = 0 in eq. 5.2."""
+    observer_gain: float = 1.0
+    """H = -observer_gain * I (the chapter's H = diag(-1, -1)), 1/s."""
+    sideslip_filter_s: float = 1.5
+    """Time constant of the low-pass filter on the observer output, s."""
+    max_sideslip_rad: float = math.radians(10.0)
+    """Clamp of the estimated sideslip angles (eq. 5.3 linearises around 0)."""
+    observer_min_speed_mps: float = 0.3
+    """Below this forward speed the observer is frozen at zero."""
+    stopped_speed_mps: float = 0.05
+    """At a cusp, the tractor counts as stopped below this speed."""
+    creep_speed_mps: float = 0.15
+    """Slowest speed commanded on the approach to a cusp or the route end."""
+    approach_gain_per_s: float = 0.5
+    """On the approach, speed <= approach_gain * remaining distance (m/s per m)."""
+    full_throttle_speed_mps: float = 8.0 * KMH
+    """Speed the hand throttle gives at position 1 (VehicleCommand.throttle = speed / this)."""
+
+    def __post_init__(self) -> None:
+        positive = (
+            "gain_p",
+            "gain_d",
+            "lookahead_m",
+            "pose_timeout_s",
+            "max_lateral_error_m",
+            "observer_gain",
+            "sideslip_filter_s",
+            "max_sideslip_rad",
+            "stopped_speed_mps",
+            "creep_speed_mps",
+            "approach_gain_per_s",
+            "full_throttle_speed_mps",
+        )
+        for name in positive:
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
+                raise ConfigError(f"tracker {name} must be a positive number, got {value!r}")
+        for name in ("hitch_delay_s", "wings_delay_s", "observer_min_speed_mps"):
+            if not getattr(self, name) >= 0.0:
+                raise ConfigError(f"tracker {name} must be >= 0, got {getattr(self, name)!r}")
+        if self.max_sideslip_rad >= math.pi / 4:
+            raise ConfigError(
+                f"max_sideslip_rad {self.max_sideslip_rad!r} is beyond the observer's "
+                "small-angle linearisation (eq. 5.3); keep it below pi/4"
+            )
+        if self.creep_speed_mps <= self.stopped_speed_mps:
+            raise ConfigError(
+                f"creep_speed_mps {self.creep_speed_mps} must exceed stopped_speed_mps "
+                f"{self.stopped_speed_mps}, or the tractor could never reach a cusp"
+            )
+
+
+class Tracker:
+    """Keeps the implement centre on a route; see the module docstring."""
+
+    def __init__(
+        self, config: TrackerConfig | None = None, *, lookahead: LookaheadPolicy | None = None
+    ):
+        self.config = config or TrackerConfig()
+        self.lookahead: LookaheadPolicy = lookahead or FixedLookahead(self.config.lookahead_m)
+        self._observer = SideslipObserver(
+            wheelbase_m=self.config.tractor.wheelbase_m,
+            hurwitz=-self.config.observer_gain * np.eye(2),
+            filter_s=self.config.sideslip_filter_s,
+            max_sideslip_rad=self.config.max_sideslip_rad,
+            min_speed_mps=self.config.observer_min_speed_mps,
+        )
+        self._route: Route | None = None
+        self._geometry: RouteGeometry | None = None
+        self._state = TrackerState.IDLE
+        self._reason = "no route"
+        self._estop = False
+        self._target = 1
+        self._at_cusp = False
+        self._observer_segment = 0
+        self._command = VehicleCommand(hitch=self.config.initial_hitch)
+        self._status = TrackerStatus(state=TrackerState.IDLE, reason=self._reason)
+
+    # --- commands ------------------------------------------------------------------------
+
+    @property
+    def state(self) -> TrackerState:
+        return self._state
+
+    @property
+    def status(self) -> TrackerStatus:
+        """The status of the latest step or command."""
+        return self._status
+
+    @property
+    def route(self) -> Route | None:
+        return self._route
+
+    def load(self, route: Route) -> None:
+        """Take a new route (any state but FOLLOWING); the tracker is then READY."""
+        if self._state == TrackerState.FOLLOWING:
+            raise ConfigError("cannot load a route while following one; stop or finish first")
+        self._route = route
+        self._geometry = RouteGeometry.of(route)
+        self._lbo = [w.lbo_m for w in route.waypoints]
+        self._target = 1
+        self._at_cusp = False
+        self._observer.reset()
+        self._set(TrackerState.READY, "waiting for start")
+
+    def start(self) -> bool:
+        """READY -> FOLLOWING; False (and nothing changes) in any other state or under e-stop."""
+        if self._state != TrackerState.READY or self._estop:
+            return False
+        self._set(TrackerState.FOLLOWING, "")
+        return True
+
+    def resume(self) -> bool:
+        """SAFE_STOP -> FOLLOWING; False while the e-stop is engaged or in any other state.
+
+        The stop's cause is checked again at the next step: a pose still stale, RTK still lost
+        or the error still too large stops the tractor again at once.
+        """
+        if self._state != TrackerState.SAFE_STOP or self._estop:
+            return False
+        self._observer.reset()
+        self._set(TrackerState.FOLLOWING, "")
+        return True
+
+    def estop(self, engaged: bool) -> None:
+        """Engage or release the e-stop; engaging stops at once, releasing does not resume."""
+        self._estop = bool(engaged)
+        if self._estop and self._state == TrackerState.FOLLOWING:
+            self._stop(safety.ESTOP)
+
+    # --- the step ------------------------------------------------------------------------
+
+    def step(self, pose: PoseSample, now_s: float) -> tuple[VehicleCommand, TrackerStatus]:
+        """Command and status for the latest pose at time `now_s` (s, the pose's clock)."""
+        if self._state != TrackerState.FOLLOWING:
+            return self._command, self._status
+        cfg, g = self.config, self._geometry
+        assert g is not None and self._route is not None
+        ix, iy = cfg.implement.centre_from_rear_axle(pose.x, pose.y, pose.yaw)
+        if not self._at_cusp:
+            self._target, self._at_cusp = advance(g, self._lbo, self._target, ix, iy)
+            if self._at_cusp and self._target == g.count - 1:
+                return self._finish()
+        i = self._target
+        reverse = bool(g.reverse[i])
+        yaw = float(wrap_angle(pose.yaw + (math.pi if reverse else 0.0)))
+        start, end = g.segment_ends(i)
+        lateral, heading = (float(e) for e in segment_errors(start, end, ix, iy, yaw))
+        reason = safety.stop_reason(
+            estop=self._estop,
+            pose_age_s=now_s - pose.stamp_s,
+            pose_timeout_s=cfg.pose_timeout_s,
+            rtk_fixed=pose.rtk_fixed,
+            require_rtk=cfg.require_rtk,
+            lateral_m=lateral,
+            max_lateral_m=cfg.max_lateral_error_m,
+        )
+        if reason is not None:
+            return self._stop(reason, lateral=lateral, heading=heading)
+        if self._at_cusp:
+            return self._turn_round(pose, lateral, heading)
+        speed = abs(pose.speed)
+        view = LookaheadInput(
+            geometry=g,
+            segment=i,
+            x=ix,
+            y=iy,
+            yaw=yaw,
+            speed_mps=speed,
+            lateral_m=lateral,
+            heading_rad=heading,
+        )
+        distance = self.lookahead.lookahead_m(view)
+        beta_f, beta_r = self._sideslip(pose, start, end, yaw, reverse)
+        # Along the course (yaw + beta_r), so that a crabbing tractor's look-ahead point
+        # lies on the line its implement travels.
+        px, py = point_ahead(ix, iy, yaw + beta_r, distance)
+        first = i - 1 if i > 1 and g.reverse[i - 1] == reverse else i
+        last = g.window_end(i, g.arc_m[i] - g.arc_m[i - 1] + distance + 1.0)
+        la_lateral, la_heading, la_segment = g.errors_near(float(px), float(py), yaw, first, last)
+        curvature = 0.0
+        if cfg.curvature_feedforward:
+            curvature = rear_axle_curvature(
+                g.curvature_at(la_segment, float(px), float(py)), cfg.implement.offset_m
+            )
+        steer = steering_angle(
+            la_lateral,
+            la_heading,
+            wheelbase_m=cfg.tractor.wheelbase_m,
+            gain_p=cfg.gain_p,
+            gain_d=cfg.gain_d,
+            sideslip_front_rad=beta_f,
+            sideslip_rear_rad=beta_r,
+            curvature_per_m=curvature,
+            max_steer_rad=cfg.tractor.max_steer_rad,
+        )
+        if reverse:
+            steer = -steer
+        arc = g.arc_of(i, ix, iy)
+        target_speed = self._route[i].speed_mps
+        remaining = g.arc_m[g.block_end[i]] - arc
+        target_speed = min(
+            target_speed, max(cfg.creep_speed_mps, cfg.approach_gain_per_s * remaining)
+        )
+        hitch = self._route[g.segment_at(arc + cfg.hitch_delay_s * speed)].hitch
+        wings = self._route[g.segment_at(arc + cfg.wings_delay_s * speed)].wings
+        self._command = VehicleCommand(
+            steering_rad=steer,
+            speed_mps=target_speed,
+            throttle=self._throttle(target_speed),
+            direction=REVERSE if reverse else FORWARD,
+            hitch=hitch,
+            wings=wings,
+            safe_stop=False,
+        )
+        self._status = self._report(lateral, heading, distance, (beta_f, beta_r))
+        return self._command, self._status
+
+    # --- parts of the step ---------------------------------------------------------------
+
+    def _sideslip(
+        self, pose: PoseSample, start: np.ndarray, end: np.ndarray, yaw: float, reverse: bool
+    ) -> tuple[float, float]:
+        if not self.config.observer or reverse:
+            self._observer.reset()
+            return 0.0, 0.0
+        if self._observer_segment != self._target:
+            self._observer.restart()
+            self._observer_segment = self._target
+        lateral, heading = segment_errors(start, end, pose.x, pose.y, yaw)
+        beta = self._observer.update(
+            -float(lateral),
+            -float(heading),
+            pose.stamp_s,
+            steer=self._command.steering_rad,
+            speed=pose.speed,
+        )
+        return float(beta[0]), float(beta[1])
+
+    def _turn_round(
+        self, pose: PoseSample, lateral: float, heading: float
+    ) -> tuple[VehicleCommand, TrackerStatus]:
+        """At a cusp: brake to a stop in the old direction, then switch to the next block."""
+        direction = self._command.direction
+        if abs(pose.speed) < self.config.stopped_speed_mps:
+            self._target += 1
+            self._at_cusp = False
+            self._observer.reset()
+            direction = REVERSE if self._geometry.reverse[self._target] else FORWARD
+        self._command = VehicleCommand(
+            steering_rad=self._command.steering_rad,
+            speed_mps=0.0,
+            throttle=0.0,
+            direction=direction,
+            hitch=self._command.hitch,
+            wings=self._command.wings,
+            safe_stop=False,
+        )
+        self._status = self._report(lateral, heading, self._status.lookahead_m, (0.0, 0.0))
+        return self._command, self._status
+
+    def _throttle(self, speed_mps: float) -> float:
+        return min(speed_mps / self.config.full_throttle_speed_mps, 1.0)
+
+    def _report(
+        self,
+        lateral: float,
+        heading: float,
+        lookahead: float,
+        sideslip: tuple[float, float],
+        reason: str = "",
+    ) -> TrackerStatus:
+        route = self._route
+        return TrackerStatus(
+            state=self._state,
+            reason=reason,
+            lateral_error_m=lateral,
+            heading_error_rad=heading,
+            lookahead_m=lookahead,
+            waypoint_index=self._target,
+            waypoint_count=0 if route is None else len(route),
+            segment=None if route is None else route[self._target].kind,
+            sideslip_front_rad=sideslip[0],
+            sideslip_rear_rad=sideslip[1],
+        )
+
+    def _set(self, state: TrackerState, reason: str) -> None:
+        self._state, self._reason = state, reason
+        if state != TrackerState.FOLLOWING:
+            self._command = safety.safe_command(self._command, hitch=SafeHitch.HOLD)
+        self._status = self._report(
+            self._status.lateral_error_m,
+            self._status.heading_error_rad,
+            self._status.lookahead_m,
+            (0.0, 0.0),
+            reason,
+        )
+
+    def _stop(
+        self, reason: str, *, lateral: float | None = None, heading: float | None = None
+    ) -> tuple[VehicleCommand, TrackerStatus]:
+        return self._halt(TrackerState.SAFE_STOP, reason, lateral=lateral, heading=heading)
+
+    def _finish(self) -> tuple[VehicleCommand, TrackerStatus]:
+        return self._halt(TrackerState.FINISHED, safety.END_OF_ROUTE)
+
+    def _halt(
+        self,
+        state: TrackerState,
+        reason: str,
+        *,
+        lateral: float | None = None,
+        heading: float | None = None,
+    ) -> tuple[VehicleCommand, TrackerStatus]:
+        """Enter SAFE_STOP or FINISHED: the safe command, the configured hitch, the reason."""
+        self._state, self._reason = state, reason
+        self._command = safety.safe_command(self._command, hitch=self.config.safe_hitch)
+        self._status = self._report(
+            self._status.lateral_error_m if lateral is None else lateral,
+            self._status.heading_error_rad if heading is None else heading,
+            self._status.lookahead_m,
+            (0.0, 0.0),
+            reason,
+        )
+        return self._command, self._status
