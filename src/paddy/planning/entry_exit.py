@@ -190,8 +190,9 @@ def astar(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) ->
     Moves cost 10 (horizontal, vertical) and 14 (diagonal); h is the diagonal distance
     10 max(dx, dy) + 4 min(dx, dy), consistent for these costs, so a closed cell is final.
     Blocked cells carry the prohibitive obstacle cost o and start closed. Ties in f are
-    broken towards the smaller h (the deeper node). The hot loop runs on flat Python lists
-    and a bytearray over a padded grid, with neighbour offsets on the flattened index.
+    broken towards the smaller h (the deeper node). The hot loop runs on a bytearray of
+    closed cells over a padded grid, with neighbour offsets on the flattened index, and dicts
+    of g and parent for the visited cells only.
     """
     padded = np.pad(np.asarray(blocked, dtype=bool), 1, constant_values=True)
     width = padded.shape[1]
@@ -200,26 +201,30 @@ def astar(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) ->
     closed = bytearray(padded.tobytes())
     if closed[s] or closed[t]:
         return None
-    rows, cols = np.divmod(np.arange(padded.size), width)
-    dy = np.abs(rows - (goal[0] + 1))
-    dx = np.abs(cols - (goal[1] + 1))
-    h_array = (STRAIGHT_COST * np.maximum(dx, dy)
-               + (DIAGONAL_COST - STRAIGHT_COST) * np.minimum(dx, dy))
-    h = h_array.tolist()
+    goal_row, goal_col = divmod(t, width)
+    straight, diagonal = STRAIGHT_COST, DIAGONAL_COST
+    saving = 2 * straight - diagonal  # h = 10 (dx + dy) - 6 min(dx, dy)
+
+    def h(m: int) -> int:
+        row, col = divmod(m, width)
+        dy = row - goal_row if row > goal_row else goal_row - row
+        dx = col - goal_col if col > goal_col else goal_col - col
+        return straight * (dx + dy) - saving * (dx if dx < dy else dy)
+
     index_bits = padded.size.bit_length()
-    h_bits = int(h_array.max()).bit_length() + 1
+    h_bits = (straight * sum(padded.shape)).bit_length()
     mask = (1 << index_bits) - 1
-    unreached = 1 << 62
-    g = [unreached] * padded.size
-    parent = [-1] * padded.size
+    # visited cells only: no O(cells) set-up, so a 10 ha field at 10 cm starts at once
+    g = {s: 0}
+    parent = {s: s}
     offsets = (
-        (1, STRAIGHT_COST), (-1, STRAIGHT_COST), (width, STRAIGHT_COST), (-width, STRAIGHT_COST),
-        (width + 1, DIAGONAL_COST), (width - 1, DIAGONAL_COST),
-        (-width + 1, DIAGONAL_COST), (-width - 1, DIAGONAL_COST),
+        (1, straight), (-1, straight), (width, straight), (-width, straight),
+        (width + 1, diagonal), (width - 1, diagonal),
+        (-width + 1, diagonal), (-width - 1, diagonal),
     )
-    g[s] = 0
-    heap = [((h[s] << h_bits | h[s]) << index_bits) | s]
+    heap = [((h(s) << h_bits | h(s)) << index_bits) | s]
     heappush, heappop = heapq.heappush, heapq.heappop
+    unreached = 1 << 62
     expanded = 0
     while heap:
         n = heappop(heap) & mask
@@ -235,10 +240,13 @@ def astar(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) ->
             if closed[m]:
                 continue
             gm = gn + cost
-            if gm < g[m]:
+            if gm < g.get(m, unreached):
                 g[m] = gm
                 parent[m] = n
-                hm = h[m]
+                row, col = divmod(m, width)  # h(m), inlined: this is the hot loop
+                dy = row - goal_row if row > goal_row else goal_row - row
+                dx = col - goal_col if col > goal_col else goal_col - col
+                hm = straight * (dx + dy) - saving * (dx if dx < dy else dy)
                 heappush(heap, (((gm + hm) << h_bits | hm) << index_bits) | m)
     else:
         return None
@@ -513,7 +521,7 @@ def _rasterise(geom: Polygon | MultiPolygon, origin: np.ndarray, cell: float,
                shape: tuple[int, int]) -> np.ndarray:
     """Cells (ny, nx) whose centre lies inside `geom`, by even-odd scanlines over its rings."""
     ny, nx = shape
-    toggles = np.zeros((ny, nx + 1), dtype=np.int32)
+    toggles = np.zeros((ny, nx + 1), dtype=np.uint8)  # wraps, but keeps the parity
     polygons = [geom] if isinstance(geom, Polygon) else list(getattr(geom, "geoms", []))
     for polygon in polygons:
         if polygon.is_empty:
@@ -531,7 +539,7 @@ def _rasterise(geom: Polygon | MultiPolygon, origin: np.ndarray, cell: float,
             xc = x1[edge] + frac * (x2[edge] - x1[edge])
             cols = np.clip(np.ceil((xc - origin[0]) / cell - 0.5), 0, nx).astype(int)
             np.add.at(toggles, (rows, cols), 1)
-    return (np.cumsum(toggles, axis=1)[:, :nx] & 1).astype(bool)
+    return (np.cumsum(toggles, axis=1, dtype=np.uint8)[:, :nx] & 1).astype(bool)
 
 
 def _snap(grid: SearchGrid, pose: Pose2D, name: str) -> tuple[int, int]:
