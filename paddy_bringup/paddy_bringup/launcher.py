@@ -147,12 +147,26 @@ def _node(body: Mapping, variables: Mapping[str, str]) -> NodeAction:
 class Graph:
     """The processes of a launched description; stops them all on `stop()` or exit."""
 
-    def __init__(self, description: LaunchDescription, *, env: Mapping[str, str] | None = None):
+    def __init__(
+        self, description: LaunchDescription, *, env: Mapping[str, str] | None = None,
+        log_dir: Path | None = None,
+    ):
+        """Start every node; with `log_dir`, each node's output goes to `<log_dir>/<name>.log`."""
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self.logs: dict[str, Path] = {}
         environment = {**os.environ, **(env or {})}
         try:
             for node in description.nodes:
-                self.processes[node.name] = subprocess.Popen(node.command(), env=environment)
+                output = None
+                if log_dir is not None:
+                    self.logs[node.name] = Path(log_dir) / f"{node.name}.log"
+                    output = self.logs[node.name].open("wb")
+                self.processes[node.name] = subprocess.Popen(
+                    node.command(), env=environment, stdout=output, stderr=subprocess.STDOUT
+                    if output else None,
+                )
+                if output is not None:
+                    output.close()
         except BaseException:
             self.stop()
             raise

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 
 import pytest
 import rclpy
@@ -45,12 +46,15 @@ def client(domain_id: int) -> Iterator[Node]:
 
 
 @pytest.fixture
-def start_graph(domain_id: int) -> Iterator[Callable[..., Graph]]:
-    """Start node processes; every one is stopped (SIGINT) at the end of the test."""
+def start_graph(domain_id: int, tmp_path: Path) -> Iterator[Callable[..., Graph]]:
+    """Start node processes (output in `graph.logs`); all are stopped at the end of the test."""
     graphs: list[Graph] = []
 
     def start(*nodes: NodeAction) -> Graph:
-        graph = Graph(LaunchDescription(list(nodes)), env={"ROS_DOMAIN_ID": str(domain_id)})
+        graph = Graph(
+            LaunchDescription(list(nodes)), env={"ROS_DOMAIN_ID": str(domain_id)},
+            log_dir=tmp_path,
+        )
         graphs.append(graph)
         return graph
 

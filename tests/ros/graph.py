@@ -38,3 +38,10 @@ def node_action(
     for src, dst in (remaps or {}).items():
         args += ["-r", f"{src}:={dst}"]
     return NodeAction(pkg, executable, name or executable, tuple(args))
+
+
+def call(node: Node, client, request, timeout_s: float = 30.0):
+    """Call a service and spin until the response arrives; fails the test on timeout."""
+    future = client.call_async(request)
+    assert spin_until(node, future.done, timeout_s), f"no response from {client.srv_name}"
+    return future.result()
