@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError
@@ -26,6 +27,7 @@ from paddy.planning.entry_exit import (
     plan_path,
 )
 from paddy.route import KMH, Route, SegmentKind, Waypoint
+from paddy.vehicle import PADDY_HARROW, Tractor
 
 COARSE = EntryExitConfig(grid_m=0.2)
 """20 cm cells keep the pentagon cases fast; the bench runs the dissertation's 10 cm."""
@@ -153,6 +155,34 @@ def test_lops_makes_a_free_staircase_one_straight():
 ])
 def test_cns_removes_only_collinear_points(points, kept):
     assert cns(np.array(points, dtype=float)).tolist() == [list(map(float, p)) for p in kept]
+
+
+# --- search space -----------------------------------------------------------------------
+
+def test_free_cells_are_the_cells_whose_square_lies_in_the_search_space(pentagon):
+    result = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, 0.0),
+                        EntryExitConfig(grid_m=0.2, u_obstacles=False))
+    grid = result.grid
+    ny, nx = grid.shape
+    rows, cols = np.mgrid[0:ny, 0:nx]
+    centres = grid.centres(np.column_stack([rows.ravel(), cols.ravel()]))
+    # a cell square lies in the space when its centre is half a diagonal, 0.2/sqrt(2), inside
+    inner = grid.space.buffer(-0.2 / math.sqrt(2.0))
+    expected = shapely.contains_xy(inner, centres[:, 0], centres[:, 1]).reshape(ny, nx)
+    assert np.array_equal(~grid.blocked, expected)
+    # the levee is moved in by 0.5 w on every edge but the entrance edge
+    entrance = Point(pentagon.entrance.x, pentagon.entrance.y)
+    assert grid.space.distance(entrance) == pytest.approx(0.0, abs=1e-9)
+    verts = pentagon.vertices
+    for k in range(len(verts)):
+        if k != pentagon.entrance.edge:
+            edge = LineString([verts[k], verts[(k + 1) % len(verts)]])
+            assert grid.space.distance(edge) == pytest.approx(1.1, abs=1e-4)  # round caps
+
+
+def test_config_for_vehicle_takes_r_and_the_folded_width():
+    config = EntryExitConfig.for_vehicle(Tractor(min_turn_radius_m=5.0), PADDY_HARROW, grid_m=0.2)
+    assert (config.implement_width_m, config.min_turn_radius_m, config.grid_m) == (2.4, 5.0, 0.2)
 
 
 # --- paths on the pentagon --------------------------------------------------------------

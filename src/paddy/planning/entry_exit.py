@@ -43,7 +43,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import shapely
@@ -52,6 +52,7 @@ from shapely.geometry import LineString, MultiLineString, MultiPolygon, Point, P
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field
 from paddy.route import KMH, Route, SegmentKind, Waypoint
+from paddy.vehicle import Implement, Tractor
 
 STRAIGHT_COST = 10
 """A* cost of a horizontal or vertical move (Figure 52 (a))."""
@@ -125,6 +126,13 @@ class EntryExitConfig:
             )
         if self.lbo_m >= self.lookahead_m:
             raise ConfigError(f"lbo_m {self.lbo_m} must be below lookahead_m {self.lookahead_m}")
+
+    @classmethod
+    def for_vehicle(cls, tractor: Tractor, implement: Implement, **options: Any) -> EntryExitConfig:
+        """Settings for this tractor and implement: R from the tractor, w the implement's
+        width with the wings folded (entry and exit are driven folded, hitch up)."""
+        return cls(implement_width_m=implement.width_m,
+                   min_turn_radius_m=tractor.min_turn_radius_m, **options)
 
 
 @dataclass(frozen=True)
@@ -332,7 +340,7 @@ def search_space(field: Field, config: EntryExitConfig) -> Polygon | MultiPolygo
     verts = field.vertices
     half = 0.5 * config.implement_width_m
     bands = [
-        LineString([verts[k], verts[(k + 1) % len(verts)]]).buffer(half)
+        LineString([verts[k], verts[(k + 1) % len(verts)]]).buffer(half, quad_segs=64)
         for k in range(len(verts)) if k != entrance.edge
     ]
     space = field.boundary.difference(shapely.union_all(bands))
