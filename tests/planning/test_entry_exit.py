@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -12,7 +13,7 @@ import shapely
 from shapely.geometry import LineString, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError
-from paddy.field import Field, reference_field
+from paddy.field import Entrance, Field, reference_field
 from paddy.planning.entry_exit import (
     EntryExitConfig,
     Pose2D,
@@ -295,6 +296,17 @@ SQUARE = Field.from_vertices([(0, 0), (30, 0), (30, 30), (0, 30)], name="square"
 def test_a_field_without_entrance_is_refused():
     with pytest.raises(FieldError, match="field 'square' has no entrance"):
         entry_path(SQUARE, Pose2D(15.0, 15.0, 0.0), COARSE)
+
+
+@pytest.mark.parametrize(("entrance", "message"), [
+    (Entrance(15.0, 5.0, 0), r"entrance \(15.00, 5.00\) is 5.00 m from edge 0"),
+    (Entrance(15.0, 0.0, 2), r"entrance \(15.00, 0.00\) is 30.00 m from edge 2"),
+    (Entrance(15.0, 0.0, 7), "entrance edge 7 does not exist"),
+])
+def test_an_entrance_off_the_levee_is_refused(entrance, message):
+    field = dataclasses.replace(SQUARE, entrance=entrance)
+    with pytest.raises(FieldError, match=message):
+        exit_path(field, Pose2D(15.0, 15.0, 0.0), COARSE)
 
 
 @pytest.mark.parametrize("u_obstacles", [True, False])

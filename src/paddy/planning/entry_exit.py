@@ -50,7 +50,7 @@ import shapely
 from shapely.geometry import LineString, MultiLineString, MultiPolygon, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError
-from paddy.field import Entrance, Field
+from paddy.field import ENTRANCE_TOL_M, Entrance, Field
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import Implement, Tractor
 
@@ -583,12 +583,25 @@ def _unreachable(field: Field, space: Polygon | MultiPolygon, start: Pose2D, goa
 
 
 def _entrance(field: Field) -> Entrance:
-    if field.entrance is None:
+    """The field's entrance, refused when missing or off its edge of the levee."""
+    entrance = field.entrance
+    if entrance is None:
         raise FieldError(
             f"field '{field.name}' has no entrance; the entry-exit planner needs one "
             "(Field.with_entrance)"
         )
-    return field.entrance
+    verts = field.vertices
+    if not 0 <= entrance.edge < len(verts):
+        raise FieldError(f"entrance edge {entrance.edge} does not exist: the field has "
+                         f"{len(verts)} edges")
+    edge = LineString([verts[entrance.edge], verts[(entrance.edge + 1) % len(verts)]])
+    off = edge.distance(Point(entrance.x, entrance.y))
+    if off > ENTRANCE_TOL_M:
+        raise FieldError(
+            f"entrance ({entrance.x:.2f}, {entrance.y:.2f}) is {off:.2f} m from edge "
+            f"{entrance.edge} of the levee; it must lie on it (within {ENTRANCE_TOL_M} m)"
+        )
+    return entrance
 
 
 # --- path post-processing ------------------------------------------------------------------
