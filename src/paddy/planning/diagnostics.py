@@ -1,0 +1,202 @@
+"""Route diagnostics (dissertation sec. 3.2 "two diagnostic algorithms", Fig. 7).
+
+The dissertation checks (1) that every waypoint lies inside the boundary moved inward by
+0.5 w and (2) that no three consecutive route vectors turn sharper than the tractor can
+drive. We add (3): the tractor body (`Tractor.outline`) and the implement
+(`Implement.outline`) stay inside the levee at every pose, waypoints and densified steps.
+
+Frames: `map` (ENU, metres). A route's x/y is the implement centre; the tractor reference
+point (rear-axle centre) is `Implement.rear_axle_from_centre(x, y, heading)`, the point whose
+path the planners build from arcs of radius >= R (`Tractor.min_turn_radius_m`). Check (2) is
+therefore made on the rear-axle path: the implement centre, a rigid point `offset_m` behind
+the rear axle, sweeps circles of radius sqrt(R^2 + offset^2) on arcs but kinks where an arc
+meets a straight (its velocity turns by atan(offset / R) there), which is no steering demand.
+
+`check_route` returns problems instead of raising, so tests and the planners share it; the
+`ConvexField` half-planes are the planners' fast inner check (convex fields only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from paddy.field import Field
+from paddy.route import Route
+from paddy.vehicle import Implement, Tractor
+
+INSIDE_TOL_M = 1e-6
+"""Rounding allowance of every inside test."""
+DENSIFY_STEP_M = 0.1
+"""Straight-line interpolation step between waypoints for the outline check."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One diagnostic failure: which check, at which waypoint, by how much."""
+
+    check: str
+    """'inside_operating_limit', 'sharp_turn', 'tractor_outline', 'implement_outline',
+    'continuity'."""
+    index: int
+    """Waypoint index (for densified samples: the waypoint ending the step)."""
+    message: str
+
+
+class ConvexField:
+    """A convex levee as inward half-planes: signed clearance of points, vectorised.
+
+    Clearance of a point = its smallest signed distance to the edge lines (m, positive
+    inside); for a convex polygon a point is inside exactly when its clearance is >= 0.
+    """
+
+    def __init__(self, vertices: np.ndarray) -> None:
+        v = np.asarray(vertices, dtype=float)
+        edges = np.roll(v, -1, axis=0) - v
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        self.normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / lengths[:, None]
+        """Inward unit normals (n, 2) of a counter-clockwise polygon."""
+        self.offsets = np.einsum("ij,ij->i", self.normals, v)
+        self.vertices = v
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Signed distances (..., n_edges) of points (..., 2) to each edge line."""
+        return np.asarray(points) @ self.normals.T - self.offsets
+
+    def clearance(self, points: np.ndarray) -> np.ndarray:
+        """Smallest signed distance to the levee, per point (...)."""
+        return self.distances(points).min(axis=-1)
+
+
+def body_points(tractor: Tractor, implement: Implement) -> np.ndarray:
+    """Corners (8, 2) of the tractor body and the implement in the rear-axle body frame."""
+    return np.vstack([tractor.outline(0.0, 0.0, 0.0), implement.outline(-implement.offset_m, 0.0, 0.0)])
+
+
+def pose_clearance(field: ConvexField, poses: np.ndarray, body: np.ndarray) -> np.ndarray:
+    """Clearance (N,) of the body outline for rear-axle poses (N, 3) = (x, y, heading)."""
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    px = poses[:, :1] + c[:, None] * body[:, 0] - s[:, None] * body[:, 1]
+    py = poses[:, 1:2] + s[:, None] * body[:, 0] + c[:, None] * body[:, 1]
+    return field.clearance(np.stack([px, py], axis=-1)).min(axis=-1)
+
+
+def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:
+    """Tractor reference points (n, 2): the rear-axle centre at every waypoint."""
+    heads = route.headings
+    return route.xy + implement.offset_m * np.column_stack([np.cos(heads), np.sin(heads)])
+
+
+def turn_excess(xy: np.ndarray, radius_m: float) -> np.ndarray:
+    """Direction change over three consecutive vectors minus what radius R allows (rad).
+
+    For waypoints i..i+3 the direction of vector (i, i+1) and of vector (i+2, i+3) may differ
+    by at most (path length between their midpoints) / R on a path of curvature <= 1/R. Positive
+    entries flag an impossible sharp turn. A reversal (cusp) is not a turn and is skipped by
+    the caller, which checks each run of one travel direction.
+    """
+    steps = np.diff(xy, axis=0)
+    lengths = np.hypot(steps[:, 0], steps[:, 1])
+    keep = lengths > 1e-9
+    steps, lengths = steps[keep], lengths[keep]
+    if len(steps) < 3:
+        return np.zeros(0)
+    angle = np.arctan2(steps[:, 1], steps[:, 0])
+    change = np.abs(np.angle(np.exp(1j * (angle[3 - 1:] - angle[: len(angle) - 2]))))
+    travel = 0.5 * lengths[:-2] + lengths[1:-1] + 0.5 * lengths[2:]  # midpoint to midpoint
+    return change - travel / radius_m
+
+
+def densified_poses(route: Route) -> tuple[np.ndarray, np.ndarray]:
+    """Implement-centre poses (m, 3) every <= `DENSIFY_STEP_M` and their ending waypoints."""
+    xy, heads = route.xy, np.unwrap(route.headings)
+    steps = np.hypot(*np.diff(xy, axis=0).T)
+    parts = np.maximum(1, np.ceil(steps / DENSIFY_STEP_M).astype(int))
+    origin = np.repeat(np.arange(len(steps)), parts)
+    t = (np.arange(len(origin)) - np.repeat(np.cumsum(parts) - parts, parts) + 1) / parts[origin]
+    pos = xy[origin] + t[:, None] * (xy[origin + 1] - xy[origin])
+    head = heads[origin] + t * (heads[origin + 1] - heads[origin])
+    poses = np.vstack([[[*xy[0], heads[0]]], np.column_stack([pos, head])])
+    return poses, np.concatenate([[0], origin + 1])
+
+
+def check_route(
+    field: Field, route: Route, tractor: Tractor, implement: Implement, *, max_gap_m: float = 20.0
+) -> list[Problem]:
+    """All diagnostic failures of a route (empty when it passes), never raising.
+
+    Checks: implement centres inside the levee moved in by 0.5 w (worked waypoints use the
+    width they work with); rear-axle path no sharper than R; tractor and implement outlines
+    inside the levee at every waypoint and every densified step; consecutive waypoints no
+    farther apart than `max_gap_m` (continuity).
+    """
+    problems: list[Problem] = []
+    width = np.array([implement.working_width(w.wings) for w in route.waypoints])
+    xy = route.xy
+    for half in np.unique(0.5 * width):
+        limit = field.boundary.buffer(-half + INSIDE_TOL_M, join_style="mitre", mitre_limit=50.0)
+        rows = np.flatnonzero(np.isclose(0.5 * width, half))
+        bad = rows[~shapely.contains_xy(limit, xy[rows, 0], xy[rows, 1])]
+        problems += [
+            Problem("inside_operating_limit", int(i),
+                    f"waypoint {i} ({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) is closer than "
+                    f"{half:.3f} m (0.5 w) to the levee")
+            for i in bad[:5]
+        ]
+    axle = rear_axle_xy(route, implement)
+    reverse = route.column("reverse").astype(bool)
+    run_starts = np.flatnonzero(np.diff(reverse.astype(int)) != 0) + 1
+    for first, last in zip(np.r_[0, run_starts - 1], np.r_[run_starts, len(route)], strict=True):
+        excess = turn_excess(axle[first:last], tractor.min_turn_radius_m)
+        for i in np.flatnonzero(excess > 1e-3)[:3]:
+            problems.append(Problem(
+                "sharp_turn", int(first + i),
+                f"rear-axle path near waypoint {first + i} turns {excess[i]:.3f} rad sharper "
+                f"than radius {tractor.min_turn_radius_m} m allows"))
+    gaps = np.flatnonzero(route.segment_lengths() > max_gap_m)
+    problems += [Problem("continuity", int(i), f"waypoint {i} is {route.segment_lengths()[i]:.1f} m "
+                         f"from the previous one (> {max_gap_m} m)") for i in gaps[:3]]
+    poses, owner = densified_poses(route)
+    levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
+    shapely.prepare(levee)
+    for name, outline in (("tractor_outline", _tractor_corners), ("implement_outline", _implement_corners)):
+        corners = outline(poses, tractor, implement)
+        inside = shapely.contains_xy(levee, corners[..., 0].ravel(), corners[..., 1].ravel())
+        bad_pose = np.flatnonzero(~inside.reshape(corners.shape[:2]).all(axis=1))
+        for p in bad_pose[:3]:
+            problems.append(Problem(name, int(owner[p]),
+                                    f"{name.split('_')[0]} leaves the levee at waypoint "
+                                    f"{owner[p]} (pose {np.round(poses[p], 3).tolist()})"))
+    return problems
+
+
+def _tractor_corners(poses: np.ndarray, tractor: Tractor, implement: Implement) -> np.ndarray:
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    ax = poses[:, 0] + implement.offset_m * c
+    ay = poses[:, 1] + implement.offset_m * s
+    return _place(tractor.outline(0.0, 0.0, 0.0), ax, ay, c, s)
+
+
+def _implement_corners(poses: np.ndarray, tractor: Tractor, implement: Implement) -> np.ndarray:
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    return _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s)
+
+
+def _place(local: np.ndarray, x: np.ndarray, y: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    px = x[:, None] + c[:, None] * local[:, 0] - s[:, None] * local[:, 1]
+    py = y[:, None] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
+    return np.stack([px, py], axis=-1)
+
+
+def arc_radii(xy: np.ndarray) -> np.ndarray:
+    """Circumradius (m) of every three consecutive points (inf where collinear)."""
+    a, b, c = xy[:-2], xy[1:-1], xy[2:]
+    ab, bc, ca = (np.hypot(*(q - p).T) for p, q in ((a, b), (b, c), (c, a)))
+    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radius = ab * bc * ca / (2.0 * cross)
+    return np.where(cross > 1e-12 * np.maximum(ab * bc, 1e-12), radius, math.inf)

@@ -1,0 +1,388 @@
+"""Outer work: headland passes, boundary corner turns with reversing, the connection path.
+
+Dissertation sec. 3.2, Figs. 13-14, eqs. 3.3-3.8. Frames: `map` (ENU, metres); paths are
+rear-axle poses (see `paddy.planning.turns`). A pass is parametrised by t, the rear axle at
+`origin + t * direction`; the implement centre is `offset_m` behind it on the same line.
+
+**Passes (eq. 3.4).** Pass c of n_h runs parallel to every edge at
+L_c = (n_h - c)(w - w_o-init) + 0.5 w from the levee, outermost (L = 0.5 w) first. We add a
+small `clearance_m` (default 0.05 m) to every offset: with the implement edge exactly on the
+levee the implement would have to arrive on the outermost line with zero heading error,
+which no path of bounded curvature does (a reversing approach of radius rho needs a
+clearance of about a^2 / (2 (rho + w/2)), a the distance from the rear axle to the
+implement's rear corner).
+
+**Corner turn, canonical frame.** Put the origin at the rear-axle pose where the next pass
+starts, x along that pass, y toward the field (the next edge's levee is y = -L). The
+tractor ends the previous pass heading h0, so it must turn through delta = pi - theta_k
+(theta_k the corner's interior angle). The manoeuvre is
+1. optionally a reversing easing arc of radius rho_e > R turning the heading away from the
+   turn (beside an outer pass any radius-R turn swings the body over the levee), then a
+   forward arc of radius R through delta (plus the easing angle).
+   A forward arc of radius R through delta lowers the rear axle's distance to the next
+   edge by R (1 - cos delta): ending the previous pass at distance y0 leaves the tractor
+   at y1 = y0 - R (1 - cos delta) (this is what eqs. 3.5-3.6 express with R_req and H);
+2. an alignment straight along +x of at least the look-ahead distance (eq. 3.7, case
+   R_req >= R: l = l_look-ahead), longer where the reversing needs room;
+3. reversing towards the corner with an S of two arcs (R, then rho_a >= R for the approach)
+   that shifts the path sideways by H = y1: for |H| <= R + rho_a both arcs turn through
+   beta = acos(1 - |H| / (R + rho_a)) over an along-track length
+   sqrt(2 (R + rho_a) |H| - H^2) (`s_curve_length_m`; with rho_a = R this is
+   sqrt(4 R H - H^2), the dimensionally consistent form of eq. 3.7's second case, whose
+   printed root adds a length to a squared length);
+4. a reverse straight into the corner until the implement reaches the reversing gap p_k,
+   then the next pass starts forward with the implement down.
+
+**Reversing gap (eq. 3.8).** Reversing along a pass at angle theta_k to the previous
+edge, the implement's rear corner on the acute side touches that edge first. In the
+canonical frame the edge's crossing with the pass line is at x = L cot(theta_k); the
+implement centre can get to
+p_k = 0.5 w |cot theta_k| + 0.5 depth + margin / sin theta_k beyond it
+(`reversing_gap_m`). Eq. 3.8 prints 0.5 (w - w_o-init) |cot theta_k|: the same corner term
+with the swath's net width and the implement as a line; ours uses the implement's real
+half-width and depth because the outline, not the swath, hits the levee. The planner gets
+the same number, for any polygon, from the half-planes (`line_extent`).
+
+The previous pass ends as far into the corner as the manoeuvre allows: the search steps
+its end back from where the tractor's front meets the levee until steps 1-4 keep the
+tractor and implement outlines `margin_m` inside the levee, trying easing and approach
+radii in increasing order. It must end with the implement within `cover_band_m` of the
+next edge (the band the next edge's passes till), or the headland is too narrow and the
+tillage planner adds a pass.
+
+**Connection path (Fig. 14).** From the last inner track the tractor turns (arc R) to run
+parallel to the edge its track ran into, drives along it with the implement up, and makes a
+corner turn into the first headland pass on the next edge. Going round counter-clockwise
+the turn is a left one; the tillage planner plans the clockwise round as the mirror image
+and keeps the quicker, so the direction follows from where the last track ends.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from paddy.errors import PlanningError
+from paddy.planning.diagnostics import ConvexField, pose_clearance
+from paddy.planning.turns import Leg, arc, join, mirror, straight, to_frame, transform
+from paddy.route import SegmentKind
+
+SEARCH_STEP_M = 0.25
+"""Step by which a pass end is moved back while searching a feasible corner turn."""
+EASING_RADII = (1.0, 2.0, 4.0, 8.0, 16.0)
+"""Reversing easing-arc radii tried before a corner turn, in units of R (1 = no easing)."""
+APPROACH_RADII = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+"""Approach-arc radii of the reversing S tried, in units of R."""
+EASING_SHIFT_M = 0.5
+"""An easing arc turns until the rear axle has moved this far sideways."""
+MIN_PASS_M = 1.0
+"""Passes shorter than this (in narrow corners of small fields) are left out."""
+
+
+def operating_limit_m(width_m: float, overlap_init_m: float) -> float:
+    """d_OL (eq. 3.3), metres from the levee: 0.5 (w - w_o-init) + w_o-init."""
+    return 0.5 * (width_m - overlap_init_m) + overlap_init_m
+
+
+def headland_offsets(
+    n_h: int, width_m: float, overlap_init_m: float, clearance_m: float = 0.0
+) -> np.ndarray:
+    """L_c (eq. 3.4) for c = n_h .. 1, i.e. outermost first: clearance + 0.5 w + j (w - w_o-init)."""
+    return clearance_m + 0.5 * width_m + np.arange(n_h) * (width_m - overlap_init_m)
+
+
+def reversing_gap_m(
+    width_m: float, corner_angle_rad: float, *, depth_m: float = 0.0, margin_m: float = 0.0
+) -> float:
+    """p_k (eq. 3.8, see module docstring): implement centre beyond the edge's crossing (m)."""
+    s = math.sin(corner_angle_rad)
+    return 0.5 * width_m * abs(math.cos(corner_angle_rad) / s) + 0.5 * depth_m + margin_m / s
+
+
+def s_curve_length_m(shift_m: float, first_radius_m: float, second_radius_m: float) -> float:
+    """Along-track length of an S of two arcs shifting the path sideways by `shift_m` (eq. 3.7)."""
+    r, h = first_radius_m + second_radius_m, abs(shift_m)
+    if h > r:
+        return r
+    return math.sqrt(2.0 * r * h - h * h)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ManoeuvreLimits:
+    """What the corner-turn search may use and must keep."""
+
+    radius_m: float
+    """R, smallest rear-axle turning radius."""
+    lookahead_m: float
+    """Shortest alignment straight before reversing (eq. 3.7, first case)."""
+    margin_m: float
+    """Distance every outline corner keeps from the levee."""
+    body: np.ndarray
+    """Tractor and implement corners (8, 2), rear-axle body frame (`body_points`)."""
+    offset_m: float
+    """Implement centre behind the rear axle."""
+    centre_margin_m: float
+    """Distance the implement centre keeps from the levee: 0.5 w (diagnostic 1, sec. 3.2)."""
+
+    @property
+    def points(self) -> np.ndarray:
+        """Body corners plus the implement centre (9, 2), rear-axle body frame."""
+        return np.vstack([self.body, [[-self.offset_m, 0.0]]])
+
+    @property
+    def point_margins(self) -> np.ndarray:
+        """Required clearance of each of `points`."""
+        return np.r_[np.full(len(self.body), self.margin_m), self.centre_margin_m]
+
+
+@dataclass(frozen=True)
+class HeadlandPass:
+    """One headland pass: rear axle on `origin + t * direction`, t from `t_start` to `t_max`."""
+
+    loop: int
+    """0 for the outermost round."""
+    edge: int
+    offset_m: float
+    """L_c (eq. 3.4, plus clearance), implement centre from the levee."""
+    origin: np.ndarray
+    direction: np.ndarray
+    t_start: float
+    """Where reversing into the corner brings the rear axle (implement at the gap p_k)."""
+    t_max: float
+    """Farthest the rear axle may go forward with the outlines inside."""
+
+    def pose(self, t: float) -> np.ndarray:
+        x, y = self.origin + t * self.direction
+        return np.array([x, y, math.atan2(self.direction[1], self.direction[0])])
+
+
+def fits(cf: ConvexField, poses: np.ndarray, limits: ManoeuvreLimits) -> bool:
+    """Whether tractor and implement keep `margin_m` from the levee at all rear-axle poses."""
+    clear = pose_clearance(cf, poses, limits.body).min()
+    centre = pose_clearance(cf, poses, limits.points[-1:]).min()
+    return bool(clear >= limits.margin_m - 1e-6 and centre >= limits.centre_margin_m - 1e-6)
+
+
+def line_extent(
+    cf: ConvexField, origin: np.ndarray, direction: np.ndarray, limits: ManoeuvreLimits
+) -> tuple[float, float]:
+    """(t_min, t_max) of the rear axle on a line, heading `direction`, outlines inside.
+
+    Every body corner b at rear axle origin + t u lies at origin + (t + b_x) u + b_y u_perp;
+    each edge's half-plane bounds t from one side (or not at all when parallel).
+    """
+    u = np.asarray(direction, dtype=float)
+    perp = np.array([-u[1], u[0]])
+    base = cf.distances(origin)  # (E,)
+    along = cf.normals @ u
+    across = cf.normals @ perp
+    pts = limits.points
+    need = limits.point_margins[:, None] - base[None, :] - pts[:, :1] * along[None, :] - pts[:, 1:] * across[None, :]
+    t_min, t_max = -math.inf, math.inf
+    parallel = np.abs(along) < 1e-9
+    if np.any(need[:, parallel] > 0.0):
+        return math.inf, -math.inf
+    ahead, behind = along < -1e-9, along > 1e-9
+    if ahead.any():
+        t_max = float((need[:, ahead] / along[ahead]).min())
+    if behind.any():
+        t_min = float((need[:, behind] / along[behind]).max())
+    return t_min, t_max
+
+
+def headland_passes(
+    cf: ConvexField, offsets: np.ndarray, first_edge: int, limits: ManoeuvreLimits
+) -> list[HeadlandPass]:
+    """Passes of every round (outermost first), edges counter-clockwise from `first_edge`."""
+    n = len(cf.vertices)
+    edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
+    passes = []
+    for loop, offset in enumerate(offsets):
+        for k in range(n):
+            e = (first_edge + k) % n
+            u = edges[e] / np.hypot(*edges[e])
+            origin = cf.vertices[e] + offset * cf.normals[e]
+            t0, t1 = line_extent(cf, origin, u, limits)
+            if t1 - t0 >= MIN_PASS_M:
+                passes.append(HeadlandPass(loop, e, float(offset), origin, u, t0, t1))
+    return passes
+
+
+def corner_turn(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    line: tuple[np.ndarray, np.ndarray, float, float],
+    target: np.ndarray,
+    kind: SegmentKind = SegmentKind.CORNER_TURN,
+) -> tuple[float, list[Leg]]:
+    """Search where to leave a line and the turn that reverses into `target` (rear-axle pose).
+
+    `line` = (origin, direction, t_lo, t_hi): the tractor drives forward on it and may end
+    anywhere in [t_lo, t_hi]; the latest feasible end is taken. Returns that t and the
+    legs (forward turn with alignment, then the reversing S and straight).
+    Raises PlanningError when no end in the range allows a turn inside the levee.
+    """
+    origin, u, t_lo, t_hi = line
+    heading = math.atan2(u[1], u[0])
+    t = t_hi
+    while t >= t_lo - 1e-9:
+        start = np.array([*(origin + t * u), heading])
+        legs = _turn_from(cf, limits, start, target, kind)
+        if legs is not None:
+            return t, legs
+        t -= SEARCH_STEP_M
+    raise PlanningError(
+        f"no corner turn into the pass at ({target[0]:.1f}, {target[1]:.1f}) keeps the tractor "
+        f"inside the levee (R {limits.radius_m} m); the headland is too narrow"
+    )
+
+
+def _turn_from(
+    cf: ConvexField, limits: ManoeuvreLimits, start: np.ndarray, target: np.ndarray, kind: SegmentKind
+) -> list[Leg] | None:
+    p0 = to_frame(start[None, :], target)[0]
+    delta = math.remainder(-p0[2], 2.0 * math.pi)
+    flip = delta < 0.0
+    if flip:
+        p0 = mirror(p0[None, :])[0]
+        delta = -delta
+
+    def place(poses: np.ndarray) -> np.ndarray:
+        return transform(mirror(poses) if flip else poses, target)
+
+    r = limits.radius_m
+    for ease in EASING_RADII:
+        forward = _forward_turn(p0, delta, r, ease * r)
+        pieces = [p for p in forward if p is not None]
+        if not fits(cf, np.vstack([place(p) for p in pieces]), limits):
+            continue
+        for approach in APPROACH_RADII:
+            align, back = _reverse_approach(forward[1][-1], r, approach * r, limits.lookahead_m)
+            back_placed = place(back)
+            if not fits(cf, np.vstack([place(align[1:]), back_placed]), limits):
+                continue
+            legs = [] if forward[0] is None else [Leg(kind, place(forward[0]), reverse=True)]
+            return [*legs, Leg(kind, place(join(forward[1], align))), Leg(kind, back_placed, reverse=True)]
+        return None
+    return None
+
+
+def _forward_turn(
+    p0: np.ndarray, delta: float, radius: float, easing_radius: float
+) -> tuple[np.ndarray | None, np.ndarray]:
+    """Left turn through delta, after an optional reversing easing arc (see module docstring).
+
+    With `easing_radius` > R the tractor first reverses on an arc of that radius turning
+    its heading right (its rear axle moves away from the levee beside it without the body
+    swinging over it), until the rear axle has moved `EASING_SHIFT_M` sideways; then it turns
+    left forward through delta plus that angle with radius R. Returns (easing or None, turn).
+    """
+    if easing_radius <= radius:
+        return None, arc(p0, radius, delta)
+    gamma = math.acos(1.0 - EASING_SHIFT_M / easing_radius)
+    easing = arc(p0, easing_radius, -gamma, reverse=True)
+    return easing, arc(easing[-1], radius, delta + gamma)
+
+
+def _reverse_approach(
+    p1: np.ndarray, radius: float, approach_radius: float, lookahead: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Alignment straight from p1 (heading 0), then the reversing S and straight to the origin."""
+    x1, shift = float(p1[0]), float(p1[1])
+    r = radius + approach_radius
+    h = abs(shift)
+    beta = 0.0 if h < 1e-6 else (math.acos(1.0 - h / r) if h <= r else math.pi / 2)
+    middle = max(0.0, h - r)
+    extent = r * math.sin(beta)
+    align = straight(np.array([x1, shift, 0.0]), max(lookahead, extent - x1))
+    sign = 1.0 if shift > 0 else -1.0
+    parts = [align[-1:]]
+    if beta > 0.0:
+        parts.append(arc(parts[-1][-1], radius, sign * beta, reverse=True))
+        if middle > 1e-9:
+            parts.append(straight(parts[-1][-1], middle, reverse=True))
+        parts.append(arc(parts[-1][-1], approach_radius, -sign * beta, reverse=True))
+    tail = parts[-1][-1]
+    parts.append(np.array([tail, [0.0, 0.0, 0.0]]))
+    return align, join(*parts)
+
+
+def headland_legs(
+    cf: ConvexField,
+    passes: list[HeadlandPass],
+    limits: ManoeuvreLimits,
+    *,
+    cover_band_m: float,
+    approach: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+) -> list[Leg]:
+    """Work legs of `passes` in order, joined by corner turns with reversing.
+
+    `approach` is the line (origin, direction, t_lo, t_hi) the tractor drives on before the
+    first pass (the connection path's straight); None starts at the first pass.
+    Each pass but the last ends with its implement within `cover_band_m` of the edge ahead.
+    """
+    if not passes:
+        return []
+    legs: list[Leg] = []
+    if approach is not None:
+        t, turn = corner_turn(cf, limits, approach, passes[0].pose(passes[0].t_start), SegmentKind.CONNECTION)
+        o, u, t_lo, _ = approach
+        heading = math.atan2(u[1], u[0])
+        if t - t_lo > 1e-9:
+            legs.append(Leg(SegmentKind.CONNECTION, np.array([[*(o + t_lo * u), heading], [*(o + t * u), heading]])))
+        legs += turn
+    for i, p in enumerate(passes):
+        if i + 1 == len(passes):
+            end = p.t_max
+            turn = []
+        else:
+            t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
+            nxt = passes[i + 1]
+            end, turn = corner_turn(
+                cf, limits, (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max),
+                nxt.pose(nxt.t_start),
+            )
+        legs.append(Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True))
+        legs += turn
+    return legs
+
+
+def _cover_limit(cf: ConvexField, p: HeadlandPass, offset_m: float, band_m: float) -> float:
+    """Smallest rear-axle t with the implement within `band_m` of the edge the pass runs into."""
+    along = cf.normals @ p.direction
+    base = cf.distances(p.origin)
+    ahead = np.flatnonzero(along < -1e-9)
+    # the edge ahead: the one the pass line meets first
+    wall = ahead[np.argmin(base[ahead] / -along[ahead])]
+    return offset_m + (band_m - base[wall]) / along[wall]
+
+
+def connection_start(
+    cf: ConvexField, exit_pose: np.ndarray, limits: ManoeuvreLimits
+) -> tuple[int, list[Leg], tuple[np.ndarray, np.ndarray, float, float]]:
+    """Turn from the last track's exit pose to run along the edge it heads into (Fig. 14).
+
+    Returns the first headland edge (the one after it, counter-clockwise), the arc leg and
+    the line the tractor then drives on, for `headland_legs(approach=...)`.
+    """
+    u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
+    along = cf.normals @ u
+    base = cf.distances(exit_pose[:2])
+    ahead = np.flatnonzero(along < -1e-9)
+    wall = int(ahead[np.argmin(base[ahead] / -along[ahead])])
+    edge = cf.vertices[(wall + 1) % len(cf.vertices)] - cf.vertices[wall]
+    edge_heading = math.atan2(edge[1], edge[0])
+    delta = math.remainder(edge_heading - exit_pose[2], 2.0 * math.pi)
+    turn = arc(exit_pose, limits.radius_m, delta)
+    if not fits(cf, turn, limits):
+        raise PlanningError(
+            f"the connection turn from the last track at ({exit_pose[0]:.1f}, {exit_pose[1]:.1f}) "
+            "leaves the levee; the headland is too narrow"
+        )
+    direction = edge / np.hypot(*edge)
+    origin = turn[-1, :2]
+    _, t_hi = line_extent(cf, origin, direction, limits)
+    line = (origin, direction, 0.0, t_hi)
+    return (wall + 1) % len(cf.vertices), [Leg(SegmentKind.CONNECTION, turn)], line

@@ -1,0 +1,350 @@
+"""The tillage coverage planner (dissertation ch. 3, Fig. 7): inner work, then outer work.
+
+`plan_tillage(field, config)` builds, for a number of headland passes n_h:
+inner tracks (eq. 3.1, Fig. 9) -> track order (one-way for X, gathering for C) -> headland
+turns (`XTurn` / `CTurn`) -> connection path (Fig. 14) -> headland passes with corner turns
+(eqs. 3.4-3.8). Diagnostics (sec. 3.2) run on every manoeuvre as it is built; when one does
+not fit, n_h grows by one and the field is replanned (reported as `n_h`). Both rounding
+directions of the outer work are planned (the clockwise one as the mirror image) and the
+quicker kept. Frames: `map` (ENU, metres); the route's x/y is the implement centre.
+
+Concave fields are refused: the half-plane clearance tests and the corner turns assume
+every interior angle is below 180 deg.
+
+The pieces are public so the puddling planner reuses them: `inner_tracks`,
+`connect_tracks` (any track order with any turn), `headland_passes` / `headland_legs`
+(any subset of rounds), `connection_start`.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from paddy.errors import ConfigError, PlanningError
+from paddy.field import Field
+from paddy.planning.diagnostics import ConvexField, body_points, check_route
+from paddy.planning.headland import (
+    ManoeuvreLimits,
+    connection_start,
+    fits,
+    headland_legs,
+    headland_offsets,
+    headland_passes,
+)
+from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
+from paddy.planning.turns import CTurn, HeadlandTurn, Leg, XTurn, legs_to_waypoints, to_frame, turn_legs
+from paddy.route import KMH, Route, SegmentKind
+from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
+
+ANGLE_SWEEP_STEP_DEG = 15.0
+"""Coarse sweep step of the driving-angle search, besides every edge direction."""
+
+
+class TurnPattern(enum.Enum):
+    """Headland-turn pattern: X (one-way order) or C (gathering order)."""
+
+    X = "X"
+    C = "C"
+
+
+@dataclass(frozen=True, kw_only=True)
+class TillageConfig:
+    """Everything the tillage planner needs besides the field (SI units)."""
+
+    implement: Implement = ROTARY_CULTIVATOR
+    tractor: Tractor = field(default_factory=Tractor)
+    pattern: TurnPattern = TurnPattern.C
+    headland_passes: int | None = None
+    """n_h; None lets the planner start at 1 and add passes until the diagnostics pass."""
+    overlap_init_m: float = 0.1
+    """w_o-init of eqs. 3.1-3.4 and Fig. 9."""
+    overlap_min_m: float = 0.07
+    """Lower limit of the adaptive overlap (Fig. 9)."""
+    driving_angle_rad: float | None = None
+    """Track direction (ENU); None: along the longest edge."""
+    search_driving_angle: bool = False
+    """Try every edge direction and a coarse sweep; keep the quickest plan."""
+    work_speed_mps: float = 4.0 * KMH
+    turn_speed_mps: float = 2.0 * KMH
+    lbo_m: float = 0.1
+    lookahead_m: float = 3.0
+    """Shortest alignment straight before reversing in a corner turn (eq. 3.7)."""
+    levee_clearance_m: float = 0.05
+    """Added to every headland offset (eq. 3.4), see `paddy.planning.headland`."""
+    levee_margin_m: float = 0.01
+    """Distance the tractor and implement outlines keep from the levee in manoeuvres."""
+    max_headland_passes: int = 8
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.pattern, TurnPattern):
+            raise ConfigError(f"pattern must be a TurnPattern (X or C), got {self.pattern!r}")
+        w = self.implement.width_m
+        if not 0.0 <= self.overlap_min_m <= self.overlap_init_m < w:
+            raise ConfigError(
+                f"overlaps must satisfy 0 <= overlap_min_m {self.overlap_min_m} <= "
+                f"overlap_init_m {self.overlap_init_m} < implement width {w}"
+            )
+        if not (self.work_speed_mps > 0.0 and self.turn_speed_mps > 0.0):
+            raise ConfigError(
+                f"speeds must be positive, got work {self.work_speed_mps} and turn "
+                f"{self.turn_speed_mps} m/s"
+            )
+        if not self.lbo_m > 0.0 or not self.lookahead_m >= 0.0:
+            raise ConfigError(f"lbo_m {self.lbo_m} must be > 0 and lookahead_m {self.lookahead_m} >= 0")
+        if not 0.0 <= self.levee_margin_m <= self.levee_clearance_m:
+            raise ConfigError(
+                f"levee_margin_m {self.levee_margin_m} must lie in [0, levee_clearance_m "
+                f"{self.levee_clearance_m}]: the outermost pass keeps only the clearance"
+            )
+        if not self.max_headland_passes >= 1:
+            raise ConfigError(f"max_headland_passes must be >= 1, got {self.max_headland_passes}")
+        if self.headland_passes is not None and not 1 <= self.headland_passes <= self.max_headland_passes:
+            raise ConfigError(
+                f"headland_passes {self.headland_passes} must lie in 1..{self.max_headland_passes}"
+            )
+        if self.search_driving_angle and self.driving_angle_rad is not None:
+            raise ConfigError("give either driving_angle_rad or search_driving_angle, not both")
+        if self.driving_angle_rad is not None and not math.isfinite(self.driving_angle_rad):
+            raise ConfigError(f"driving_angle_rad must be finite, got {self.driving_angle_rad!r}")
+
+    def limits(self) -> ManoeuvreLimits:
+        return ManoeuvreLimits(
+            radius_m=self.tractor.min_turn_radius_m, lookahead_m=self.lookahead_m,
+            margin_m=self.levee_margin_m, body=body_points(self.tractor, self.implement),
+            offset_m=self.implement.offset_m, centre_margin_m=0.5 * self.implement.width_m,
+        )
+
+
+def field_efficiency_pct(work: float, total: float) -> float:
+    """Eqs. 3.11-3.12: effective (working) over total time or distance, in percent."""
+    return 100.0 * work / total if total > 0.0 else 0.0
+
+
+def one_way_order(n: int) -> list[int]:
+    """Tracks in field order (X pattern)."""
+    return list(range(n))
+
+
+def gathering_order(n: int) -> list[int]:
+    """Gathering pattern (Fig. 10 (b)): 0, m, 1, m+1, ... with m = ceil(n / 2)."""
+    m = (n + 1) // 2
+    order: list[int] = []
+    for i in range(m):
+        order.append(i)
+        if i + m < n:
+            order.append(i + m)
+    return order
+
+
+def connect_tracks(
+    tracks: Sequence[InnerTrack],
+    order: Sequence[int],
+    *,
+    first_forward: bool,
+    turn: HeadlandTurn,
+    offset_m: float,
+    fallback: HeadlandTurn | None = None,
+) -> list[Leg]:
+    """Work legs of `tracks` in `order` joined by headland turns (directions alternate).
+
+    Track `order[0]` is driven start -> end when `first_forward`. `fallback` joins pairs
+    the main turn cannot (e.g. an X turn for tracks closer than 2R in a C pattern);
+    without one such a pair raises PlanningError. `offset_m` places the rear axle ahead of
+    the implement-centre track ends.
+    """
+    legs: list[Leg] = []
+    previous_exit: np.ndarray | None = None
+    for position, k in enumerate(order):
+        track = tracks[k]
+        forward = first_forward == (position % 2 == 0)
+        a, b = (track.start, track.end) if forward else (track.end, track.start)
+        heading = track.direction if forward else track.direction + math.pi
+        u = np.array([math.cos(heading), math.sin(heading)])
+        entry = np.array([*(np.asarray(a) + offset_m * u), heading])
+        exit_pose = np.array([*(np.asarray(b) + offset_m * u), heading])
+        if previous_exit is not None:
+            lateral = float(to_frame(entry[None, :], previous_exit)[0, 1])
+            chosen = turn if turn.feasible(lateral) else fallback
+            if chosen is None or not chosen.feasible(lateral):
+                raise PlanningError(
+                    f"no headland turn joins track {order[position - 1]} to track {k} "
+                    f"({abs(lateral):.2f} m apart)"
+                )
+            legs += turn_legs(chosen, previous_exit, entry, SegmentKind.HEADLAND_TURN)
+        legs.append(Leg(SegmentKind.INNER_TRACK, np.vstack([entry, exit_pose]), hitch=True))
+        previous_exit = exit_pose
+    return legs
+
+
+@dataclass(frozen=True)
+class _Plan:
+    legs: list[Leg]
+    n_h: int
+    layout: TrackLayout
+    angle_rad: float
+    clockwise: bool
+    time_s: float
+
+
+def plan_tillage(field: Field, config: TillageConfig) -> Route:
+    """Complete-coverage tillage route for a convex field (see module docstring).
+
+    `route.info`: operation, pattern, n_h, n_i, w_o_m, driving_angle_deg, rounding
+    (ccw/cw), plan_ms (planning alone), field_area_m2, predicted time/distance,
+    field efficiencies (eqs. 3.11-3.12).
+    Raises PlanningError for concave fields, an implement too wide for the field, or when
+    no n_h up to `max_headland_passes` passes the diagnostics.
+    """
+    started = time.perf_counter()
+    if not field.is_convex():
+        worst = float(np.degrees(field.interior_angles().max()))
+        raise PlanningError(
+            f"field {field.name!r} is concave (interior angle {worst:.1f} deg > 180): concave "
+            "fields are not supported by the tillage planner; split it into convex parts"
+        )
+    half = 0.5 * config.implement.width_m + config.levee_clearance_m
+    if field.inset(half).is_empty:
+        raise PlanningError(
+            f"implement width {config.implement.width_m} m does not fit field {field.name!r}: "
+            "no line keeps the implement inside the levee"
+        )
+    if config.search_driving_angle:
+        angles = candidate_angles(field)
+    else:
+        angles = [field.longest_edge_angle() if config.driving_angle_rad is None else config.driving_angle_rad]
+    best: _Plan | None = None
+    failure: PlanningError | None = None
+    for angle in angles:
+        for clockwise in (False, True):
+            try:
+                plan = _plan_round(field, config, angle, clockwise=clockwise)
+            except PlanningError as exc:
+                failure = exc
+                continue
+            if best is None or plan.time_s < best.time_s - 1e-9:
+                best = plan
+    if best is None:
+        assert failure is not None
+        raise failure
+    waypoints = legs_to_waypoints(
+        best.legs, config.implement, work_speed_mps=config.work_speed_mps,
+        turn_speed_mps=config.turn_speed_mps, lbo_m=config.lbo_m,
+    )
+    route = Route(tuple(waypoints))
+    plan_ms = 1000.0 * (time.perf_counter() - started)
+    problems = check_route(field, route, config.tractor, config.implement)
+    if problems:
+        raise PlanningError(f"tillage route fails its diagnostics: {problems[0].message}")
+    predicted = route.predicted()
+    distance, duration = predicted["distance_m"], predicted["time_s"]
+    work_d = distance[SegmentKind.INNER_TRACK.value] + distance[SegmentKind.HEADLAND_PASS.value]
+    work_t = duration[SegmentKind.INNER_TRACK.value] + duration[SegmentKind.HEADLAND_PASS.value]
+    return route.with_info(
+        operation="tillage",
+        pattern=config.pattern.value,
+        n_h=best.n_h,
+        n_i=len(best.layout.tracks),
+        w_o_m=round(best.layout.overlap_m, 4),
+        driving_angle_deg=round(math.degrees(best.angle_rad) % 360.0, 3),
+        rounding="cw" if best.clockwise else "ccw",
+        plan_ms=round(plan_ms, 3),
+        field_area_m2=round(field.area_m2, 3),
+        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
+        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
+        field_efficiency_time_pct=round(field_efficiency_pct(work_t, duration["total"]), 3),
+        field_efficiency_distance_pct=round(field_efficiency_pct(work_d, distance["total"]), 3),
+    )
+
+
+def candidate_angles(field: Field) -> list[float]:
+    """Driving angles the search tries: every edge direction and a coarse sweep (rad)."""
+    edges = field.edge_vectors()
+    angles = list(np.arctan2(edges[:, 1], edges[:, 0]) % math.pi)
+    angles += list(np.radians(np.arange(0.0, 180.0, ANGLE_SWEEP_STEP_DEG)))
+    unique: list[float] = []
+    for a in sorted(angles):
+        if not unique or a - unique[-1] > math.radians(1.0):
+            unique.append(float(a))
+    return unique
+
+
+def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise: bool) -> _Plan:
+    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored)."""
+    frame_field = _mirrored(field) if clockwise else field
+    frame_angle = math.pi - angle if clockwise else angle
+    counts = (
+        [config.headland_passes] if config.headland_passes is not None
+        else range(1, config.max_headland_passes + 1)
+    )
+    failure: PlanningError | None = None
+    for n_h in counts:
+        try:
+            legs, layout = _plan_with(frame_field, config, frame_angle, n_h)
+        except PlanningError as exc:
+            failure = exc
+            continue
+        if clockwise:
+            legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
+        time_s = sum(
+            leg.length_m / (config.work_speed_mps if leg.hitch else config.turn_speed_mps)
+            for leg in legs
+        )
+        return _Plan(legs, n_h, layout, angle, clockwise, time_s)
+    assert failure is not None
+    raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
+
+
+def _plan_with(field: Field, config: TillageConfig, angle: float, n_h: int) -> tuple[list[Leg], TrackLayout]:
+    w, wo = config.implement.width_m, config.overlap_init_m
+    limits = config.limits()
+    cf = ConvexField(field.vertices)
+    d_hl = inner_border_distance_m(n_h, w, wo, config.levee_clearance_m)
+    layout = inner_tracks(
+        field, width_m=w, inner_border_m=d_hl, overlap_init_m=wo,
+        overlap_min_m=config.overlap_min_m, angle_rad=angle,
+    )
+    offsets = headland_offsets(n_h, w, wo, config.levee_clearance_m)
+    legs: list[Leg] = []
+    approach = None
+    if layout.tracks:
+        radius = config.tractor.min_turn_radius_m
+        if config.pattern is TurnPattern.X:
+            order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
+        else:
+            order, turn, fallback = gathering_order(len(layout.tracks)), CTurn(radius), XTurn(radius)
+        legs = connect_tracks(
+            layout.tracks, order, first_forward=True, turn=turn, offset_m=config.implement.offset_m,
+            fallback=fallback,
+        )
+        for leg in legs:
+            if leg.kind is SegmentKind.HEADLAND_TURN and not fits(cf, leg.poses, limits):
+                raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
+        first_edge, turn_out, approach = connection_start(cf, legs[-1].end, limits)
+        legs += turn_out
+    else:
+        first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
+    passes = headland_passes(cf, offsets, first_edge, limits)
+    legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
+    if not legs:
+        raise PlanningError(f"field {field.name!r} leaves no room for any pass")
+    return legs, layout
+
+
+def _longest_edge(field: Field) -> int:
+    edges = field.edge_vectors()
+    return int(np.argmax(np.hypot(edges[:, 0], edges[:, 1])))
+
+
+def _mirrored(field: Field) -> Field:
+    """The field reflected in the y axis (x -> -x), re-oriented counter-clockwise."""
+    return Field.from_vertices(field.vertices * [-1.0, 1.0], name=field.name)
+
+
+def _mirror_poses(poses: np.ndarray) -> np.ndarray:
+    return np.column_stack([-poses[:, 0], poses[:, 1], math.pi - poses[:, 2]])
