@@ -406,7 +406,7 @@ def plan_path(
         points = np.vstack([start.xy, smooth[1:-1], goal.xy])
         wp_lops = len(smooth_lops)
     wp_cns = len(points)
-    points = _split_at(points, grid.turning_zone)
+    points = _split_at(points, grid.turning_zone, config.grid_m)
     route = Route(tuple(_waypoints(points, start, grid.turning_zone, config, kind)),
                   {"planner": "entry_exit", "kind": kind.value})
     path = LineString(points)
@@ -616,8 +616,9 @@ def _outside(nodes: np.ndarray, structures: Sequence[_UObstacle]) -> np.ndarray:
     return nodes[first:last + 1]
 
 
-def _split_at(points: np.ndarray, zone: Polygon | MultiPolygon) -> np.ndarray:
-    """Insert a waypoint wherever the path crosses the turning-zone border."""
+def _split_at(points: np.ndarray, zone: Polygon | MultiPolygon, min_gap_m: float) -> np.ndarray:
+    """Insert a waypoint wherever the path crosses the turning-zone border, unless within
+    `min_gap_m` of a waypoint already there."""
     if zone.is_empty:
         return points
     border = zone.boundary
@@ -627,7 +628,7 @@ def _split_at(points: np.ndarray, zone: Polygon | MultiPolygon) -> np.ndarray:
         crossings = segment.intersection(border)
         cuts = sorted(segment.project(p) for p in _points_of(crossings))
         for s in cuts:
-            if 1e-3 < s < segment.length - 1e-3:
+            if min_gap_m < s < segment.length - min_gap_m:
                 out.append(np.asarray(segment.interpolate(s).coords[0]))
         out.append(b)
     return np.array(out)
