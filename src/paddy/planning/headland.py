@@ -296,7 +296,7 @@ def _reverse_approach(
     beta = 0.0 if h < 1e-6 else (math.acos(1.0 - h / r) if h <= r else math.pi / 2)
     middle = max(0.0, h - r)
     extent = r * math.sin(beta)
-    align = straight(np.array([x1, shift, 0.0]), max(lookahead, extent - x1))
+    align = straight(np.array([x1, shift, p1[2]]), max(lookahead, extent - x1))
     sign = 1.0 if shift > 0 else -1.0
     parts = [align[-1:]]
     if beta > 0.0:
@@ -305,7 +305,7 @@ def _reverse_approach(
             parts.append(straight(parts[-1][-1], middle, reverse=True))
         parts.append(arc(parts[-1][-1], approach_radius, -sign * beta, reverse=True))
     tail = parts[-1][-1]
-    parts.append(np.array([tail, [0.0, 0.0, 0.0]]))
+    parts.append(np.array([tail, [0.0, 0.0, tail[2]]]))
     return align, join(*parts)
 
 

@@ -217,5 +217,7 @@ def _subdivided(poses: np.ndarray) -> np.ndarray:
         return poses
     origin = np.repeat(np.arange(len(steps)), parts)
     t = (np.arange(len(origin)) - np.repeat(np.cumsum(parts) - parts, parts) + 1) / parts[origin]
-    inner = poses[origin] + t[:, None] * (poses[origin + 1] - poses[origin])
+    step = poses[origin + 1] - poses[origin]
+    step[:, 2] = np.remainder(step[:, 2] + math.pi, 2.0 * math.pi) - math.pi  # shortest turn
+    inner = poses[origin] + t[:, None] * step
     return np.vstack([poses[:1], inner])

@@ -1,0 +1,122 @@
+"""`paddy plan FIELD --operation tillage --pattern C --out DIR`: plan a coverage route.
+
+Writes DIR/route.csv (`paddy.route.CSV_COLUMNS`), DIR/route.geojson, DIR/summary.json
+(planner facts, predicted time and distance per segment kind and group, ideal-following
+coverage) and DIR/plan.png. FIELD is a field file (`paddy.field.read_field`) or `default`
+(the embedded pentagon). Operations are dispatched through `OPERATIONS`, one entry each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+from paddy.errors import ConfigError
+from paddy.field import Field, default_field, read_field
+from paddy.route import KMH, Route, write_csv, write_geojson
+from paddy.vehicle import Implement, Tractor
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("field", metavar="FIELD", help="field file (GeoJSON or projected text) or 'default'")
+    parser.add_argument("--operation", choices=sorted(OPERATIONS), default="tillage")
+    parser.add_argument("--pattern", choices=("X", "C"), default="C", help="headland-turn pattern")
+    parser.add_argument("--implement-width", type=float, default=2.2, metavar="M")
+    parser.add_argument("--min-turn-radius", type=float, default=4.0, metavar="M")
+    parser.add_argument("--headland-passes", type=int, default=None, metavar="N",
+                        help="n_h (default: as few as the diagnostics allow)")
+    parser.add_argument("--driving-angle", type=float, default=None, metavar="DEG",
+                        help="track direction, degrees CCW from east (default: longest edge)")
+    parser.add_argument("--search-angle", action="store_true",
+                        help="search the driving angle that minimises predicted time")
+    parser.add_argument("--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init")
+    parser.add_argument("--work-speed", type=float, default=4.0, metavar="KMH")
+    parser.add_argument("--turn-speed", type=float, default=2.0, metavar="KMH")
+    parser.add_argument("--entrance", type=float, nargs=2, default=None, metavar=("E", "N"),
+                        help="entrance on the levee (projected metres, or lon lat for GeoJSON)")
+    parser.add_argument("--crs", default=None, help="CRS of a projected text field, e.g. EPSG:5186")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+
+
+def run(args: argparse.Namespace) -> int:
+    field = _field(args)
+    route, implement = OPERATIONS[args.operation](field, args)
+    out: Path = args.out
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create output folder {out}: {exc.strerror or exc}") from exc
+    georef = field.georef if field.georef is not None and field.georef.has_crs else None
+    write_csv(route, out / "route.csv", implement=implement, georef=georef)
+    write_geojson(route, out / "route.geojson", georef)
+    summary = _summary(field, route, implement)
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    _plot(field, route, out / "plan.png")
+    print(f"planned {args.operation} of {field.name} ({summary['field_area_m2']:.1f} m2): "
+          f"n_h {summary['n_h']}, n_i {summary['n_i']}, {len(route)} waypoints, "
+          f"{summary['predicted_time_s']['total']:.0f} s, coverage {summary['coverage_pct']:.2f} % -> {out}")
+    return 0
+
+
+def _field(args: argparse.Namespace) -> Field:
+    if args.field == "default":
+        field = default_field()
+        return field if args.entrance is None else field.with_entrance(
+            field.georef.to_local(args.entrance) if field.georef is not None else args.entrance
+        )
+    entrance = None if args.entrance is None else tuple(args.entrance)
+    return read_field(args.field, crs=args.crs, entrance=entrance)
+
+
+def _vehicle(args: argparse.Namespace) -> tuple[Tractor, Implement]:
+    if not (math.isfinite(args.implement_width) and math.isfinite(args.min_turn_radius)):
+        raise ConfigError("implement width and turning radius must be finite numbers")
+    tractor = Tractor(min_turn_radius_m=args.min_turn_radius)
+    return tractor, Implement(name="rotary", width_m=args.implement_width)
+
+
+def _tillage(field: Field, args: argparse.Namespace) -> tuple[Route, Implement]:
+    from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
+
+    tractor, implement = _vehicle(args)
+    config = TillageConfig(
+        implement=implement, tractor=tractor, pattern=TurnPattern(args.pattern),
+        headland_passes=args.headland_passes,
+        driving_angle_rad=None if args.driving_angle is None else math.radians(args.driving_angle),
+        search_driving_angle=args.search_angle, overlap_init_m=args.overlap,
+        overlap_min_m=min(0.07, args.overlap),
+        work_speed_mps=args.work_speed * KMH, turn_speed_mps=args.turn_speed * KMH,
+    )
+    return plan_tillage(field, config), implement
+
+
+OPERATIONS: dict[str, Callable[[Field, argparse.Namespace], tuple[Route, Implement]]] = {
+    "tillage": _tillage,
+}
+"""Operation name -> planner adapter (field, CLI args) -> (route, implement)."""
+
+
+def _summary(field: Field, route: Route, implement: Implement) -> dict:
+    from paddy.sim.coverage import CoverageRaster
+
+    raster = CoverageRaster(field)
+    raster.sweep_route(route, implement)
+    coverage = raster.report()
+    return {
+        **route.info,
+        "field": field.name,
+        "waypoints": len(route),
+        "coverage_pct": round(coverage.covered_pct, 3),
+        "skipped_pct": round(coverage.skipped_pct, 3),
+        "skipped_m2": round(coverage.skipped_m2, 3),
+        "outside_m2": round(coverage.outside_m2, 3),
+    }
+
+
+def _plot(field: Field, route: Route, path: Path) -> None:
+    from paddy.report import plot_plan
+
+    plot_plan(field, route, path)
