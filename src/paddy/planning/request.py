@@ -15,7 +15,11 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from paddy.errors import ConfigError
-from paddy.route import KMH
+from paddy.field import Field
+from paddy.planning.entry_exit import EntryExitConfig, complete_route
+from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
+from paddy.route import KMH, Route
+from paddy.vehicle import ROTARY_CULTIVATOR, Tractor
 
 
 class Operation(enum.Enum):
@@ -102,3 +106,38 @@ class PlanRequest:
 
     def replace(self, **changes: object) -> PlanRequest:
         return dataclasses.replace(self, **changes)
+
+    @property
+    def tractor(self) -> Tractor:
+        return Tractor(min_turn_radius_m=self.min_turn_radius_m)
+
+    def tillage_config(self) -> TillageConfig:
+        """The chapter 3 planner's settings for this request."""
+        return TillageConfig(
+            implement=dataclasses.replace(ROTARY_CULTIVATOR, width_m=self.implement_width_m),
+            tractor=self.tractor, pattern=TurnPattern(self.pattern),
+            headland_passes=self.headland_passes, overlap_init_m=self.overlap_init_m,
+            overlap_min_m=self.overlap_min_m, driving_angle_rad=self.driving_angle_rad,
+            search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
+            turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
+        )
+
+    def entry_exit_config(self) -> EntryExitConfig:
+        """The chapter 5 planner's settings for this request (transit at the work speed)."""
+        return EntryExitConfig(
+            implement_width_m=self.implement_width_m, min_turn_radius_m=self.min_turn_radius_m,
+            speed_mps=self.work_speed_mps, turn_speed_mps=min(self.turn_speed_mps,
+                                                              self.work_speed_mps),
+            lbo_m=self.lbo_m,
+        )
+
+
+def plan(field: Field, request: PlanRequest) -> Route:
+    """The route for `request` on `field`: coverage, then entry and exit when asked."""
+    if request.operation is Operation.TILLAGE:
+        route = plan_tillage(field, request.tillage_config())
+    else:
+        raise ConfigError(f"operation {request.operation.value!r} is not available yet")
+    if request.entry_exit:
+        route = complete_route(field, route, request.entry_exit_config())
+    return route

@@ -1,0 +1,60 @@
+"""The launcher reads the same YAML launch files `ros2 launch` reads, and refuses what it can't."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+from paddy_bringup.launcher import LaunchError, load, parse_arguments, resolve
+
+pytestmark = pytest.mark.ros
+
+EXECUTABLES = [
+    ("paddy_planner", "planner"),
+    ("paddy_tracker", "tracker"),
+    ("paddy_sim", "simulator"),
+    ("paddy_drivers", "cmd_watchdog"),
+    ("paddy_bringup", "launch"),
+    ("paddy_bringup", "demo"),
+]
+
+
+@pytest.mark.parametrize(("pkg", "exe"), EXECUTABLES)
+def test_every_executable_is_where_ros2_run_looks(pkg, exe):
+    path = Path(get_package_prefix(pkg)) / "lib" / pkg / exe
+    assert path.is_file() and os.access(path, os.X_OK)
+
+
+def test_the_sim_launch_file_starts_the_four_nodes_with_their_parameter_files():
+    description = load(resolve("paddy_bringup", "sim.launch.yaml"), {"rate_factor": "7.5"})
+    by_name = {node.name: node for node in description.nodes}
+    assert set(by_name) == {"planner", "simulator", "cmd_watchdog", "tracker"}
+    sim = by_name["simulator"]
+    assert "rate_factor:=7.5" in sim.ros_args
+    assert "cmd:=cmd_safe" in sim.ros_args
+    params_file = sim.ros_args[sim.ros_args.index("--params-file") + 1]
+    assert Path(params_file).name == "simulator.yaml" and Path(params_file).is_file()
+    for node in description.nodes:
+        assert Path(node.command()[0]).is_file()
+
+
+def test_unknown_launch_arguments_are_refused_by_name():
+    with pytest.raises(LaunchError, match="unknown launch arguments: \\['speed'\\]"):
+        load(resolve("paddy_bringup", "sim.launch.yaml"), {"speed": "3"})
+
+
+def test_unsupported_substitutions_are_refused_rather_than_run_differently(tmp_path):
+    launch = tmp_path / "x.launch.yaml"
+    launch.write_text(
+        "launch:\n- node: {pkg: paddy_sim, exec: simulator, name: \"$(command ls)\"}\n"
+    )
+    with pytest.raises(LaunchError, match=r"\$\(command"):
+        load(launch)
+
+
+@pytest.mark.parametrize("item", ["rate_factor=3", "rate_factor"])
+def test_arguments_must_be_name_colon_equals_value(item):
+    with pytest.raises(LaunchError, match="name:=value"):
+        parse_arguments([item])
