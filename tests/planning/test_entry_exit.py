@@ -353,3 +353,23 @@ def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
 def test_impossible_configs_are_refused(options, message):
     with pytest.raises(ConfigError, match=message):
         EntryExitConfig(**options)
+
+
+@pytest.mark.parametrize(("keep_entrance_edge", "off_by_half_width"), [
+    (True, False),  # the dissertation's space: the straight runs along the levee from the gap
+    (False, True),  # the gate only: 0.5 w off the entrance edge once out of the gate
+])
+def test_a_gate_only_search_space_keeps_paths_off_the_entrance_edge(
+    pentagon, keep_entrance_edge, off_by_half_width
+):
+    config = EntryExitConfig(grid_m=0.2, u_obstacles=False, keep_entrance_edge=keep_entrance_edge)
+    work_start = _work_pose(pentagon, 30.0, 1.5, -math.pi / 2)  # along the edge, 1.5 m in
+    result = entry_path(pentagon, work_start, config)
+    assert result.inside
+    k = pentagon.entrance.edge
+    edge = LineString(pentagon.vertices[k:k + 2])
+    # the path once farther than one implement width (the gate's size) from the entrance
+    out_of_gate = LineString(result.route.xy).difference(
+        Point(pentagon.entrance.x, pentagon.entrance.y).buffer(config.implement_width_m))
+    half = 0.5 * config.implement_width_m
+    assert (out_of_gate.distance(edge) >= half - 1e-6) is off_by_half_width

@@ -105,6 +105,10 @@ class EntryExitConfig:
     """Place the U-shaped virtual obstacles; False gives the plain A* path for comparison."""
     lbo_m: float = 0.1
     """Limit of boundary offset written into every waypoint."""
+    keep_entrance_edge: bool = True
+    """Keep the whole entrance edge in the search space, as the dissertation does; False
+    keeps only a gate one implement wide at the entrance, so that no path runs along the
+    entrance edge's levee closer than 0.5 w."""
 
     def __post_init__(self) -> None:
         for name in ("implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
@@ -335,15 +339,28 @@ class EntryExitResult:
 
 
 def search_space(field: Field, config: EntryExitConfig) -> Polygon | MultiPolygon:
-    """The levee moved in by 0.5 w on every edge but the entrance edge (Figure 50)."""
+    """The levee moved in by 0.5 w on every edge but the entrance edge (Figure 50).
+
+    With `keep_entrance_edge=False` the entrance edge is moved in too, and only a gate one
+    implement wide and 0.5 w + r deep at the entrance joins the levee to the rest.
+    """
     entrance = _entrance(field)
     verts = field.vertices
     half = 0.5 * config.implement_width_m
     bands = [
         LineString([verts[k], verts[(k + 1) % len(verts)]]).buffer(half, quad_segs=64)
-        for k in range(len(verts)) if k != entrance.edge
+        for k in range(len(verts))
     ]
-    space = field.boundary.difference(shapely.union_all(bands))
+    others = shapely.union_all([b for k, b in enumerate(bands) if k != entrance.edge])
+    if config.keep_entrance_edge:
+        space = field.boundary.difference(others)
+    else:
+        inward, _ = entrance_poses(field)
+        gate = _strip(inward.xy, inward.xy + (half + config.grid_m) * inward.direction, half)
+        space = shapely.union_all([
+            field.boundary.difference(shapely.union_all([others, bands[entrance.edge]])),
+            gate.intersection(field.boundary).difference(others),
+        ])
     if space.is_empty:
         raise PlanningError(
             f"field '{field.name}' has no search space: moving its levee in by 0.5 w = "
