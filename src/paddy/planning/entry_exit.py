@@ -8,6 +8,8 @@ Three stages, as in Figure 49 of the dissertation:
    as the dissertation grids the east-aligned box). A cell is free only when the whole cell
    square lies in the search space, so any polyline through free cells keeps the implement
    0.5 w off the levee; every other cell has the prohibitive cost (it is never entered).
+   `keep_entrance_edge=False` (beyond the dissertation) moves the entrance edge in too and
+   keeps only a gate one implement wide at the entrance, so no path runs along that levee.
 2. **U-shaped virtual obstacles** (Figure 51) at the start and at the goal, so that A* has to
    leave the start and reach the goal along the required heading. Our reading of the missing
    figure, for a pose E with heading u and buffer track E -> M of the look-ahead length
@@ -397,8 +399,8 @@ def plan_path(
         if space.distance(Point(pose.x, pose.y)) > 1e-6:
             raise PlanningError(
                 f"{name} ({pose.x:.2f}, {pose.y:.2f}) lies outside the search space (the levee "
-                f"moved in by 0.5 w = {0.5 * config.implement_width_m:.2f} m except on the "
-                "entrance edge)"
+                f"moved in by 0.5 w = {0.5 * config.implement_width_m:.2f} m, except at the "
+                "entrance)"
             )
     structures = []
     if config.u_obstacles:
