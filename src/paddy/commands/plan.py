@@ -3,7 +3,8 @@
 Writes DIR/route.csv (`paddy.route.CSV_COLUMNS`), DIR/route.geojson, DIR/summary.json
 (planner facts, predicted time and distance per segment kind and group, ideal-following
 coverage) and DIR/plan.png. FIELD is a field file (`paddy.field.read_field`) or `default`
-(the embedded pentagon). Operations are dispatched through `OPERATIONS`, one entry each.
+(the embedded pentagon). Planning goes through `paddy.planning.request.plan`, the entry
+point the planner service uses too; `IMPLEMENTS` names each operation's implement.
 """
 
 from __future__ import annotations
@@ -14,15 +15,18 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from paddy.errors import ConfigError
 from paddy.field import Field, default_field, read_field
+from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.route import KMH, Route, write_csv, write_geojson
-from paddy.vehicle import Implement, Tractor
+from paddy.vehicle import Implement
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("field", metavar="FIELD", help="field file (GeoJSON or projected text) or 'default'")
-    parser.add_argument("--operation", choices=sorted(OPERATIONS), default="tillage")
+    parser.add_argument("--operation", choices=[op.value for op in Operation], default="tillage")
     parser.add_argument("--pattern", choices=("X", "C"), default="C", help="headland-turn pattern")
     parser.add_argument("--implement-width", type=float, default=2.2, metavar="M")
     parser.add_argument("--min-turn-radius", type=float, default=4.0, metavar="M")
@@ -38,12 +42,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--entrance", type=float, nargs=2, default=None, metavar=("E", "N"),
                         help="entrance on the levee (projected metres, or lon lat for GeoJSON)")
     parser.add_argument("--crs", default=None, help="CRS of a projected text field, e.g. EPSG:5186")
+    parser.add_argument("--entry-exit", action="store_true",
+                        help="add the entry and exit paths from and back to the entrance")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR")
 
 
 def run(args: argparse.Namespace) -> int:
     field = _field(args)
-    route, implement = OPERATIONS[args.operation](field, args)
+    request = _request(args)
+    if request.operation not in IMPLEMENTS:
+        raise ConfigError(f"operation {request.operation.value!r} is not available yet")
+    route = plan(field, request)
+    implement = IMPLEMENTS[request.operation](request)
     out: Path = args.out
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -71,32 +81,21 @@ def _field(args: argparse.Namespace) -> Field:
     return read_field(args.field, crs=args.crs, entrance=entrance)
 
 
-def _vehicle(args: argparse.Namespace) -> tuple[Tractor, Implement]:
-    if not (math.isfinite(args.implement_width) and math.isfinite(args.min_turn_radius)):
-        raise ConfigError("implement width and turning radius must be finite numbers")
-    tractor = Tractor(min_turn_radius_m=args.min_turn_radius)
-    return tractor, Implement(name="rotary", width_m=args.implement_width)
-
-
-def _tillage(field: Field, args: argparse.Namespace) -> tuple[Route, Implement]:
-    from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
-
-    tractor, implement = _vehicle(args)
-    config = TillageConfig(
-        implement=implement, tractor=tractor, pattern=TurnPattern(args.pattern),
-        headland_passes=args.headland_passes,
+def _request(args: argparse.Namespace) -> PlanRequest:
+    return PlanRequest(
+        operation=args.operation, pattern=args.pattern, implement_width_m=args.implement_width,
+        min_turn_radius_m=args.min_turn_radius, headland_passes=args.headland_passes,
         driving_angle_rad=None if args.driving_angle is None else math.radians(args.driving_angle),
         search_driving_angle=args.search_angle, overlap_init_m=args.overlap,
-        overlap_min_m=min(0.07, args.overlap),
-        work_speed_mps=args.work_speed * KMH, turn_speed_mps=args.turn_speed * KMH,
+        overlap_min_m=min(0.07, args.overlap), work_speed_mps=args.work_speed * KMH,
+        turn_speed_mps=args.turn_speed * KMH, entry_exit=args.entry_exit,
     )
-    return plan_tillage(field, config), implement
 
 
-OPERATIONS: dict[str, Callable[[Field, argparse.Namespace], tuple[Route, Implement]]] = {
-    "tillage": _tillage,
+IMPLEMENTS: dict[Operation, Callable[[PlanRequest], Implement]] = {
+    Operation.TILLAGE: lambda request: request.tillage_config().implement,
 }
-"""Operation name -> planner adapter (field, CLI args) -> (route, implement)."""
+"""Operation -> the implement its route is written for (the CSV's tractor columns)."""
 
 
 def _summary(field: Field, route: Route, implement: Implement) -> dict:
@@ -116,7 +115,41 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
     }
 
 
-def _plot(field: Field, route: Route, path: Path) -> None:
-    from paddy.report import plot_plan
+KIND_COLOURS = {
+    "inner_track": "tab:green", "headland_turn": "tab:orange", "headland_pass": "tab:blue",
+    "corner_turn": "tab:red", "connection": "tab:purple", "entry": "tab:gray", "exit": "tab:brown",
+}
 
-    plot_plan(field, route, path)
+
+def _plot(field: Field, route: Route, path: Path) -> None:
+    """Field and route coloured by segment kind; reversing segments dashed with arrows."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 8))
+    ring = np.vstack([field.vertices, field.vertices[:1]])
+    ax.plot(ring[:, 0], ring[:, 1], color="black", lw=1.5, label="levee")
+    xy = route.xy
+    kinds = [w.kind.value for w in route.waypoints]
+    reverse = route.column("reverse").astype(bool)
+    seen: set[str] = set()
+    for i in range(1, len(route)):
+        kind = kinds[i]
+        ax.plot(xy[i - 1:i + 1, 0], xy[i - 1:i + 1, 1], color=KIND_COLOURS.get(kind, "black"),
+                lw=0.8, ls="--" if reverse[i] else "-", label=None if kind in seen else kind)
+        seen.add(kind)
+    starts = np.flatnonzero(reverse[1:] & ~reverse[:-1]) + 1
+    for i in starts:
+        ax.annotate("", xy=xy[i], xytext=xy[i - 1],
+                    arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.2})
+    info = route.info
+    ax.set_title(f"{field.name}: {info.get('operation', '')} {info.get('pattern', '')}, "
+                 f"n_h {info.get('n_h')}, n_i {info.get('n_i')}")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m, local)")
+    ax.set_ylabel("y north (m, local)")
+    ax.legend(loc="best", fontsize=8)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
