@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import heapq
 import itertools
@@ -12,6 +13,7 @@ import pytest
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
+from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
 from paddy.planning.entry_exit import (
@@ -373,3 +375,19 @@ def test_a_gate_only_search_space_keeps_paths_off_the_entrance_edge(
         Point(pentagon.entrance.x, pentagon.entrance.y).buffer(config.implement_width_m))
     half = 0.5 * config.implement_width_m
     assert (out_of_gate.distance(edge) >= half - 1e-6) is off_by_half_width
+
+
+def test_the_bench_rows_carry_the_output_contract():
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    rows = bench.run(parser.parse_args(["--grid-m", "0.25", "--sgdda-step-deg", "180"]))
+    assert [(r["path"], r["sgdda_deg"], r["u_obstacles"]) for r in rows] == [
+        ("entry", 0.0, True), ("exit", 0.0, True), ("entry", 180.0, True), ("exit", 180.0, True),
+        ("entry", 0.0, False), ("exit", 0.0, False), ("entry", 180.0, False),
+        ("exit", 180.0, False),
+    ]
+    contract = {"sgdda_deg", "u_obstacles", "ms", "wp_astar", "wp_lops", "wp_cns", "length_m",
+                "arrival_heading_err_deg", "min_clearance_m", "ok"}
+    assert all(contract <= set(r) for r in rows)
+    assert all(r["ok"] for r in rows)
+    assert all(r["arrival_heading_err_deg"] <= 5.0 for r in rows if r["u_obstacles"])
