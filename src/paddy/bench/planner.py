@@ -23,8 +23,13 @@ MIN_COVERAGE_PCT = 99.0
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fields", nargs="+", default=None, metavar="NAME",
-                        help=f"reference fields (default: all that plan; known: {', '.join(REFERENCE_FIELDS)})")
+    parser.add_argument(
+        "--fields",
+        nargs="+",
+        default=None,
+        metavar="NAME",
+        help=f"reference fields (default: all that plan; known: {', '.join(REFERENCE_FIELDS)})",
+    )
     parser.add_argument("--no-search", action="store_true", help="skip the angle-search rows")
     parser.add_argument("--repeat", type=int, default=3, help="plans per case; the fastest counts")
 
@@ -37,19 +42,29 @@ def run(args: argparse.Namespace) -> list[dict]:
         field = reference_field(name)
         for search in (False,) if args.no_search else (False, True):
             for pattern in (TurnPattern.X, TurnPattern.C):
-                config = TillageConfig(implement=implement, tractor=tractor, pattern=pattern,
-                                       search_driving_angle=search)
+                config = TillageConfig(
+                    implement=implement,
+                    tractor=tractor,
+                    pattern=pattern,
+                    search_driving_angle=search,
+                )
                 try:
                     route, plan_ms = _plan(field, config, max(1, args.repeat))
                 except PlanningError as exc:
-                    rows.append({"field": name, "pattern": pattern.value, "angle_search": search,
-                                 "error": str(exc)})
+                    rows.append(
+                        {
+                            "field": name,
+                            "pattern": pattern.value,
+                            "angle_search": search,
+                            "error": str(exc),
+                        }
+                    )
                     continue
                 rows.append(_row(name, field, route, plan_ms, implement, tractor, search))
     return rows
 
 
-def _plan(field, config: TillageConfig, repeat: int):  # noqa: ANN001, ANN202 - bench helper
+def _plan(field, config: TillageConfig, repeat: int):
     best = float("inf")
     route = None
     for _ in range(repeat):
@@ -60,7 +75,7 @@ def _plan(field, config: TillageConfig, repeat: int):  # noqa: ANN001, ANN202 - 
     return route, best
 
 
-def _row(name, field, route, plan_ms, implement, tractor, search) -> dict:  # noqa: ANN001
+def _row(name, field, route, plan_ms, implement, tractor, search) -> dict:
     problems = check_route(field, route, tractor, implement)
     if problems:
         raise PaddyError(f"{name} {route.info['pattern']}: {problems[0].message}")
@@ -68,10 +83,13 @@ def _row(name, field, route, plan_ms, implement, tractor, search) -> dict:  # no
     raster.sweep_route(route, implement)
     coverage = raster.report()
     if coverage.outside_m2 > 0.0:
-        raise PaddyError(f"{name} {route.info['pattern']}: {coverage.outside_m2:.2f} m2 swept outside the levee")
+        raise PaddyError(
+            f"{name} {route.info['pattern']}: {coverage.outside_m2:.2f} m2 swept outside the levee"
+        )
     if coverage.covered_pct < MIN_COVERAGE_PCT:
         raise PaddyError(
-            f"{name} {route.info['pattern']}: coverage {coverage.covered_pct:.2f} % < {MIN_COVERAGE_PCT} %"
+            f"{name} {route.info['pattern']}: coverage {coverage.covered_pct:.2f} % "
+            f"< {MIN_COVERAGE_PCT} %"
         )
     info = route.info
     return {

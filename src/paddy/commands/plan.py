@@ -25,25 +25,51 @@ from paddy.vehicle import Implement
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("field", metavar="FIELD", help="field file (GeoJSON or projected text) or 'default'")
+    parser.add_argument(
+        "field", metavar="FIELD", help="field file (GeoJSON or projected text) or 'default'"
+    )
     parser.add_argument("--operation", choices=[op.value for op in Operation], default="tillage")
     parser.add_argument("--pattern", choices=("X", "C"), default="C", help="headland-turn pattern")
     parser.add_argument("--implement-width", type=float, default=2.2, metavar="M")
     parser.add_argument("--min-turn-radius", type=float, default=4.0, metavar="M")
-    parser.add_argument("--headland-passes", type=int, default=None, metavar="N",
-                        help="n_h (default: as few as the diagnostics allow)")
-    parser.add_argument("--driving-angle", type=float, default=None, metavar="DEG",
-                        help="track direction, degrees CCW from east (default: longest edge)")
-    parser.add_argument("--search-angle", action="store_true",
-                        help="search the driving angle that minimises predicted time")
-    parser.add_argument("--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init")
+    parser.add_argument(
+        "--headland-passes",
+        type=int,
+        default=None,
+        metavar="N",
+        help="n_h (default: as few as the diagnostics allow)",
+    )
+    parser.add_argument(
+        "--driving-angle",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="track direction, degrees CCW from east (default: longest edge)",
+    )
+    parser.add_argument(
+        "--search-angle",
+        action="store_true",
+        help="search the driving angle that minimises predicted time",
+    )
+    parser.add_argument(
+        "--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init"
+    )
     parser.add_argument("--work-speed", type=float, default=4.0, metavar="KMH")
     parser.add_argument("--turn-speed", type=float, default=2.0, metavar="KMH")
-    parser.add_argument("--entrance", type=float, nargs=2, default=None, metavar=("E", "N"),
-                        help="entrance on the levee (projected metres, or lon lat for GeoJSON)")
+    parser.add_argument(
+        "--entrance",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("E", "N"),
+        help="entrance on the levee (projected metres, or lon lat for GeoJSON)",
+    )
     parser.add_argument("--crs", default=None, help="CRS of a projected text field, e.g. EPSG:5186")
-    parser.add_argument("--entry-exit", action="store_true",
-                        help="add the entry and exit paths from and back to the entrance")
+    parser.add_argument(
+        "--entry-exit",
+        action="store_true",
+        help="add the entry and exit paths from and back to the entrance",
+    )
     parser.add_argument("--out", type=Path, required=True, metavar="DIR")
 
 
@@ -65,17 +91,24 @@ def run(args: argparse.Namespace) -> int:
     summary = _summary(field, route, implement)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(field, route, out / "plan.png")
-    print(f"planned {args.operation} of {field.name} ({summary['field_area_m2']:.1f} m2): "
-          f"n_h {summary['n_h']}, n_i {summary['n_i']}, {len(route)} waypoints, "
-          f"{summary['predicted_time_s']['total']:.0f} s, coverage {summary['coverage_pct']:.2f} % -> {out}")
+    print(
+        f"planned {args.operation} of {field.name} ({summary['field_area_m2']:.1f} m2): "
+        f"n_h {summary['n_h']}, n_i {summary['n_i']}, {len(route)} waypoints, "
+        f"{summary['predicted_time_s']['total']:.0f} s, "
+        f"coverage {summary['coverage_pct']:.2f} % -> {out}"
+    )
     return 0
 
 
 def _field(args: argparse.Namespace) -> Field:
     if args.field == "default":
         field = default_field()
-        return field if args.entrance is None else field.with_entrance(
-            field.georef.to_local(args.entrance) if field.georef is not None else args.entrance
+        return (
+            field
+            if args.entrance is None
+            else field.with_entrance(
+                field.georef.to_local(args.entrance) if field.georef is not None else args.entrance
+            )
         )
     entrance = None if args.entrance is None else tuple(args.entrance)
     return read_field(args.field, crs=args.crs, entrance=entrance)
@@ -83,12 +116,18 @@ def _field(args: argparse.Namespace) -> Field:
 
 def _request(args: argparse.Namespace) -> PlanRequest:
     return PlanRequest(
-        operation=args.operation, pattern=args.pattern, implement_width_m=args.implement_width,
-        min_turn_radius_m=args.min_turn_radius, headland_passes=args.headland_passes,
+        operation=args.operation,
+        pattern=args.pattern,
+        implement_width_m=args.implement_width,
+        min_turn_radius_m=args.min_turn_radius,
+        headland_passes=args.headland_passes,
         driving_angle_rad=None if args.driving_angle is None else math.radians(args.driving_angle),
-        search_driving_angle=args.search_angle, overlap_init_m=args.overlap,
-        overlap_min_m=min(0.07, args.overlap), work_speed_mps=args.work_speed * KMH,
-        turn_speed_mps=args.turn_speed * KMH, entry_exit=args.entry_exit,
+        search_driving_angle=args.search_angle,
+        overlap_init_m=args.overlap,
+        overlap_min_m=min(0.07, args.overlap),
+        work_speed_mps=args.work_speed * KMH,
+        turn_speed_mps=args.turn_speed * KMH,
+        entry_exit=args.entry_exit,
     )
 
 
@@ -116,8 +155,13 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
 
 
 KIND_COLOURS = {
-    "inner_track": "tab:green", "headland_turn": "tab:orange", "headland_pass": "tab:blue",
-    "corner_turn": "tab:red", "connection": "tab:purple", "entry": "tab:gray", "exit": "tab:brown",
+    "inner_track": "tab:green",
+    "headland_turn": "tab:orange",
+    "headland_pass": "tab:blue",
+    "corner_turn": "tab:red",
+    "connection": "tab:purple",
+    "entry": "tab:gray",
+    "exit": "tab:brown",
 }
 
 
@@ -137,16 +181,28 @@ def _plot(field: Field, route: Route, path: Path) -> None:
     seen: set[str] = set()
     for i in range(1, len(route)):
         kind = kinds[i]
-        ax.plot(xy[i - 1:i + 1, 0], xy[i - 1:i + 1, 1], color=KIND_COLOURS.get(kind, "black"),
-                lw=0.8, ls="--" if reverse[i] else "-", label=None if kind in seen else kind)
+        ax.plot(
+            xy[i - 1 : i + 1, 0],
+            xy[i - 1 : i + 1, 1],
+            color=KIND_COLOURS.get(kind, "black"),
+            lw=0.8,
+            ls="--" if reverse[i] else "-",
+            label=None if kind in seen else kind,
+        )
         seen.add(kind)
     starts = np.flatnonzero(reverse[1:] & ~reverse[:-1]) + 1
     for i in starts:
-        ax.annotate("", xy=xy[i], xytext=xy[i - 1],
-                    arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.2})
+        ax.annotate(
+            "",
+            xy=xy[i],
+            xytext=xy[i - 1],
+            arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.2},
+        )
     info = route.info
-    ax.set_title(f"{field.name}: {info.get('operation', '')} {info.get('pattern', '')}, "
-                 f"n_h {info.get('n_h')}, n_i {info.get('n_i')}")
+    ax.set_title(
+        f"{field.name}: {info.get('operation', '')} {info.get('pattern', '')}, "
+        f"n_h {info.get('n_h')}, n_i {info.get('n_i')}"
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m, local)")
     ax.set_ylabel("y north (m, local)")

@@ -73,7 +73,9 @@ class ConvexField:
 
 def body_points(tractor: Tractor, implement: Implement) -> np.ndarray:
     """Corners (8, 2) of the tractor body and the implement in the rear-axle body frame."""
-    return np.vstack([tractor.outline(0.0, 0.0, 0.0), implement.outline(-implement.offset_m, 0.0, 0.0)])
+    return np.vstack(
+        [tractor.outline(0.0, 0.0, 0.0), implement.outline(-implement.offset_m, 0.0, 0.0)]
+    )
 
 
 def pose_clearance(field: ConvexField, poses: np.ndarray, body: np.ndarray) -> np.ndarray:
@@ -106,7 +108,7 @@ def turn_excess(xy: np.ndarray, radius_m: float) -> np.ndarray:
     if len(steps) < 3:
         return np.zeros(0)
     angle = np.arctan2(steps[:, 1], steps[:, 0])
-    change = np.abs(np.angle(np.exp(1j * (angle[3 - 1:] - angle[: len(angle) - 2]))))
+    change = np.abs(np.angle(np.exp(1j * (angle[3 - 1 :] - angle[: len(angle) - 2]))))
     travel = 0.5 * lengths[:-2] + lengths[1:-1] + 0.5 * lengths[2:]  # midpoint to midpoint
     return change - travel / radius_m
 
@@ -142,9 +144,12 @@ def check_route(
         rows = np.flatnonzero(np.isclose(0.5 * width, half))
         bad = rows[~shapely.contains_xy(limit, xy[rows, 0], xy[rows, 1])]
         problems += [
-            Problem("inside_operating_limit", int(i),
-                    f"waypoint {i} ({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) is closer than "
-                    f"{half:.3f} m (0.5 w) to the levee")
+            Problem(
+                "inside_operating_limit",
+                int(i),
+                f"waypoint {i} ({xy[i, 0]:.3f}, {xy[i, 1]:.3f}) is closer than "
+                f"{half:.3f} m (0.5 w) to the levee",
+            )
             for i in bad[:5]
         ]
     axle = rear_axle_xy(route, implement)
@@ -153,24 +158,43 @@ def check_route(
     for first, last in zip(np.r_[0, run_starts - 1], np.r_[run_starts, len(route)], strict=True):
         excess = turn_excess(axle[first:last], tractor.min_turn_radius_m)
         for i in np.flatnonzero(excess > 1e-3)[:3]:
-            problems.append(Problem(
-                "sharp_turn", int(first + i),
-                f"rear-axle path near waypoint {first + i} turns {excess[i]:.3f} rad sharper "
-                f"than radius {tractor.min_turn_radius_m} m allows"))
+            problems.append(
+                Problem(
+                    "sharp_turn",
+                    int(first + i),
+                    f"rear-axle path near waypoint {first + i} turns {excess[i]:.3f} rad sharper "
+                    f"than radius {tractor.min_turn_radius_m} m allows",
+                )
+            )
     gaps = np.flatnonzero(route.segment_lengths() > max_gap_m)
-    problems += [Problem("continuity", int(i), f"waypoint {i} is {route.segment_lengths()[i]:.1f} m "
-                         f"from the previous one (> {max_gap_m} m)") for i in gaps[:3]]
+    problems += [
+        Problem(
+            "continuity",
+            int(i),
+            f"waypoint {i} is {route.segment_lengths()[i]:.1f} m "
+            f"from the previous one (> {max_gap_m} m)",
+        )
+        for i in gaps[:3]
+    ]
     poses, owner = densified_poses(route)
     levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
     shapely.prepare(levee)
-    for name, outline in (("tractor_outline", _tractor_corners), ("implement_outline", _implement_corners)):
+    for name, outline in (
+        ("tractor_outline", _tractor_corners),
+        ("implement_outline", _implement_corners),
+    ):
         corners = outline(poses, tractor, implement)
         inside = shapely.contains_xy(levee, corners[..., 0].ravel(), corners[..., 1].ravel())
         bad_pose = np.flatnonzero(~inside.reshape(corners.shape[:2]).all(axis=1))
         for p in bad_pose[:3]:
-            problems.append(Problem(name, int(owner[p]),
-                                    f"{name.split('_')[0]} leaves the levee at waypoint "
-                                    f"{owner[p]} (pose {np.round(poses[p], 3).tolist()})"))
+            problems.append(
+                Problem(
+                    name,
+                    int(owner[p]),
+                    f"{name.split('_')[0]} leaves the levee at waypoint "
+                    f"{owner[p]} (pose {np.round(poses[p], 3).tolist()})",
+                )
+            )
     return problems
 
 
@@ -186,7 +210,9 @@ def _implement_corners(poses: np.ndarray, tractor: Tractor, implement: Implement
     return _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s)
 
 
-def _place(local: np.ndarray, x: np.ndarray, y: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _place(
+    local: np.ndarray, x: np.ndarray, y: np.ndarray, c: np.ndarray, s: np.ndarray
+) -> np.ndarray:
     px = x[:, None] + c[:, None] * local[:, 0] - s[:, None] * local[:, 1]
     py = y[:, None] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
     return np.stack([px, py], axis=-1)

@@ -89,7 +89,7 @@ def operating_limit_m(width_m: float, overlap_init_m: float) -> float:
 def headland_offsets(
     n_h: int, width_m: float, overlap_init_m: float, clearance_m: float = 0.0
 ) -> np.ndarray:
-    """L_c (eq. 3.4) for c = n_h .. 1, i.e. outermost first: clearance + 0.5 w + j (w - w_o-init)."""
+    """L_c (eq. 3.4), c = n_h .. 1 (outermost first): clearance + 0.5 w + j (w - w_o-init)."""
     return clearance_m + 0.5 * width_m + np.arange(n_h) * (width_m - overlap_init_m)
 
 
@@ -179,7 +179,12 @@ def line_extent(
     along = cf.normals @ u
     across = cf.normals @ perp
     pts = limits.points
-    need = limits.point_margins[:, None] - base[None, :] - pts[:, :1] * along[None, :] - pts[:, 1:] * across[None, :]
+    need = (
+        limits.point_margins[:, None]
+        - base[None, :]
+        - pts[:, :1] * along[None, :]
+        - pts[:, 1:] * across[None, :]
+    )
     t_min, t_max = -math.inf, math.inf
     parallel = np.abs(along) < 1e-9
     if np.any(need[:, parallel] > 0.0):
@@ -240,7 +245,11 @@ def corner_turn(
 
 
 def _turn_from(
-    cf: ConvexField, limits: ManoeuvreLimits, start: np.ndarray, target: np.ndarray, kind: SegmentKind
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    start: np.ndarray,
+    target: np.ndarray,
+    kind: SegmentKind,
 ) -> list[Leg] | None:
     p0 = to_frame(start[None, :], target)[0]
     delta = math.remainder(-p0[2], 2.0 * math.pi)
@@ -264,7 +273,11 @@ def _turn_from(
             if not fits(cf, np.vstack([place(align[1:]), back_placed]), limits):
                 continue
             legs = [] if forward[0] is None else [Leg(kind, place(forward[0]), reverse=True)]
-            return [*legs, Leg(kind, place(join(forward[1], align))), Leg(kind, back_placed, reverse=True)]
+            return [
+                *legs,
+                Leg(kind, place(join(forward[1], align))),
+                Leg(kind, back_placed, reverse=True),
+            ]
         return None
     return None
 
@@ -327,11 +340,18 @@ def headland_legs(
         return []
     legs: list[Leg] = []
     if approach is not None:
-        t, turn = corner_turn(cf, limits, approach, passes[0].pose(passes[0].t_start), SegmentKind.CONNECTION)
+        t, turn = corner_turn(
+            cf, limits, approach, passes[0].pose(passes[0].t_start), SegmentKind.CONNECTION
+        )
         o, u, t_lo, _ = approach
         heading = math.atan2(u[1], u[0])
         if t - t_lo > 1e-9:
-            legs.append(Leg(SegmentKind.CONNECTION, np.array([[*(o + t_lo * u), heading], [*(o + t * u), heading]])))
+            legs.append(
+                Leg(
+                    SegmentKind.CONNECTION,
+                    np.array([[*(o + t_lo * u), heading], [*(o + t * u), heading]]),
+                )
+            )
         legs += turn
     for i, p in enumerate(passes):
         if i + 1 == len(passes):
@@ -341,10 +361,14 @@ def headland_legs(
             t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
             nxt = passes[i + 1]
             end, turn = corner_turn(
-                cf, limits, (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max),
+                cf,
+                limits,
+                (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max),
                 nxt.pose(nxt.t_start),
             )
-        legs.append(Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True))
+        legs.append(
+            Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
+        )
         legs += turn
     return legs
 

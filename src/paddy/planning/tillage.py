@@ -38,7 +38,15 @@ from paddy.planning.headland import (
     headland_passes,
 )
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
-from paddy.planning.turns import CTurn, HeadlandTurn, Leg, XTurn, legs_to_waypoints, to_frame, turn_legs
+from paddy.planning.turns import (
+    CTurn,
+    HeadlandTurn,
+    Leg,
+    XTurn,
+    legs_to_waypoints,
+    to_frame,
+    turn_legs,
+)
 from paddy.route import KMH, Route, SegmentKind
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
@@ -96,7 +104,9 @@ class TillageConfig:
                 f"{self.turn_speed_mps} m/s"
             )
         if not self.lbo_m > 0.0 or not self.lookahead_m >= 0.0:
-            raise ConfigError(f"lbo_m {self.lbo_m} must be > 0 and lookahead_m {self.lookahead_m} >= 0")
+            raise ConfigError(
+                f"lbo_m {self.lbo_m} must be > 0 and lookahead_m {self.lookahead_m} >= 0"
+            )
         if not 0.0 <= self.levee_margin_m <= self.levee_clearance_m:
             raise ConfigError(
                 f"levee_margin_m {self.levee_margin_m} must lie in [0, levee_clearance_m "
@@ -104,7 +114,10 @@ class TillageConfig:
             )
         if not self.max_headland_passes >= 1:
             raise ConfigError(f"max_headland_passes must be >= 1, got {self.max_headland_passes}")
-        if self.headland_passes is not None and not 1 <= self.headland_passes <= self.max_headland_passes:
+        if (
+            self.headland_passes is not None
+            and not 1 <= self.headland_passes <= self.max_headland_passes
+        ):
             raise ConfigError(
                 f"headland_passes {self.headland_passes} must lie in 1..{self.max_headland_passes}"
             )
@@ -115,9 +128,12 @@ class TillageConfig:
 
     def limits(self) -> ManoeuvreLimits:
         return ManoeuvreLimits(
-            radius_m=self.tractor.min_turn_radius_m, lookahead_m=self.lookahead_m,
-            margin_m=self.levee_margin_m, body=body_points(self.tractor, self.implement),
-            offset_m=self.implement.offset_m, centre_margin_m=0.5 * self.implement.width_m,
+            radius_m=self.tractor.min_turn_radius_m,
+            lookahead_m=self.lookahead_m,
+            margin_m=self.levee_margin_m,
+            body=body_points(self.tractor, self.implement),
+            offset_m=self.implement.offset_m,
+            centre_margin_m=0.5 * self.implement.width_m,
         )
 
 
@@ -217,7 +233,11 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     if config.search_driving_angle:
         angles = candidate_angles(field)
     else:
-        angles = [field.longest_edge_angle() if config.driving_angle_rad is None else config.driving_angle_rad]
+        angles = [
+            field.longest_edge_angle()
+            if config.driving_angle_rad is None
+            else config.driving_angle_rad
+        ]
     best: _Plan | None = None
     failure: PlanningError | None = None
     for angle in angles:
@@ -233,8 +253,11 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
         assert failure is not None
         raise failure
     waypoints = legs_to_waypoints(
-        best.legs, config.implement, work_speed_mps=config.work_speed_mps,
-        turn_speed_mps=config.turn_speed_mps, lbo_m=config.lbo_m,
+        best.legs,
+        config.implement,
+        work_speed_mps=config.work_speed_mps,
+        turn_speed_mps=config.turn_speed_mps,
+        lbo_m=config.lbo_m,
     )
     route = Route(tuple(waypoints))
     plan_ms = 1000.0 * (time.perf_counter() - started)
@@ -279,7 +302,8 @@ def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise:
     frame_field = _mirrored(field) if clockwise else field
     frame_angle = math.pi - angle if clockwise else angle
     counts = (
-        [config.headland_passes] if config.headland_passes is not None
+        [config.headland_passes]
+        if config.headland_passes is not None
         else range(1, config.max_headland_passes + 1)
     )
     failure: PlanningError | None = None
@@ -300,14 +324,20 @@ def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise:
     raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
 
 
-def _plan_with(field: Field, config: TillageConfig, angle: float, n_h: int) -> tuple[list[Leg], TrackLayout]:
+def _plan_with(
+    field: Field, config: TillageConfig, angle: float, n_h: int
+) -> tuple[list[Leg], TrackLayout]:
     w, wo = config.implement.width_m, config.overlap_init_m
     limits = config.limits()
     cf = ConvexField(field.vertices)
     d_hl = inner_border_distance_m(n_h, w, wo, config.levee_clearance_m)
     layout = inner_tracks(
-        field, width_m=w, inner_border_m=d_hl, overlap_init_m=wo,
-        overlap_min_m=config.overlap_min_m, angle_rad=angle,
+        field,
+        width_m=w,
+        inner_border_m=d_hl,
+        overlap_init_m=wo,
+        overlap_min_m=config.overlap_min_m,
+        angle_rad=angle,
     )
     offsets = headland_offsets(n_h, w, wo, config.levee_clearance_m)
     legs: list[Leg] = []
@@ -317,9 +347,17 @@ def _plan_with(field: Field, config: TillageConfig, angle: float, n_h: int) -> t
         if config.pattern is TurnPattern.X:
             order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
         else:
-            order, turn, fallback = gathering_order(len(layout.tracks)), CTurn(radius), XTurn(radius)
+            order, turn, fallback = (
+                gathering_order(len(layout.tracks)),
+                CTurn(radius),
+                XTurn(radius),
+            )
         legs = connect_tracks(
-            layout.tracks, order, first_forward=True, turn=turn, offset_m=config.implement.offset_m,
+            layout.tracks,
+            order,
+            first_forward=True,
+            turn=turn,
+            offset_m=config.implement.offset_m,
             fallback=fallback,
         )
         for leg in legs:

@@ -105,7 +105,8 @@ def inner_tracks(
     """
     if not 0.0 <= overlap_min_m <= overlap_init_m < width_m:
         raise ConfigError(
-            f"overlaps must satisfy 0 <= min {overlap_min_m} <= init {overlap_init_m} < width {width_m}"
+            f"overlaps must satisfy 0 <= min {overlap_min_m} <= init {overlap_init_m} "
+            f"< width {width_m}"
         )
     angle = field.longest_edge_angle() if angle_rad is None else float(angle_rad)
     inner = field.inset(inner_border_m)
@@ -124,7 +125,9 @@ def inner_tracks(
         centres = v_min + 0.5 * width_m + spacing * np.arange(n)
     tracks = []
     for v in centres:
-        strip = shapely.clip_by_rect(local, u_min - 1.0, v - 0.5 * width_m, u_max + 1.0, v + 0.5 * width_m)
+        strip = shapely.clip_by_rect(
+            local, u_min - 1.0, v - 0.5 * width_m, u_max + 1.0, v + 0.5 * width_m
+        )
         if strip.is_empty or strip.area < 1e-9:
             continue
         a, _, b, _ = strip.bounds

@@ -61,10 +61,14 @@ def straight(pose: np.ndarray, length_m: float, *, reverse: bool = False) -> np.
     """Poses (2, 3) of a straight of `length_m` from `pose`, backwards when `reverse`."""
     x, y, h = pose
     sign = -1.0 if reverse else 1.0
-    return np.array([[x, y, h], [x + sign * length_m * math.cos(h), y + sign * length_m * math.sin(h), h]])
+    return np.array(
+        [[x, y, h], [x + sign * length_m * math.cos(h), y + sign * length_m * math.sin(h), h]]
+    )
 
 
-def arc(pose: np.ndarray, radius_m: float, angle_rad: float, *, reverse: bool = False) -> np.ndarray:
+def arc(
+    pose: np.ndarray, radius_m: float, angle_rad: float, *, reverse: bool = False
+) -> np.ndarray:
     """Poses of a circular arc from `pose` whose heading turns by `angle_rad` (CCW > 0).
 
     Rear-axle radius `radius_m`; samples every <= `ARC_STEP_M` of travel. Driving forward a
@@ -180,12 +184,21 @@ def turn_legs(
     """Place a headland turn from `exit_pose` to `entry_pose` (rear axle, map frame)."""
     target = to_frame(entry_pose[None, :], exit_pose)[0]
     if abs(math.cos(target[2]) + 1.0) > 1e-6:
-        raise PlanningError(f"headland turn between non-opposite headings ({math.degrees(target[2]):.1f} deg)")
-    return [Leg(kind, transform(p, exit_pose), reverse=rev) for p, rev in turn.canonical(target[0], target[1])]
+        raise PlanningError(
+            f"headland turn between non-opposite headings ({math.degrees(target[2]):.1f} deg)"
+        )
+    return [
+        Leg(kind, transform(p, exit_pose), reverse=rev)
+        for p, rev in turn.canonical(target[0], target[1])
+    ]
 
 
 def legs_to_waypoints(
-    legs: list[Leg], implement: Implement, *, work_speed_mps: float, turn_speed_mps: float,
+    legs: list[Leg],
+    implement: Implement,
+    *,
+    work_speed_mps: float,
+    turn_speed_mps: float,
     lbo_m: float,
 ) -> list[Waypoint]:
     """Implement-centre waypoints for consecutive legs (each leg's start pose is shared).
@@ -202,8 +215,16 @@ def legs_to_waypoints(
         ys = poses[:, 1] - implement.offset_m * s
         speed = work_speed_mps if leg.hitch else turn_speed_mps
         waypoints += [
-            Waypoint(x=float(x), y=float(y), heading=float(h), kind=leg.kind, speed_mps=speed,
-                     lbo_m=lbo_m, hitch=leg.hitch, reverse=leg.reverse)
+            Waypoint(
+                x=float(x),
+                y=float(y),
+                heading=float(h),
+                kind=leg.kind,
+                speed_mps=speed,
+                lbo_m=lbo_m,
+                hitch=leg.hitch,
+                reverse=leg.reverse,
+            )
             for x, y, h in zip(xs, ys, poses[:, 2], strict=True)
         ]
     return waypoints
