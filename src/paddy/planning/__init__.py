@@ -1,1 +1,1 @@
-"""Coverage planners: inner tracks, turns, headland passes, track order, tillage and puddling routes."""
+"""Coverage planners: inner tracks, turns, headland passes, track order, tillage, puddling."""
