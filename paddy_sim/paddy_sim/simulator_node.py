@@ -98,7 +98,9 @@ class SimulatorNode(Node):
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
         self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
         self._joints = self.create_publisher(JointState, "joint_states", 10)
-        self._clock = self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
+        self._clock_pub = (
+            self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
+        )
         self.create_subscription(VehicleCommand, "cmd", self._on_command, 10)
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
@@ -163,8 +165,8 @@ class SimulatorNode(Node):
         sample = self._sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
         truth = PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t)
         self._vehicle.advance(self._steps_per_tick)
-        if self._clock is not None:
-            self._clock.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
         self._truth.publish(self._odometry_msg(truth, self._stamp(truth.stamp_s)))
         self._joints.publish(JointState(
             header=self._stamp(s.t), name=["front_wheel_steer", "hitch", "wings"],
