@@ -1,0 +1,336 @@
+"""The puddling and leveling planner (dissertation ch. 4, Figs. 30, 31 and 33).
+
+One route does one puddling pass (rotary cultivator, 2.2 m) and two leveling passes (paddy
+drive harrow behind it, 2.4 m with its wings folded, 5.64 m unfolded) over the whole field,
+in four stages:
+
+1. the outermost headland round, wings folded, starting at the corner nearest the
+   entrance (the tractor is "placed in a corner" and collects soil from the levee inward);
+2. connection path 1 into the first odd-numbered inner track, then the odd-numbered tracks
+   (1, 3, 5, ... counted across the field), wings folded: churning and pre-leveling;
+3. the wings unfold on the turn into the first even-numbered track; the even-numbered
+   tracks, which level the softened odd swaths a second time;
+4. connection path 2 from the last track (Fig. 14) and the remaining headland rounds with
+   the wings unfolded, re-leveling the headland the turns have crossed.
+
+Consecutive tracks are never adjacent, so every headland turn is a C turn (`CTurn`); the
+track order comes from `paddy.planning.sequence` (GA, gathering or exact), costed with the
+lengths of the very C turns the route will drive. Geometry comes from the tillage planner's
+building blocks (`inner_tracks`, `connect_tracks`, `headland_passes`, `headland_legs`,
+`corner_turn`, `connection_start`) with its configuration and diagnostics; nothing here
+re-derives it. Frames: `map` (ENU, metres); the route's x/y is the rotary cultivator's
+centre, the planning implement (track spacing w - w_o, headland offsets eq. 3.4).
+
+Connection path 1 is a corner turn (forward arc, alignment, reversing S, as in eqs.
+3.5-3.7) from the last outermost pass into the first track's entry pose: the outermost
+round ends where that turn fits. Stage 4 needs n_h >= 2; the planner starts there and adds
+passes until every diagnostic passes, like the tillage planner.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from paddy.errors import ConfigError, PlanningError
+from paddy.field import Field
+from paddy.planning.diagnostics import ConvexField, check_route, pose_clearance
+from paddy.planning.headland import (
+    MIN_PASS_M,
+    ManoeuvreLimits,
+    connection_start,
+    corner_turn,
+    headland_legs,
+    headland_offsets,
+    headland_passes,
+)
+from paddy.planning.sequence import (
+    AnalyticCTurn,
+    GeneticOrder,
+    TrackOrder,
+    TrackOrderer,
+    layout_of_tracks,
+    order_tracks,
+    tabulate_turn_lengths,
+)
+from paddy.planning.tillage import TillageConfig, TurnPattern, connect_tracks, field_efficiency_pct
+from paddy.planning.tracks import InnerTrack, inner_border_distance_m, inner_tracks
+from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints, turn_legs
+from paddy.route import Route, SegmentKind, Waypoint
+from paddy.vehicle import PADDY_HARROW, Implement
+
+MIN_HEADLAND_PASSES = 2
+"""Stage 1 takes the outermost round, stage 4 at least one more."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class PuddlingConfig:
+    """The puddling/leveling planner's settings (SI units)."""
+
+    geometry: TillageConfig = field(default_factory=lambda: TillageConfig(pattern=TurnPattern.C))
+    """Tractor, planning implement (the rotary cultivator), overlaps, speeds, LBO, levee
+    clearance and margin, n_h (None: search from 2): shared with the tillage planner."""
+    harrow: Implement = PADDY_HARROW
+    """The leveler behind the rotary: folded in stages 1-2, unfolded in stages 3-4."""
+    orderer: TrackOrderer = field(default_factory=GeneticOrder)
+    """Track order of stages 2-3 (`paddy.planning.sequence`)."""
+    entrance_xy: tuple[float, float] | None = None
+    """Point the eq. 4.6 distances are measured from; None: the field's entrance, else the
+    corner the route starts in."""
+    start_weight: float = 1.0
+    """w1 of eq. 4.6."""
+    end_weight: float = 1.0
+    """w2 of eq. 4.6."""
+
+    def __post_init__(self) -> None:
+        if self.geometry.pattern is not TurnPattern.C:
+            raise ConfigError(
+                "puddling joins non-adjacent tracks with C turns, got pattern "
+                f"{self.geometry.pattern}"
+            )
+        if self.harrow.wings_width_m is None:
+            raise ConfigError(f"harrow {self.harrow.name!r} has no wings (wings_width_m is None)")
+        n_h = self.geometry.headland_passes
+        if n_h is not None and n_h < MIN_HEADLAND_PASSES:
+            raise ConfigError(
+                f"puddling needs headland_passes >= {MIN_HEADLAND_PASSES} (stage 1 and stage 4), "
+                f"got {n_h}"
+            )
+        if self.start_weight < 0.0 or self.end_weight < 0.0:
+            raise ConfigError(
+                f"entrance weights w1 {self.start_weight}, w2 {self.end_weight} must be >= 0"
+            )
+
+
+@dataclass(frozen=True)
+class _Stages:
+    folded: list[Leg]
+    unfolded: list[Leg]
+    order: TrackOrder
+    n_h: int
+    tracks: tuple[InnerTrack, ...]
+    overlap_m: float
+    sequence_ms: float
+
+
+def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
+    """Four-stage puddling/leveling route for a convex field (see module docstring).
+
+    `route.info`: operation, sequence (method), order (track numbers, 1-based),
+    first_forward, n_h, n_i, w_o_m, turn_model_m (eq. 4.1 sum of the order),
+    infeasible_transitions, sequence_ms, plan_ms, predicted time/distance, efficiencies.
+    Raises PlanningError for concave fields or when no n_h up to `max_headland_passes`
+    passes the diagnostics.
+    """
+    started = time.perf_counter()
+    geometry = config.geometry
+    if not field.is_convex():
+        worst = float(np.degrees(field.interior_angles().max()))
+        raise PlanningError(
+            f"field {field.name!r} is concave (interior angle {worst:.1f} deg > 180): the "
+            "puddling planner needs a convex field"
+        )
+    counts = (
+        [geometry.headland_passes] if geometry.headland_passes is not None
+        else range(MIN_HEADLAND_PASSES, geometry.max_headland_passes + 1)
+    )
+    failure: PlanningError | None = None
+    for n_h in counts:
+        try:
+            stages = _plan_with(field, config, n_h)
+            route = _route_of(stages, config)
+        except PlanningError as exc:
+            failure = exc
+            continue
+        problems = check_route(field, route, geometry.tractor, geometry.implement)
+        if problems:
+            failure = PlanningError(f"n_h = {n_h}: {problems[0].message}")
+            continue
+        return _with_info(route, stages, field, config, started)
+    assert failure is not None
+    raise PlanningError(f"no puddling plan with n_h <= {counts[-1]}: {failure}") from failure
+
+
+def harrow_clearance_m(config: PuddlingConfig) -> float:
+    """Levee clearance of the headland offsets (eq. 3.4) that keeps the folded harrow, wider
+    than the rotary it follows, inside the levee on the outermost round (m)."""
+    geometry = config.geometry
+    spill = 0.5 * (config.harrow.width_m - geometry.implement.width_m)
+    return max(geometry.levee_clearance_m, spill + geometry.levee_margin_m)
+
+
+def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
+    geometry = replace(config.geometry, levee_clearance_m=harrow_clearance_m(config))
+    w, wo = geometry.implement.width_m, geometry.overlap_init_m
+    limits = geometry.limits()
+    cf = ConvexField(field.vertices)
+    d_hl = inner_border_distance_m(n_h, w, wo, geometry.levee_clearance_m)
+    layout = inner_tracks(
+        field, width_m=w, inner_border_m=d_hl, overlap_init_m=wo,
+        overlap_min_m=geometry.overlap_min_m, angle_rad=geometry.driving_angle_rad,
+    )
+    if len(layout.tracks) < 2:
+        raise PlanningError(f"field {field.name!r} leaves {len(layout.tracks)} inner track(s)")
+    offsets = headland_offsets(n_h, w, wo, geometry.levee_clearance_m)
+    radius = geometry.tractor.min_turn_radius_m
+    offset = geometry.implement.offset_m
+    candidates = start_edges(field, config.entrance_xy)
+    entrance = config.entrance_xy
+    if entrance is None:
+        entrance = (field.entrance.x, field.entrance.y) if field.entrance is not None else (
+            tuple(field.vertices[candidates[0]])
+        )
+    ordering_started = time.perf_counter()
+    order = order_tracks(
+        layout_of_tracks(layout.tracks, inner_area=layout.inner_area, implement_width_m=w),
+        orderer=config.orderer, implement_width_m=w, turn_radius_m=radius, odd_then_even=True,
+        entrance_xy=entrance, start_weight=config.start_weight, end_weight=config.end_weight,
+        turn_lengths=c_turn_lengths(layout.tracks, radius_m=radius, offset_m=offset,
+                                    implement_width_m=w),
+    )
+    sequence_ms = 1000.0 * (time.perf_counter() - ordering_started)
+    inner = connect_tracks(
+        layout.tracks, order.tracks, first_forward=order.first_forward, turn=CTurn(radius),
+        offset_m=offset, fallback=XTurn(radius),
+    )
+    for leg in inner:
+        if leg.kind is SegmentKind.HEADLAND_TURN and (
+            pose_clearance(cf, leg.poses, limits.body).min() < limits.margin_m
+        ):
+            raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
+    stage1 = _outermost_round(cf, limits, offsets[0], candidates, inner[0].poses[0], d_hl)
+    # stage 3 starts with the turn out of the last odd track
+    odd_tracks = len(order.tracks) - len(order.tracks) // 2
+    split = _leg_index_of_track(inner, odd_tracks) + 1
+    # stage 4: connection path 2 (Fig. 14) and the remaining rounds
+    first_edge, turn_out, approach = connection_start(cf, inner[-1].end, limits)
+    remaining = headland_passes(cf, offsets[1:], first_edge, limits)
+    stage4 = headland_legs(cf, remaining, limits, cover_band_m=d_hl, approach=approach)
+    return _Stages(
+        folded=stage1 + inner[:split],
+        unfolded=inner[split:] + turn_out + stage4,
+        order=order, n_h=n_h, tracks=layout.tracks, overlap_m=layout.overlap_m,
+        sequence_ms=sequence_ms,
+    )
+
+
+def _outermost_round(
+    cf: ConvexField, limits: ManoeuvreLimits, offset_m: float, edges: list[int],
+    entry: np.ndarray, cover_band_m: float,
+) -> list[Leg]:
+    """Stage 1 and connection path 1: the outermost round from the first of `edges` where
+    the corner turn from its last pass into the first track's `entry` (rear-axle pose) fits;
+    the last pass ends where that turn allows."""
+    failure: PlanningError | None = None
+    for start_edge in edges:
+        outer = headland_passes(cf, np.array([offset_m]), start_edge, limits)
+        if not outer:
+            raise PlanningError("the field has no room for the outermost headland round")
+        last = outer[-1]
+        try:
+            t_end, connection = corner_turn(
+                cf, limits, (last.origin, last.direction, last.t_start + MIN_PASS_M, last.t_max),
+                entry, SegmentKind.CONNECTION,
+            )
+        except PlanningError as exc:
+            failure = exc
+            continue
+        legs = headland_legs(cf, outer, limits, cover_band_m=cover_band_m)
+        legs[-1] = replace(legs[-1], poses=np.vstack([last.pose(last.t_start), last.pose(t_end)]))
+        return legs + connection
+    assert failure is not None
+    raise PlanningError(f"no connection path into the first track: {failure}") from failure
+
+
+def c_turn_lengths(
+    tracks: tuple[InnerTrack, ...], *, radius_m: float, offset_m: float, implement_width_m: float
+):
+    """d_turn of eq. 4.1 from the `CTurn`s the route will drive (rear-axle path length, m)."""
+    layout = layout_of_tracks(tracks, implement_width_m=implement_width_m)
+    turn = CTurn(radius_m)
+
+    def pose(track: InnerTrack, at_end: bool, leaving: bool) -> np.ndarray:
+        forward = at_end == leaving  # leave at the end ends / enter at the start ends forward
+        heading = track.direction if forward else track.direction + math.pi
+        u = np.array([math.cos(heading), math.sin(heading)])
+        point = np.asarray(track.end if at_end else track.start)
+        return np.array([*(point + offset_m * u), heading])
+
+    def length_of(i: int, j: int, at_end: bool) -> float:
+        legs = turn_legs(turn, pose(tracks[i], at_end, True), pose(tracks[j], at_end, False),
+                         SegmentKind.HEADLAND_TURN)
+        return sum(leg.length_m for leg in legs)
+
+    fallback = AnalyticCTurn(turn_radius_m=radius_m, implement_width_m=implement_width_m)
+    return tabulate_turn_lengths(layout, length_of, turn_radius_m=radius_m, fallback=fallback)
+
+
+def start_edges(field: Field, entrance_xy: tuple[float, float] | None) -> list[int]:
+    """Edges the outermost round may start on, best first: by the distance of their first
+    corner (where the round starts and ends) to the entrance; without an entrance the
+    longest edge first, then counter-clockwise."""
+    n = len(field.vertices)
+    if entrance_xy is None and field.entrance is None:
+        edges = field.edge_vectors()
+        first = int(np.argmax(np.hypot(edges[:, 0], edges[:, 1])))
+        return [(first + k) % n for k in range(n)]
+    point = np.asarray(entrance_xy if entrance_xy is not None else field.entrance.xy)
+    return [int(k) for k in np.argsort(np.hypot(*(field.vertices - point).T), kind="stable")]
+
+
+def _leg_index_of_track(legs: list[Leg], count: int) -> int:
+    """Index of the `count`-th INNER_TRACK leg (1-based count)."""
+    seen = 0
+    for k, leg in enumerate(legs):
+        if leg.kind is SegmentKind.INNER_TRACK:
+            seen += 1
+            if seen == count:
+                return k
+    raise PlanningError(f"the inner work has {seen} tracks, not {count}")
+
+
+def _route_of(stages: _Stages, config: PuddlingConfig) -> Route:
+    geometry = config.geometry
+
+    def waypoints(legs: list[Leg]) -> list[Waypoint]:
+        return legs_to_waypoints(
+            legs, geometry.implement, work_speed_mps=geometry.work_speed_mps,
+            turn_speed_mps=geometry.turn_speed_mps, lbo_m=geometry.lbo_m,
+        )
+
+    every = waypoints(stages.folded + stages.unfolded)
+    folded = len(waypoints(stages.folded))
+    return Route(tuple(every[:folded]) + tuple(replace(w, wings=True) for w in every[folded:]))
+
+
+def _with_info(
+    route: Route, stages: _Stages, field: Field, config: PuddlingConfig, started: float
+) -> Route:
+    predicted = route.predicted()
+    distance, duration = predicted["distance_m"], predicted["time_s"]
+    work = (SegmentKind.INNER_TRACK.value, SegmentKind.HEADLAND_PASS.value)
+    order = stages.order
+    return route.with_info(
+        operation="puddling",
+        pattern="C",
+        sequence=str(order.info.get("method", type(config.orderer).__name__)),
+        order=[t + 1 for t in order.tracks],
+        first_forward=order.first_forward,
+        turn_model_m=round(order.turn_m, 3),
+        infeasible_transitions=order.infeasible_transitions,
+        sequence_ms=round(stages.sequence_ms, 3),
+        n_h=stages.n_h,
+        n_i=len(stages.tracks),
+        w_o_m=round(stages.overlap_m, 4),
+        plan_ms=round(1000.0 * (time.perf_counter() - started), 3),
+        field_area_m2=round(field.area_m2, 3),
+        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
+        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
+        field_efficiency_time_pct=round(
+            field_efficiency_pct(sum(duration[k] for k in work), duration["total"]), 3),
+        field_efficiency_distance_pct=round(
+            field_efficiency_pct(sum(distance[k] for k in work), distance["total"]), 3),
+    )
