@@ -20,6 +20,7 @@ from paddy.planning.entry_exit import (
     EntryExitConfig,
     Pose2D,
     SearchGrid,
+    TooNarrowError,
     astar,
     cns,
     complete_route,
@@ -276,6 +277,7 @@ def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
     assert (route[joint].x, route[joint].y) == pytest.approx((track.x, track.y))
     assert route.info["operation"] == "tillage"
     assert route.info["entry"]["wp_astar"] > 0 and route.info["exit"]["wp_astar"] > 0
+    assert route.info["entry"]["u_obstacles"] is True and route.info["exit"]["u_obstacles"] is True
     predicted = route.predicted()["distance_m"]
     assert predicted["inner_track"] == pytest.approx(20.0)
     assert predicted["entry_exit"] == pytest.approx(
@@ -331,10 +333,23 @@ def test_a_goal_outside_the_search_space_is_refused():
     (Pose2D(45.0, 3.0, 0.0), r"unreachable from start .* around them \(R = 4 m"),
 ])
 def test_a_field_too_narrow_for_the_u_obstacles_is_refused(goal, message):
-    with pytest.raises(PlanningError, match="too narrow for the U-shaped obstacles.*" + message):
+    with pytest.raises(TooNarrowError, match="too narrow for the U-shaped obstacles.*" + message):
         entry_path(NARROW, goal, COARSE)
     found = entry_path(NARROW, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
     assert found.inside
+
+
+def test_complete_route_plans_without_u_only_when_asked_and_says_so():
+    coverage = Route((
+        Waypoint(x=20.0, y=3.0, heading=0.0, kind=SegmentKind.INNER_TRACK, hitch=True),
+        Waypoint(x=40.0, y=3.0, heading=0.0, kind=SegmentKind.INNER_TRACK, hitch=True),
+    ))
+    with pytest.raises(TooNarrowError, match="too narrow for the U-shaped obstacles"):
+        complete_route(NARROW, coverage, COARSE)
+    route = complete_route(NARROW, coverage, COARSE, without_u_if_too_narrow=True)
+    assert route.info["entry"]["u_obstacles"] is False
+    assert route.info["exit"]["u_obstacles"] is False
+    assert route[0].kind is SegmentKind.ENTRY and route[-1].kind is SegmentKind.EXIT
 
 
 def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):

@@ -39,6 +39,7 @@ direction of travel of the segment ending at each waypoint (body yaw, driven for
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -66,6 +67,14 @@ CORRIDOR_HALF_CELLS = 1.5
 """Half width of a buffer-track corridor, in cells (3 cells wide)."""
 WALL_CELLS = 3.0
 """Thickness of the corridor walls, in cells: at least 2 full cells, so no diagonal leaks."""
+
+
+class TooNarrowError(PlanningError):
+    """The U-shaped obstacles do not fit: a buffer track leaves the search space, one U
+    covers the other's buffer track, or there is no way round the turning circles.
+
+    Example scenario: a coverage route that ends 3 m short of a corner, heading into it.
+    """
 
 
 class Pose2D(NamedTuple):
@@ -325,6 +334,8 @@ class EntryExitResult:
     """Every segment of the path lies in the search space."""
     expanded: int
     """Cells A* expanded."""
+    u_obstacles: bool
+    """The path was planned with the U-shaped obstacles."""
     grid: SearchGrid = field(repr=False)
 
     def stats(self) -> dict[str, float | int | bool]:
@@ -336,7 +347,7 @@ class EntryExitResult:
             "arrival_heading_err_deg": round(math.degrees(self.arrival_heading_error_rad), 3),
             "departure_heading_err_deg": round(math.degrees(self.departure_heading_error_rad), 3),
             "max_turn_deg": round(math.degrees(self.max_turn_rad), 3),
-            "inside": self.inside, "expanded": self.expanded,
+            "inside": self.inside, "expanded": self.expanded, "u_obstacles": self.u_obstacles,
         }
 
 
@@ -437,7 +448,8 @@ def plan_path(
                                                  config.lookahead_m),
         departure_heading_error_rad=_heading_error(points, start.yaw, config.lookahead_m),
         max_turn_rad=_max_turn(points, start.yaw, goal.yaw),
-        inside=bool(space.buffer(1e-6).covers(path)), expanded=found.expanded, grid=grid,
+        inside=bool(space.buffer(1e-6).covers(path)), expanded=found.expanded,
+        u_obstacles=bool(structures), grid=grid,
     )
 
 
@@ -453,16 +465,29 @@ def exit_path(field: Field, work_end: Pose2D, config: EntryExitConfig) -> EntryE
     return plan_path(field, work_end, outward, config, kind=SegmentKind.EXIT)
 
 
-def complete_route(field: Field, coverage: Route, config: EntryExitConfig) -> Route:
+def complete_route(
+    field: Field, coverage: Route, config: EntryExitConfig, *, without_u_if_too_narrow: bool = False
+) -> Route:
     """Entrance -> entry path -> `coverage` -> exit path -> entrance, as one route.
 
     The entry arrives at the coverage route's first waypoint along its heading, the exit
     leaves its last waypoint along its heading; the joint waypoints are shared
     (`Route.then`), so the entry's last waypoint replaces the coverage route's first.
+    A coverage route often starts or ends near the levee, where the U obstacles cannot fit
+    (`TooNarrowError`); with `without_u_if_too_narrow` that path is planned without them
+    instead, and its `info["entry"]` / `info["exit"]` figures say `"u_obstacles": false`.
     """
     first, last = coverage[0], coverage[-1]
-    entry = entry_path(field, Pose2D(first.x, first.y, first.heading), config)
-    leave = exit_path(field, Pose2D(last.x, last.y, last.heading), config)
+    plans = []
+    for plan, pose in ((entry_path, Pose2D(first.x, first.y, first.heading)),
+                       (exit_path, Pose2D(last.x, last.y, last.heading))):
+        try:
+            plans.append(plan(field, pose, config))
+        except TooNarrowError:
+            if not (without_u_if_too_narrow and config.u_obstacles):
+                raise
+            plans.append(plan(field, pose, dataclasses.replace(config, u_obstacles=False)))
+    entry, leave = plans
     joined = Route(entry.route.waypoints, dict(coverage.info)).then(coverage).then(leave.route)
     return joined.with_info(entry=entry.stats(), exit=leave.stats())
 
@@ -514,12 +539,12 @@ def _check_u_fits(space: Polygon | MultiPolygon, structures: Sequence[_UObstacle
     for name, own, other in (("start", *structures), ("goal", *structures[::-1])):
         x, y = own.track.coords[0]
         if not tolerant.covers(own.track):
-            raise PlanningError(
+            raise TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: the {config.lookahead_m:g} m "
                 f"buffer track at the {name} ({x:.2f}, {y:.2f}) leaves the search space"
             )
         if other.obstacle.intersects(own.corridor):
-            raise PlanningError(
+            raise TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: the obstacle at the other end "
                 f"covers the buffer track at the {name} ({x:.2f}, {y:.2f}); start and goal "
                 f"are too close for R = {config.min_turn_radius_m:g} m"
@@ -594,7 +619,7 @@ def _unreachable(field: Field, space: Polygon | MultiPolygon, start: Pose2D, goa
     if config.u_obstacles:
         plain = _build_grid(field, space, [], config)
         if astar(plain.blocked, s_cell, g_cell) is not None:
-            return PlanningError(
+            return TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: {where} around them "
                 f"(R = {config.min_turn_radius_m:g} m, buffer {config.lookahead_m:g} m)"
             )
