@@ -1,0 +1,177 @@
+"""Headland passes (eq. 3.4), corner turns with reversing (eqs. 3.5-3.8), connection path."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from paddy.errors import PlanningError
+from paddy.field import Field
+from paddy.planning.diagnostics import ConvexField, arc_radii, pose_clearance
+from paddy.planning.headland import (
+    ManoeuvreLimits,
+    connection_start,
+    corner_turn,
+    headland_legs,
+    headland_offsets,
+    headland_passes,
+    line_extent,
+    operating_limit_m,
+    reversing_gap_m,
+    s_curve_length_m,
+)
+from paddy.planning.tillage import TillageConfig
+from paddy.route import SegmentKind
+
+W, WO, R = 2.2, 0.1, 4.0
+LIMITS = TillageConfig().limits()
+
+
+def test_operating_limit_follows_eq_3_3():
+    assert operating_limit_m(W, WO) == pytest.approx(1.15)  # 0.5 (2.2 - 0.1) + 0.1
+
+
+@pytest.mark.parametrize(
+    ("n_h", "clearance", "expected"),
+    [
+        (1, 0.0, [1.1]),  # 0.5 w
+        (3, 0.0, [1.1, 3.2, 5.3]),  # 0.5 w + j (2.2 - 0.1), outermost first
+        (3, 0.05, [1.15, 3.25, 5.35]),
+    ],
+)
+def test_headland_offsets_follow_eq_3_4_outermost_first(n_h, clearance, expected):
+    assert headland_offsets(n_h, W, WO, clearance) == pytest.approx(expected)
+
+
+def test_innermost_pass_ends_at_the_inner_border_of_eq_3_1():
+    # innermost swath edge = L_1 + 0.5 w = (n_h - 1)(w - w_o) + w = n_h (w - w_o) + w_o = d_HL
+    assert headland_offsets(4, W, WO)[-1] + 0.5 * W == pytest.approx(4 * (W - WO) + WO)
+
+
+@pytest.mark.parametrize(
+    ("theta_deg", "expected"),
+    [
+        (90.0, 0.45),  # square corner: only half the implement depth 0.9
+        (60.0, 1.085085),  # 1.1 cot 60 + 0.45 = 0.635085 + 0.45
+        (120.0, 1.085085),  # |cot| : the other rear corner touches first
+        (76.8, 0.708003),  # 1.1 cot 76.8 + 0.45 = 1.1 * 0.234548 + 0.45 (trapezoid corner 3)
+    ],
+)
+def test_reversing_gap_is_half_width_cot_plus_half_depth(theta_deg, expected):
+    gap = reversing_gap_m(W, math.radians(theta_deg), depth_m=0.9)
+    assert gap == pytest.approx(expected, abs=1e-6)
+
+
+def test_reversing_gap_matches_the_half_plane_extent():
+    implement_only = ManoeuvreLimits(
+        radius_m=R, lookahead_m=3.0, margin_m=0.0, offset_m=1.6, centre_margin_m=0.0,
+        body=LIMITS.body[4:],  # the implement's four corners
+    )
+    for theta in np.radians([60.0, 75.0, 90.0, 110.0, 130.0]):
+        cf = ConvexField(_corner_field(theta).vertices)
+        offset = 3.25
+        # the pass along +x at height `offset`; the previous edge crosses it at offset cot(theta)
+        t_min, _ = line_extent(cf, np.array([0.0, offset]), np.array([1.0, 0.0]), implement_only)
+        centre = t_min - 1.6
+        assert centre - offset / math.tan(theta) == pytest.approx(
+            reversing_gap_m(W, theta, depth_m=0.9)
+        )
+
+
+@pytest.mark.parametrize(
+    ("shift", "r1", "r2", "expected"),
+    [
+        (1.0, R, R, math.sqrt(15.0)),  # sqrt(4 R H - H^2) = sqrt(16 - 1)
+        (8.0, R, R, 8.0),  # H = 2R: two quarter circles, 2R long
+        (2.0, R, 12.0, math.sqrt(60.0)),  # sqrt(2 (4 + 12) 2 - 4)
+    ],
+)
+def test_s_curve_length_is_the_dimensionally_consistent_eq_3_7(shift, r1, r2, expected):
+    assert s_curve_length_m(shift, r1, r2) == pytest.approx(expected)
+    assert s_curve_length_m(3 * shift, 3 * r1, 3 * r2) == pytest.approx(3 * expected)  # a length
+
+
+# --- corner turns in the corner's canonical frame ---------------------------------------
+
+
+def _corner_field(theta: float) -> Field:
+    """A wide field whose corner at the origin has interior angle theta: the next edge runs
+    along +x, the previous one arrives along the direction theta."""
+    far = 70.0
+    return Field.from_vertices([
+        (0.0, 0.0), (far, 0.0), (far, far * 0.8), (far * math.cos(theta), far * math.sin(theta)),
+    ])
+
+
+@pytest.mark.parametrize("theta_deg", [60, 70, 80, 90, 100, 110, 120, 130])
+@pytest.mark.parametrize("loop", [0, 3])
+def test_corner_turn_reverses_into_the_corner_inside_the_levee(theta_deg, loop):
+    theta = math.radians(theta_deg)
+    field = _corner_field(theta)
+    assert field.is_convex()
+    cf = ConvexField(field.vertices)
+    offsets = headland_offsets(4, W, WO, 0.05)
+    previous_edge = 3  # arrives at the origin
+    passes = [p for p in headland_passes(cf, offsets, previous_edge, LIMITS) if p.loop == loop]
+    into, out = passes[0], passes[1]
+    assert (into.edge, out.edge) == (3, 0)
+    target = out.pose(out.t_start)
+    line = (into.origin, into.direction, into.t_start + 1, into.t_max)
+    t_end, legs = corner_turn(cf, LIMITS, line, target)
+    poses = np.vstack([leg.poses for leg in legs])
+    # starts where the pass ends, ends reversing onto the next pass's start
+    assert legs[0].poses[0] == pytest.approx(into.pose(t_end))
+    assert legs[-1].reverse
+    assert legs[-1].end[:2] == pytest.approx(target[:2], abs=1e-9)
+    assert math.cos(legs[-1].end[2] - target[2]) == pytest.approx(1.0)
+    # outlines keep the margin, the implement centre 0.5 w, from the levee
+    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6
+    # every arc of the rear-axle path has radius >= R
+    for leg in legs:
+        if len(leg.poses) > 2:
+            assert arc_radii(leg.poses[:, :2]).min() >= R - 1e-6
+    # the implement centre on the next pass starts p_k past the previous edge's crossing
+    # (or 0.5 w from it where the centre rule binds)
+    start_centre = target[:2] - 1.6 * np.array([math.cos(target[2]), math.sin(target[2])])
+    gap = start_centre[0] - start_centre[1] / math.tan(theta)
+    expected = max(reversing_gap_m(W, theta, depth_m=0.9, margin_m=LIMITS.margin_m),
+                   0.5 * W / math.sin(theta))
+    assert gap == pytest.approx(expected, abs=1e-6)
+
+
+def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
+    cf = ConvexField(field.vertices)
+    offsets = headland_offsets(4, W, WO, 0.05)
+    passes = headland_passes(cf, offsets, 0, LIMITS)
+    assert len(passes) == 16  # 4 rounds x 4 edges
+    legs = headland_legs(cf, passes, LIMITS, cover_band_m=8.55)
+    work = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_PASS]
+    assert len(work) == 16 and all(leg.hitch for leg in work)
+    assert all(not leg.hitch for leg in legs if leg.kind is SegmentKind.CORNER_TURN)
+    for a, b in itertools.pairwise(legs):
+        assert b.poses[0][:2] == pytest.approx(a.end[:2])
+        assert math.cos(b.poses[0][2] - a.end[2]) == pytest.approx(1.0)
+    poses = np.vstack([leg.poses for leg in legs])
+    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+
+
+def test_headland_too_narrow_for_a_corner_turn_is_refused():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
+    cf = ConvexField(field.vertices)
+    passes = headland_passes(cf, headland_offsets(1, W, WO, 0.05), 0, LIMITS)
+    with pytest.raises(PlanningError, match="headland is too narrow"):
+        headland_legs(cf, passes, LIMITS, cover_band_m=2.25)  # n_h = 1: d_HL = 2.2 + 0.05
+
+
+def test_connection_turns_to_run_along_the_edge_ahead():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
+    cf = ConvexField(field.vertices)
+    exit_pose = np.array([45.0, 25.0, 0.0])  # heading east into edge 1 (x = 60)
+    first_edge, legs, (_, direction, _, t_hi) = connection_start(cf, exit_pose, LIMITS)
+    assert first_edge == 2  # the round starts on the edge after the one ahead
+    assert direction == pytest.approx([0.0, 1.0])  # counter-clockwise along edge 1: north
+    assert legs[0].end[:2] == pytest.approx([45.0 + R, 25.0 + R])  # a left quarter circle of R
+    assert t_hi > 0.0
