@@ -70,6 +70,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="add the entry and exit paths from and back to the entrance",
     )
+    parser.add_argument(
+        "--sequence", choices=("ga", "gathering", "exact", "one_way"), default="",
+        help="track order (puddling; default ga)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
+    parser.add_argument("--w1", type=float, default=1.0, help="eq. 4.6 weight of d_start")
+    parser.add_argument("--w2", type=float, default=1.0, help="eq. 4.6 weight of d_end")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR")
 
 
@@ -89,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
     write_csv(route, out / "route.csv", implement=implement, georef=georef)
     write_geojson(route, out / "route.geojson", georef)
     summary = _summary(field, route, implement)
+    if request.operation is Operation.PUDDLING:
+        summary["traffic"] = _traffic_maps(field, route, request, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     _plot(field, route, out / "plan.png")
     print(
@@ -128,11 +137,16 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         work_speed_mps=args.work_speed * KMH,
         turn_speed_mps=args.turn_speed * KMH,
         entry_exit=args.entry_exit,
+        sequence=args.sequence,
+        seed=args.seed,
+        start_weight=args.w1,
+        end_weight=args.w2,
     )
 
 
 IMPLEMENTS: dict[Operation, Callable[[PlanRequest], Implement]] = {
     Operation.TILLAGE: lambda request: request.tillage_config().implement,
+    Operation.PUDDLING: lambda request: request.puddling_config().geometry.implement,
 }
 """Operation -> the implement its route is written for (the CSV's tractor columns)."""
 
@@ -152,6 +166,18 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
         "skipped_m2": round(coverage.skipped_m2, 3),
         "outside_m2": round(coverage.outside_m2, 3),
     }
+
+
+def _traffic_maps(field: Field, route: Route, request: PlanRequest, out: Path) -> dict:
+    """traffic_puddling.png / traffic_leveling.png and their coverage figures."""
+    from paddy.planning.puddling import route_traffic
+    from paddy.report import plot_traffic
+
+    stats = {}
+    for name, raster in route_traffic(field, route, request.puddling_config()).items():
+        plot_traffic(raster, out / f"traffic_{name}.png", title=f"{field.name}: {name}")
+        stats[name] = raster.report().as_dict()
+    return stats
 
 
 KIND_COLOURS = {

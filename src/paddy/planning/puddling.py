@@ -60,6 +60,7 @@ from paddy.planning.tillage import TillageConfig, TurnPattern, connect_tracks, f
 from paddy.planning.tracks import InnerTrack, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints, turn_legs
 from paddy.route import Route, SegmentKind, Waypoint
+from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import PADDY_HARROW, Implement
 
 MIN_HEADLAND_PASSES = 2
@@ -333,4 +334,45 @@ def _with_info(
             field_efficiency_pct(sum(duration[k] for k in work), duration["total"]), 3),
         field_efficiency_distance_pct=round(
             field_efficiency_pct(sum(distance[k] for k in work), distance["total"]), 3),
+    )
+
+
+def traffic_rasters(
+    field: Field,
+    xy: np.ndarray,
+    headings: np.ndarray,
+    hitch: np.ndarray,
+    wings: np.ndarray,
+    *,
+    config: PuddlingConfig,
+    cell_m: float = 0.05,
+) -> dict[str, CoverageRaster]:
+    """Traffic-intensity rasters (sec. 4.2.3, Figs. 37 b and 42) of one operation.
+
+    `xy`, `headings`, `hitch`, `wings`: samples of the rotary's centre (map frame), body yaw
+    (rad), implement down and wings unfolded, from a route with ideal following
+    (`route_traffic`) or from a simulated or recorded trajectory. "puddling" sweeps the
+    rotary's width; "leveling" the harrow's, folded or unfolded per sample, at the harrow's
+    own centre (`offset_m` further behind the rear axle than the rotary's).
+    """
+    rotary, harrow = config.geometry.implement, config.harrow
+    xy = np.asarray(xy, dtype=float)
+    headings = np.asarray(headings, dtype=float)
+    down = np.asarray(hitch, dtype=bool)
+    behind = (harrow.offset_m - rotary.offset_m) * np.column_stack(
+        [np.cos(headings), np.sin(headings)]
+    )
+    puddling = CoverageRaster(field, cell_m=cell_m)
+    puddling.sweep(xy, headings, rotary.width_m, down)
+    leveling = CoverageRaster(field, cell_m=cell_m)
+    widths = np.where(np.asarray(wings, dtype=bool), harrow.working_width(True), harrow.width_m)
+    leveling.sweep(xy - behind, headings, widths, down)
+    return {"puddling": puddling, "leveling": leveling}
+
+
+def route_traffic(field: Field, route: Route, config: PuddlingConfig) -> dict[str, CoverageRaster]:
+    """`traffic_rasters` of a puddling route followed ideally (straight between waypoints)."""
+    return traffic_rasters(
+        field, route.xy, route.headings, route.column("hitch"), route.column("wings"),
+        config=config,
     )

@@ -17,9 +17,11 @@ from typing import ClassVar
 from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.planning.entry_exit import EntryExitConfig, complete_route
+from paddy.planning.puddling import PuddlingConfig, plan_puddling
+from paddy.planning.sequence import orderer_named
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.route import KMH, Route
-from paddy.vehicle import ROTARY_CULTIVATOR, Tractor
+from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Tractor
 
 
 class Operation(enum.Enum):
@@ -65,6 +67,10 @@ class PlanRequest:
     """Add the entry path from and the exit path back to the field's entrance."""
     seed: int = 0
     """Seed of the genetic algorithm."""
+    start_weight: float = 1.0
+    """w1 of eq. 4.6: weight of the entrance -> first track distance (puddling order)."""
+    end_weight: float = 1.0
+    """w2 of eq. 4.6: weight of the last track -> entrance distance (puddling order)."""
 
     FIELD_OF_SERVICE: ClassVar[dict[str, str]] = {
         "implement_width": "implement_width_m", "wings_width": "wings_width_m",
@@ -122,6 +128,16 @@ class PlanRequest:
             turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
         )
 
+    def puddling_config(self) -> PuddlingConfig:
+        """The chapter 4 planner's settings for this request (always C turns)."""
+        geometry = dataclasses.replace(self.tillage_config(), pattern=TurnPattern.C)
+        return PuddlingConfig(
+            geometry=geometry,
+            harrow=dataclasses.replace(PADDY_HARROW, wings_width_m=self.wings_width_m),
+            orderer=orderer_named(self.sequence or "ga", seed=self.seed),
+            start_weight=self.start_weight, end_weight=self.end_weight,
+        )
+
     def entry_exit_config(self) -> EntryExitConfig:
         """The chapter 5 planner's settings for this request (transit at the work speed)."""
         return EntryExitConfig(
@@ -136,6 +152,8 @@ def plan(field: Field, request: PlanRequest) -> Route:
     """The route for `request` on `field`: coverage, then entry and exit when asked."""
     if request.operation is Operation.TILLAGE:
         route = plan_tillage(field, request.tillage_config())
+    elif request.operation is Operation.PUDDLING:
+        route = plan_puddling(field, request.puddling_config())
     else:
         raise ConfigError(f"operation {request.operation.value!r} is not available yet")
     if request.entry_exit:

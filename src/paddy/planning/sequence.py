@@ -33,8 +33,11 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
 
 from paddy.errors import ConfigError, PlanningError
+from paddy.planning.tracks import InnerTrack
 
 PENALTY_FACTOR = 1.0e4
 """Default M of eq. 4.5. A penalised turn costs at least M pi R (about 1.3e5 m for R = 4 m),
@@ -132,6 +135,38 @@ class TrackLayout:
     def along_m(self, at_end: bool) -> np.ndarray:
         """(n,) position of the start (False) or end (True) ends along the forward direction."""
         return (self.end_xy if at_end else self.start_xy) @ self.direction
+
+
+def layout_of_tracks(
+    tracks: Sequence[InnerTrack], *, implement_width_m: float, inner_area: Polygon | None = None
+) -> TrackLayout:
+    """The `TrackLayout` of `paddy.planning.tracks` inner tracks (ordered across the field).
+
+    Their ends already include the over-covered lengths. Given the `inner_area`, the ends
+    move back to where each centre line crosses the inner border and phi is recovered from
+    the extension h = 0.5 w cot(phi), so eq. 4.1's term gives back exactly the tracks' own
+    extension; without it the ends are taken as they are, perpendicular (phi = pi/2).
+    """
+    start = np.array([t.start for t in tracks], dtype=float).reshape(-1, 2)
+    end = np.array([t.end for t in tracks], dtype=float).reshape(-1, 2)
+    start_h, end_h = np.zeros(len(start)), np.zeros(len(start))
+    if inner_area is not None and not inner_area.is_empty:
+        for k, (a, b) in enumerate(zip(start, end, strict=True)):
+            u = (b - a) / np.hypot(*(b - a))
+            crossing = LineString([a - u, b + u]).intersection(inner_area)
+            if crossing.is_empty:
+                continue
+            along = np.asarray(shapely.get_coordinates(crossing)) @ u
+            start_h[k] = max(0.0, float(along.min() - a @ u))
+            end_h[k] = max(0.0, float(b @ u - along.max()))
+    u = (end - start) / np.hypot(*(end - start).T)[:, None]
+    half = 0.5 * implement_width_m
+    return TrackLayout(
+        start_xy=start + start_h[:, None] * u,
+        end_xy=end - end_h[:, None] * u,
+        start_angle_rad=np.arctan2(half, start_h),
+        end_angle_rad=np.arctan2(half, end_h),
+    )
 
 
 # --- objectives (eqs. 4.1, 4.5, 4.6) --------------------------------------------------------
@@ -827,12 +862,13 @@ ORDERERS: dict[str, Callable[..., TrackOrderer]] = {
     "ga": GeneticOrder,
     "gathering": lambda **_: Gathering(),
     "exact": ExactOrder,
+    "one_way": lambda **_: OneWay(),
 }
 """`--sequence` choice -> factory taking keyword `seed`."""
 
 
 def orderer_named(name: str, *, seed: int = 0) -> TrackOrderer:
-    """The orderer for a `--sequence` name (ga, gathering, exact)."""
+    """The orderer for a `--sequence` name (ga, gathering, exact, one_way)."""
     try:
         factory = ORDERERS[name]
     except KeyError:
