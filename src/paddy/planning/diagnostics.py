@@ -225,4 +225,5 @@ def arc_radii(xy: np.ndarray) -> np.ndarray:
     cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
     with np.errstate(divide="ignore", invalid="ignore"):
         radius = ab * bc * ca / (2.0 * cross)
-    return np.where(cross > 1e-12 * np.maximum(ab * bc, 1e-12), radius, math.inf)
+    proper = (np.minimum(ab, bc) > 1e-9) & (cross > 1e-12 * ab * bc)
+    return np.where(proper, radius, math.inf)

@@ -203,16 +203,21 @@ def legs_to_waypoints(
 ) -> list[Waypoint]:
     """Implement-centre waypoints for consecutive legs (each leg's start pose is shared).
 
+    Zero-length steps (an empty alignment or tail) give no waypoint.
+
     Waypoint i carries the commands of the segment that ends there: hitch down and work
-    speed on worked legs, hitch up and turn speed elsewhere.
+    speed on worked legs, hitch up and turn speed elsewhere. Headings are wrapped to
+    [-pi, pi).
     """
     waypoints: list[Waypoint] = []
     for n, leg in enumerate(legs):
         poses = _subdivided(leg.poses)
-        poses = poses if n == 0 else poses[1:]
+        moved = np.r_[n == 0, np.hypot(*np.diff(poses[:, :2], axis=0).T) > 1e-9]
+        poses = poses[moved]  # a leg's first pose repeats the previous leg's last
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
         xs = poses[:, 0] - implement.offset_m * c
         ys = poses[:, 1] - implement.offset_m * s
+        heads = np.remainder(poses[:, 2] + math.pi, 2.0 * math.pi) - math.pi
         speed = work_speed_mps if leg.hitch else turn_speed_mps
         waypoints += [
             Waypoint(
@@ -225,7 +230,7 @@ def legs_to_waypoints(
                 hitch=leg.hitch,
                 reverse=leg.reverse,
             )
-            for x, y, h in zip(xs, ys, poses[:, 2], strict=True)
+            for x, y, h in zip(xs, ys, heads, strict=True)
         ]
     return waypoints
 

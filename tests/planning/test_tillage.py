@@ -1,0 +1,213 @@
+"""The tillage planner on the reference fields: diagnostics, coverage, radii, continuity."""
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+from paddy.errors import ConfigError, PlanningError
+from paddy.field import Field, reference_field
+from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.planning.tillage import (
+    TillageConfig,
+    TurnPattern,
+    candidate_angles,
+    field_efficiency_pct,
+    gathering_order,
+    plan_tillage,
+)
+from paddy.route import KMH, Route, SegmentKind
+from paddy.sim.coverage import CoverageRaster
+from paddy.vehicle import Implement, Tractor
+
+FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
+PATTERNS = (TurnPattern.X, TurnPattern.C)
+R = 4.0
+IMPLEMENT = Implement(width_m=2.2)
+TRACTOR = Tractor(min_turn_radius_m=R)
+
+
+@functools.cache
+def _plan(name: str, pattern: TurnPattern) -> Route:
+    config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, pattern=pattern)
+    return plan_tillage(reference_field(name), config)
+
+
+CASES = [pytest.param(name, pattern, id=f"{name}-{pattern.value}") for name in FIELDS
+         for pattern in PATTERNS]
+
+
+# --- the shows of issue 3, on every reference field, X and C ------------------------------
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_route_passes_every_diagnostic(name, pattern):
+    # implement centres 0.5 w inside the levee, no turn sharper than R, tractor and
+    # implement outlines inside the levee at every waypoint and every 0.1 m between
+    route = _plan(name, pattern)
+    assert check_route(reference_field(name), route, TRACTOR, IMPLEMENT) == []
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_ideal_following_covers_99_percent_and_nothing_outside(name, pattern):
+    field = reference_field(name)
+    raster = CoverageRaster(field)
+    raster.sweep_route(_plan(name, pattern), IMPLEMENT)
+    report = raster.report()
+    assert report.outside_m2 == 0.0
+    assert report.covered_pct >= 99.0
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_every_arc_of_the_tractor_path_has_radius_at_least_r(name, pattern):
+    route = _plan(name, pattern)
+    axle = rear_axle_xy(route, IMPLEMENT)
+    reverse = route.column("reverse").astype(bool)
+    # triples within one run of travel direction (a cusp is no arc)
+    same = reverse[1:-1] == reverse[2:]
+    radii = arc_radii(axle)[same]
+    assert radii.min() >= R * (1.0 - 1e-6)
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_route_is_continuous_and_moves_along_the_heading(name, pattern):
+    route = _plan(name, pattern)
+    axle = rear_axle_xy(route, IMPLEMENT)
+    steps = np.diff(axle, axis=0)
+    lengths = np.hypot(steps[:, 0], steps[:, 1])
+    assert lengths.max() <= 10.0 + 1e-6
+    moving = lengths > 1e-6
+    direction = np.arctan2(steps[:, 1], steps[:, 0])
+    heading = route.headings[1:] + np.where(route.column("reverse")[1:], math.pi, 0.0)
+    # the rear-axle chord of an arc step differs from the end heading by half its turn
+    error = np.abs(np.angle(np.exp(1j * (direction - heading))))[moving]
+    assert error.max() <= 0.3 / R / 2 + 1e-6
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_commands_follow_the_segment_kind(name, pattern):
+    route = _plan(name, pattern)
+    worked = {SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_PASS}
+    for w in route.waypoints[1:]:
+        assert w.hitch == (w.kind in worked)
+        assert w.speed_mps == pytest.approx(4 * KMH if w.kind in worked else 2 * KMH)
+        assert not (w.reverse and w.hitch)
+    kinds = {w.kind for w in route.waypoints}
+    assert {SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_TURN, SegmentKind.HEADLAND_PASS,
+            SegmentKind.CORNER_TURN, SegmentKind.CONNECTION} <= kinds
+
+
+@pytest.mark.parametrize(("name", "pattern"), CASES)
+def test_route_info_reports_table_12_figures(name, pattern):
+    info = _plan(name, pattern).info
+    assert info["operation"] == "tillage" and info["pattern"] == pattern.value
+    assert info["n_h"] >= 1 and info["n_i"] >= 1
+    assert 0.07 <= info["w_o_m"] < 2.2
+    assert info["plan_ms"] > 0.0
+    assert info["field_area_m2"] == pytest.approx(reference_field(name).area_m2, abs=1e-3)
+    time_s, distance_m = info["predicted_time_s"], info["predicted_distance_m"]
+    assert time_s["total"] == pytest.approx(
+        time_s["inner_work"] + time_s["headland_turning"] + time_s["outer_work"], abs=0.01
+    )
+    assert distance_m["total"] > 0.0
+    assert 0.0 < info["field_efficiency_time_pct"] < 100.0
+
+
+def test_x_pattern_turns_reverse_and_c_pattern_turns_do_not():
+    def turns_reverse(route):
+        return any(w.reverse for w in route.waypoints if w.kind is SegmentKind.HEADLAND_TURN)
+
+    assert turns_reverse(_plan("rectangle", TurnPattern.X))
+    assert not turns_reverse(_plan("rectangle", TurnPattern.C))
+
+
+def test_headland_passes_lie_at_the_eq_3_4_offsets():
+    route = _plan("rectangle", TurnPattern.C)
+    field = reference_field("rectangle")
+    n_h = route.info["n_h"]
+    # L_c = 0.05 + 0.5 w + j (w - w_o-init): 1.15, 3.25, 5.35, ...
+    offsets = 0.05 + 1.1 + 2.1 * np.arange(n_h)
+    passes = np.array([(w.x, w.y) for w in route.waypoints if w.kind is SegmentKind.HEADLAND_PASS])
+    # signed distance of each pass waypoint to every edge line; one of them is an L_c
+    to_edges = ConvexField(field.vertices).distances(passes)
+    gap = np.abs(to_edges[:, :, None] - offsets[None, None, :]).min(axis=(1, 2))
+    assert gap.max() < 1e-6
+
+
+# --- options --------------------------------------------------------------------------
+
+
+def test_explicit_driving_angle_sets_the_track_direction():
+    field = reference_field("field_test")
+    angle = math.radians(30.0)
+    route = plan_tillage(field, TillageConfig(pattern=TurnPattern.X, driving_angle_rad=angle))
+    assert route.info["driving_angle_deg"] == pytest.approx(30.0)
+    tracks = np.array([w.heading for w in route.waypoints if w.kind is SegmentKind.INNER_TRACK])
+    assert np.abs(np.sin(tracks - angle)).max() < 1e-9
+
+
+def test_angle_search_is_no_slower_than_the_longest_edge():
+    field = reference_field("field_test")
+    default = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
+    searched = plan_tillage(field, TillageConfig(pattern=TurnPattern.X, search_driving_angle=True))
+    best = searched.info["predicted_time_s"]["total"]
+    assert best <= default.info["predicted_time_s"]["total"] + 1e-6
+    assert check_route(field, searched, Tractor(), Implement()) == []
+
+
+def test_candidate_angles_hold_every_edge_direction():
+    field = Field.from_vertices([(0, 0), (50, 0), (40, 30), (5, 35)])
+    edges = field.edge_vectors()
+    candidates = np.array(candidate_angles(field))
+    for e in np.arctan2(edges[:, 1], edges[:, 0]) % math.pi:
+        assert np.abs(candidates - e).min() < 1e-9
+
+
+def test_fixed_headland_passes_that_do_not_fit_are_refused():
+    with pytest.raises(PlanningError, match="n_h <= 1"):
+        plan_tillage(reference_field("rectangle"), TillageConfig(headland_passes=1))
+
+
+def test_gathering_order_pairs_tracks_half_a_field_apart():
+    assert gathering_order(7) == [0, 4, 1, 5, 2, 6, 3]
+    assert gathering_order(6) == [0, 3, 1, 4, 2, 5]
+
+
+@pytest.mark.parametrize(("work", "total", "expected"), [(30.0, 40.0, 75.0), (0.0, 0.0, 0.0)])
+def test_field_efficiency_is_work_over_total(work, total, expected):
+    assert field_efficiency_pct(work, total) == pytest.approx(expected)  # eqs. 3.11-3.12
+
+
+# --- refusals -------------------------------------------------------------------------
+
+
+def test_concave_field_is_refused_with_a_clear_message():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)])
+    with pytest.raises(PlanningError, match="concave fields are not supported"):
+        plan_tillage(field, TillageConfig())
+
+
+def test_implement_wider_than_the_field_is_refused():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 8), (0, 8)])
+    config = TillageConfig(implement=Implement(width_m=9.0), overlap_init_m=0.1)
+    with pytest.raises(PlanningError, match=r"implement width 9\.0 m does not fit"):
+        plan_tillage(field, config)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"overlap_min_m": 0.2}, "overlap_min_m 0.2"),
+        ({"overlap_init_m": 3.0}, "overlap_init_m 3.0"),
+        ({"work_speed_mps": 0.0}, "speeds must be positive"),
+        ({"levee_margin_m": 0.1}, "levee_margin_m 0.1"),
+        ({"headland_passes": 0}, "headland_passes 0"),
+        ({"driving_angle_rad": 0.3, "search_driving_angle": True}, "not both"),
+        ({"pattern": "X"}, "must be a TurnPattern"),
+        ({"lbo_m": 0.0}, "lbo_m 0.0"),
+    ],
+)
+def test_impossible_configs_are_refused(options, message):
+    with pytest.raises(ConfigError, match=message):
+        TillageConfig(**options)
