@@ -35,6 +35,8 @@ if TYPE_CHECKING:
 
 MAX_INTENSITY = np.iinfo(np.uint8).max
 """Intensity saturates here (uint8 raster: 10 ha at 5 cm is 40 M cells)."""
+HISTOGRAM_BAND = 1 << 20
+"""Cells per band when counting the intensity histogram."""
 BEYOND_COMPACT = 1 << 22
 """Merge the beyond-the-grid cell keys once this many have been collected."""
 
@@ -166,7 +168,7 @@ class CoverageRaster:
     def report(self) -> CoverageReport:
         """Covered, skipped, overlapped and outside areas and the intensity histogram."""
         cell_area = self.cell_m**2
-        counts = np.bincount(self.intensity[self.inside], minlength=1)
+        counts = self._field_histogram()
         field_cells = int(counts.sum())
         covered = field_cells - int(counts[0])
         swept_total = int(np.count_nonzero(self.intensity)) + len(self._beyond_keys())
@@ -183,6 +185,15 @@ class CoverageRaster:
             max_intensity=max_intensity,
             histogram={k: int(c) * cell_area for k, c in enumerate(counts[: max_intensity + 1])},
         )
+
+    def _field_histogram(self) -> np.ndarray:
+        """Number of field cells per intensity 0..255 (in bands: bincount widens to int64)."""
+        intensity, inside = self.intensity.reshape(-1), self.inside.reshape(-1)
+        counts = np.zeros(MAX_INTENSITY + 1, dtype=np.int64)
+        for start in range(0, intensity.size, HISTOGRAM_BAND):
+            band = slice(start, start + HISTOGRAM_BAND)
+            counts += np.bincount(intensity[band][inside[band]], minlength=MAX_INTENSITY + 1)
+        return counts
 
     def _densify(
         self, xy: np.ndarray, yaw: np.ndarray, width: np.ndarray, hitch: np.ndarray
