@@ -277,7 +277,8 @@ def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
     assert (route[joint].x, route[joint].y) == pytest.approx((track.x, track.y))
     assert route.info["operation"] == "tillage"
     assert route.info["entry"]["wp_astar"] > 0 and route.info["exit"]["wp_astar"] > 0
-    assert route.info["entry"]["u_obstacles"] is True and route.info["exit"]["u_obstacles"] is True
+    assert all(route.info[path][end] for path in ("entry", "exit")
+               for end in ("u_at_start", "u_at_goal"))
     predicted = route.predicted()["distance_m"]
     assert predicted["inner_track"] == pytest.approx(20.0)
     assert predicted["entry_exit"] == pytest.approx(
@@ -347,9 +348,31 @@ def test_complete_route_plans_without_u_only_when_asked_and_says_so():
     with pytest.raises(TooNarrowError, match="too narrow for the U-shaped obstacles"):
         complete_route(NARROW, coverage, COARSE)
     route = complete_route(NARROW, coverage, COARSE, without_u_if_too_narrow=True)
-    assert route.info["entry"]["u_obstacles"] is False
-    assert route.info["exit"]["u_obstacles"] is False
+    for path in ("entry", "exit"):  # the entrance's U blocks the 7 m field too
+        assert (route.info[path]["u_at_start"], route.info[path]["u_at_goal"]) == (False, False)
     assert route[0].kind is SegmentKind.ENTRY and route[-1].kind is SegmentKind.EXIT
+
+
+def test_complete_route_keeps_the_entrance_u_when_only_the_work_end_is_too_narrow(pentagon):
+    # the work route ends 2.5 m from edge 1 heading at it: no room for a buffer track there
+    a, b = pentagon.vertices[1], pentagon.vertices[2]
+    along = (b - a) / np.hypot(*(b - a))
+    inward = np.array([-along[1], along[0]])
+    end = 0.5 * (a + b) + 2.5 * inward
+    start = end + 20.0 * inward
+    heading = math.atan2(-inward[1], -inward[0])
+    coverage = Route((
+        Waypoint(x=start[0], y=start[1], heading=heading, kind=SegmentKind.INNER_TRACK),
+        Waypoint(x=end[0], y=end[1], heading=heading, kind=SegmentKind.INNER_TRACK),
+    ))
+    with pytest.raises(TooNarrowError, match=r"buffer track at the start .* leaves"):
+        complete_route(pentagon, coverage, COARSE)
+    route = complete_route(pentagon, coverage, COARSE, without_u_if_too_narrow=True)
+    assert (route.info["entry"]["u_at_start"], route.info["entry"]["u_at_goal"]) == (True, True)
+    exit_info = route.info["exit"]
+    assert (exit_info["u_at_start"], exit_info["u_at_goal"]) == (False, True)
+    assert exit_info["arrival_heading_err_deg"] == pytest.approx(0.0, abs=1e-6)
+    assert exit_info["inside"]
 
 
 def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):

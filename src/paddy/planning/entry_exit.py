@@ -39,12 +39,11 @@ direction of travel of the segment ending at each waypoint (body yaw, driven for
 
 from __future__ import annotations
 
-import dataclasses
 import heapq
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -334,8 +333,10 @@ class EntryExitResult:
     """Every segment of the path lies in the search space."""
     expanded: int
     """Cells A* expanded."""
-    u_obstacles: bool
-    """The path was planned with the U-shaped obstacles."""
+    u_at_start: bool
+    """A U obstacle was placed at the start."""
+    u_at_goal: bool
+    """A U obstacle was placed at the goal."""
     grid: SearchGrid = field(repr=False)
 
     def stats(self) -> dict[str, float | int | bool]:
@@ -347,7 +348,8 @@ class EntryExitResult:
             "arrival_heading_err_deg": round(math.degrees(self.arrival_heading_error_rad), 3),
             "departure_heading_err_deg": round(math.degrees(self.departure_heading_error_rad), 3),
             "max_turn_deg": round(math.degrees(self.max_turn_rad), 3),
-            "inside": self.inside, "expanded": self.expanded, "u_obstacles": self.u_obstacles,
+            "inside": self.inside, "expanded": self.expanded,
+            "u_at_start": self.u_at_start, "u_at_goal": self.u_at_goal,
         }
 
 
@@ -393,13 +395,16 @@ def entrance_poses(field: Field) -> tuple[Pose2D, Pose2D]:
 
 
 def plan_path(
-    field: Field, start: Pose2D, goal: Pose2D, config: EntryExitConfig, *, kind: SegmentKind
+    field: Field, start: Pose2D, goal: Pose2D, config: EntryExitConfig, *, kind: SegmentKind,
+    u_at_start: bool = True, u_at_goal: bool = True,
 ) -> EntryExitResult:
     """Plan from `start` (departing along its yaw) to `goal` (arriving along its yaw).
 
-    Raises `FieldError` without an entrance (it defines the search space) and
-    `PlanningError` when a pose lies outside the search space, the U obstacles do not fit,
-    or the goal cannot be reached.
+    With `config.u_obstacles`, a U obstacle is placed at the start and at the goal, unless
+    `u_at_start` / `u_at_goal` leave that end without one. Raises `FieldError` without an
+    entrance (it defines the search space), `TooNarrowError` when the U obstacles do not
+    fit, and `PlanningError` when a pose lies outside the search space or the goal cannot
+    be reached.
     """
     if kind not in (SegmentKind.ENTRY, SegmentKind.EXIT):
         raise ConfigError(f"entry-exit kind must be ENTRY or EXIT, got {kind!r}")
@@ -413,28 +418,28 @@ def plan_path(
                 f"moved in by 0.5 w = {0.5 * config.implement_width_m:.2f} m, except at the "
                 "entrance)"
             )
-    structures = []
-    if config.u_obstacles:
-        structures = [_u_obstacle(start, arrive=False, config=config),
-                      _u_obstacle(goal, arrive=True, config=config)]
-        _check_u_fits(space, structures, config)
-    grid = _build_grid(field, space, structures, config)
+    start_u = _u_obstacle(start, arrive=False, config=config) if (
+        config.u_obstacles and u_at_start) else None
+    goal_u = _u_obstacle(goal, arrive=True, config=config) if (
+        config.u_obstacles and u_at_goal) else None
+    _check_u_fits(space, start_u, goal_u, config)
+    placed = [u for u in (start_u, goal_u) if u is not None]
+    grid = _build_grid(field, space, placed, config)
     s_cell, g_cell = _snap(grid, start, "start"), _snap(grid, goal, "goal")
     found = astar(grid.blocked, s_cell, g_cell)
     if found is None:
-        raise _unreachable(field, space, start, goal, config, s_cell, g_cell)
-    nodes = grid.centres(found.cells)
-    if structures:
-        core = np.vstack([structures[0].mouth, _outside(nodes, structures), structures[1].mouth])
-        smooth_lops = lops(core, grid)
-        smooth = cns(smooth_lops)
-        points = np.vstack([start.xy, smooth, goal.xy])
-        wp_lops = len(smooth_lops) + 2
-    else:
-        smooth_lops = lops(nodes, grid)
-        smooth = cns(smooth_lops)
-        points = np.vstack([start.xy, smooth[1:-1], goal.xy])
-        wp_lops = len(smooth_lops)
+        raise _unreachable(field, space, start, goal, config, s_cell, g_cell, bool(placed))
+    # smooth from mouth to mouth (or the snapped cell at an end without U), then write the
+    # exact poses and buffer tracks at the ends
+    nodes = _between_corridors(grid.centres(found.cells), start_u, goal_u)
+    head = [start_u.mouth] if start_u is not None else []
+    tail = [goal_u.mouth] if goal_u is not None else []
+    core = np.vstack([*head, nodes, *tail])
+    smooth_lops = lops(core, grid)
+    smooth = cns(smooth_lops)
+    inner = smooth[(start_u is None):len(smooth) - (goal_u is None)]
+    points = np.vstack([start.xy, inner, goal.xy])
+    wp_lops = len(smooth_lops) + (start_u is not None) + (goal_u is not None)
     wp_cns = len(points)
     points = _split_at(points, grid.turning_zone, config.grid_m)
     route = Route(tuple(_waypoints(points, start, grid.turning_zone, config, kind)),
@@ -449,20 +454,28 @@ def plan_path(
         departure_heading_error_rad=_heading_error(points, start.yaw, config.lookahead_m),
         max_turn_rad=_max_turn(points, start.yaw, goal.yaw),
         inside=bool(space.buffer(1e-6).covers(path)), expanded=found.expanded,
-        u_obstacles=bool(structures), grid=grid,
+        u_at_start=start_u is not None, u_at_goal=goal_u is not None, grid=grid,
     )
 
 
-def entry_path(field: Field, work_start: Pose2D, config: EntryExitConfig) -> EntryExitResult:
+def entry_path(
+    field: Field, work_start: Pose2D, config: EntryExitConfig, *,
+    u_at_entrance: bool = True, u_at_work: bool = True,
+) -> EntryExitResult:
     """Entrance (facing into the field) -> `work_start`, arriving along its yaw."""
     inward, _ = entrance_poses(field)
-    return plan_path(field, inward, work_start, config, kind=SegmentKind.ENTRY)
+    return plan_path(field, inward, work_start, config, kind=SegmentKind.ENTRY,
+                     u_at_start=u_at_entrance, u_at_goal=u_at_work)
 
 
-def exit_path(field: Field, work_end: Pose2D, config: EntryExitConfig) -> EntryExitResult:
+def exit_path(
+    field: Field, work_end: Pose2D, config: EntryExitConfig, *,
+    u_at_entrance: bool = True, u_at_work: bool = True,
+) -> EntryExitResult:
     """`work_end` (departing along its yaw) -> entrance, arriving perpendicular out of it."""
     _, outward = entrance_poses(field)
-    return plan_path(field, work_end, outward, config, kind=SegmentKind.EXIT)
+    return plan_path(field, work_end, outward, config, kind=SegmentKind.EXIT,
+                     u_at_start=u_at_work, u_at_goal=u_at_entrance)
 
 
 def complete_route(
@@ -474,22 +487,32 @@ def complete_route(
     leaves its last waypoint along its heading; the joint waypoints are shared
     (`Route.then`), so the entry's last waypoint replaces the coverage route's first.
     A coverage route often starts or ends near the levee, where the U obstacles cannot fit
-    (`TooNarrowError`); with `without_u_if_too_narrow` that path is planned without them
-    instead, and its `info["entry"]` / `info["exit"]` figures say `"u_obstacles": false`.
+    (`TooNarrowError`); with `without_u_if_too_narrow` such a path is planned with the U at
+    the entrance only, then without any, and its `info["entry"]` / `info["exit"]` figures
+    say where U obstacles were placed (`u_at_start`, `u_at_goal`).
     """
     first, last = coverage[0], coverage[-1]
     plans = []
     for plan, pose in ((entry_path, Pose2D(first.x, first.y, first.heading)),
                        (exit_path, Pose2D(last.x, last.y, last.heading))):
-        try:
-            plans.append(plan(field, pose, config))
-        except TooNarrowError:
-            if not (without_u_if_too_narrow and config.u_obstacles):
-                raise
-            plans.append(plan(field, pose, dataclasses.replace(config, u_obstacles=False)))
+        plans.append(_with_fewer_u(plan, field, pose, config, fallback=without_u_if_too_narrow))
     entry, leave = plans
     joined = Route(entry.route.waypoints, dict(coverage.info)).then(coverage).then(leave.route)
     return joined.with_info(entry=entry.stats(), exit=leave.stats())
+
+
+def _with_fewer_u(plan: Callable[..., EntryExitResult], field: Field, pose: Pose2D,
+                  config: EntryExitConfig, *, fallback: bool) -> EntryExitResult:
+    """`plan` with both U obstacles; on `TooNarrowError` and `fallback`, with the entrance's
+    only, then with none."""
+    if fallback:
+        for at_work in (True, False):
+            try:
+                return plan(field, pose, config, u_at_entrance=True, u_at_work=at_work)
+            except TooNarrowError:
+                continue
+        return plan(field, pose, config, u_at_entrance=False, u_at_work=False)
+    return plan(field, pose, config)
 
 
 # --- search space and U obstacles ----------------------------------------------------------
@@ -532,18 +555,20 @@ def _strip(a: np.ndarray, b: np.ndarray, half: float) -> Polygon:
     return Polygon([a + n, b + n, b - n, a - n])
 
 
-def _check_u_fits(space: Polygon | MultiPolygon, structures: Sequence[_UObstacle],
-                  config: EntryExitConfig) -> None:
-    """Both buffer tracks must lie in the search space and clear of the other U obstacle."""
+def _check_u_fits(space: Polygon | MultiPolygon, start_u: _UObstacle | None,
+                  goal_u: _UObstacle | None, config: EntryExitConfig) -> None:
+    """Each buffer track must lie in the search space and clear of the other U obstacle."""
     tolerant = space.buffer(1e-6)
-    for name, own, other in (("start", *structures), ("goal", *structures[::-1])):
+    for name, own, other in (("start", start_u, goal_u), ("goal", goal_u, start_u)):
+        if own is None:
+            continue
         x, y = own.track.coords[0]
         if not tolerant.covers(own.track):
             raise TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: the {config.lookahead_m:g} m "
                 f"buffer track at the {name} ({x:.2f}, {y:.2f}) leaves the search space"
             )
-        if other.obstacle.intersects(own.corridor):
+        if other is not None and other.obstacle.intersects(own.corridor):
             raise TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: the obstacle at the other end "
                 f"covers the buffer track at the {name} ({x:.2f}, {y:.2f}); start and goal "
@@ -613,10 +638,10 @@ def _snap(grid: SearchGrid, pose: Pose2D, name: str) -> tuple[int, int]:
 
 def _unreachable(field: Field, space: Polygon | MultiPolygon, start: Pose2D, goal: Pose2D,
                  config: EntryExitConfig, s_cell: tuple[int, int],
-                 g_cell: tuple[int, int]) -> PlanningError:
+                 g_cell: tuple[int, int], with_u: bool) -> PlanningError:
     where = (f"goal ({goal.x:.2f}, {goal.y:.2f}) is unreachable from start "
              f"({start.x:.2f}, {start.y:.2f})")
-    if config.u_obstacles:
+    if with_u:
         plain = _build_grid(field, space, [], config)
         if astar(plain.blocked, s_cell, g_cell) is not None:
             return TooNarrowError(
@@ -650,13 +675,16 @@ def _entrance(field: Field) -> Entrance:
 
 # --- path post-processing ------------------------------------------------------------------
 
-def _outside(nodes: np.ndarray, structures: Sequence[_UObstacle]) -> np.ndarray:
-    """The A* nodes between leaving the start corridor and entering the goal corridor."""
-    start_corridor, goal_corridor = (s.corridor for s in structures)
-    in_start = shapely.contains_xy(start_corridor, nodes[:, 0], nodes[:, 1])
-    in_goal = shapely.contains_xy(goal_corridor, nodes[:, 0], nodes[:, 1])
-    first = int(np.argmin(in_start))
-    last = len(nodes) - 1 - int(np.argmin(in_goal[::-1]))
+def _between_corridors(nodes: np.ndarray, start_u: _UObstacle | None,
+                       goal_u: _UObstacle | None) -> np.ndarray:
+    """The A* nodes between leaving the start corridor and entering the goal corridor (all
+    of them at an end without U obstacle)."""
+    first, last = 0, len(nodes) - 1
+    if start_u is not None:
+        first = int(np.argmin(shapely.contains_xy(start_u.corridor, nodes[:, 0], nodes[:, 1])))
+    if goal_u is not None:
+        in_goal = shapely.contains_xy(goal_u.corridor, nodes[:, 0], nodes[:, 1])
+        last -= int(np.argmin(in_goal[::-1]))
     return nodes[first:last + 1]
 
 
