@@ -16,6 +16,7 @@ import sys
 BENCHMARKS: dict[str, tuple[str, str]] = {
     "planner": ("paddy.bench.planner", "tillage planner on the reference fields"),
     "entry-exit": ("paddy.bench.entry_exit", "entry-exit A* planner, chapter 5 pentagon case"),
+    "sequence": ("paddy.bench.sequence", "puddling track order (GA, gathering, exact) and traffic"),
 }
 """Benchmark name -> (module, one-line help)."""
 
@@ -35,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
         json.dump(rows, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
-        print(f"# {args.benchmark} on {platform.node()} ({platform.processor() or platform.machine()})")
+        machine = platform.processor() or platform.machine()
+        print(f"# {args.benchmark} on {platform.node()} ({machine})")
         for row in rows:
             print("  ".join(f"{k}={v}" for k, v in row.items()))
     return 0

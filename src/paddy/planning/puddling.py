@@ -50,14 +50,15 @@ from paddy.planning.headland import (
 from paddy.planning.sequence import (
     AnalyticCTurn,
     GeneticOrder,
+    SequenceProblem,
     TrackOrder,
     TrackOrderer,
     layout_of_tracks,
-    order_tracks,
+    solve,
     tabulate_turn_lengths,
 )
 from paddy.planning.tillage import TillageConfig, TurnPattern, connect_tracks, field_efficiency_pct
-from paddy.planning.tracks import InnerTrack, inner_border_distance_m, inner_tracks
+from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints, turn_legs
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster
@@ -163,11 +164,13 @@ def harrow_clearance_m(config: PuddlingConfig) -> float:
     return max(geometry.levee_clearance_m, spill + geometry.levee_margin_m)
 
 
-def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
-    geometry = replace(config.geometry, levee_clearance_m=harrow_clearance_m(config))
+def _geometry(config: PuddlingConfig) -> TillageConfig:
+    return replace(config.geometry, levee_clearance_m=harrow_clearance_m(config))
+
+
+def _inner_tracks(field: Field, config: PuddlingConfig, n_h: int) -> TrackLayout:
+    geometry = _geometry(config)
     w, wo = geometry.implement.width_m, geometry.overlap_init_m
-    limits = geometry.limits()
-    cf = ConvexField(field.vertices)
     d_hl = inner_border_distance_m(n_h, w, wo, geometry.levee_clearance_m)
     layout = inner_tracks(
         field, width_m=w, inner_border_m=d_hl, overlap_init_m=wo,
@@ -175,23 +178,44 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     )
     if len(layout.tracks) < 2:
         raise PlanningError(f"field {field.name!r} leaves {len(layout.tracks)} inner track(s)")
+    return layout
+
+
+def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> SequenceProblem:
+    """The track-order problem of the inner work with n_h headland passes: odd tracks then
+    even ones, C-turn lengths from `CTurn`, eq. 4.6 distances from the entrance (the
+    configured point, else the field's entrance, else the corner the route starts in)."""
+    geometry = _geometry(config)
+    layout = _inner_tracks(field, config, n_h)
+    w = geometry.implement.width_m
+    radius = geometry.tractor.min_turn_radius_m
+    entrance = config.entrance_xy
+    if entrance is None:
+        entrance = (field.entrance.x, field.entrance.y) if field.entrance is not None else (
+            tuple(field.vertices[start_edges(field, None)[0]])
+        )
+    return SequenceProblem.build(
+        layout_of_tracks(layout.tracks, inner_area=layout.inner_area, implement_width_m=w),
+        implement_width_m=w, turn_radius_m=radius, entrance_xy=entrance,
+        start_weight=config.start_weight, end_weight=config.end_weight, odd_then_even=True,
+        turn_lengths=c_turn_lengths(layout.tracks, radius_m=radius,
+                                    offset_m=geometry.implement.offset_m, implement_width_m=w),
+    )
+
+
+def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
+    geometry = _geometry(config)
+    w, wo = geometry.implement.width_m, geometry.overlap_init_m
+    limits = geometry.limits()
+    cf = ConvexField(field.vertices)
+    d_hl = inner_border_distance_m(n_h, w, wo, geometry.levee_clearance_m)
+    layout = _inner_tracks(field, config, n_h)
     offsets = headland_offsets(n_h, w, wo, geometry.levee_clearance_m)
     radius = geometry.tractor.min_turn_radius_m
     offset = geometry.implement.offset_m
     candidates = start_edges(field, config.entrance_xy)
-    entrance = config.entrance_xy
-    if entrance is None:
-        entrance = (field.entrance.x, field.entrance.y) if field.entrance is not None else (
-            tuple(field.vertices[candidates[0]])
-        )
     ordering_started = time.perf_counter()
-    order = order_tracks(
-        layout_of_tracks(layout.tracks, inner_area=layout.inner_area, implement_width_m=w),
-        orderer=config.orderer, implement_width_m=w, turn_radius_m=radius, odd_then_even=True,
-        entrance_xy=entrance, start_weight=config.start_weight, end_weight=config.end_weight,
-        turn_lengths=c_turn_lengths(layout.tracks, radius_m=radius, offset_m=offset,
-                                    implement_width_m=w),
-    )
+    order = solve(sequence_problem(field, config, n_h), config.orderer)
     sequence_ms = 1000.0 * (time.perf_counter() - ordering_started)
     inner = connect_tracks(
         layout.tracks, order.tracks, first_forward=order.first_forward, turn=CTurn(radius),

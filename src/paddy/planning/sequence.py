@@ -890,16 +890,19 @@ def order_tracks(
     end_weight: float = 1.0,
     turn_lengths: TurnLengthModel | None = None,
 ) -> TrackOrder:
-    """Order `layout`'s tracks for C turns: puddling (`odd_then_even`) or tillage (one block).
-
-    Optimising orderers fall back on the best-known search when their order keeps an
-    infeasible turn and another order may avoid it.
-    """
+    """Order `layout`'s tracks for C turns: puddling (`odd_then_even`) or tillage (one block),
+    through `solve`."""
     problem = SequenceProblem.build(
         layout, implement_width_m=implement_width_m, turn_radius_m=turn_radius_m,
         entrance_xy=entrance_xy, start_weight=start_weight, end_weight=end_weight,
         odd_then_even=odd_then_even, turn_lengths=turn_lengths,
     )
+    return solve(problem, orderer)
+
+
+def solve(problem: SequenceProblem, orderer: TrackOrderer) -> TrackOrder:
+    """`orderer.order(problem)`; the GA falls back on the best-known search when its order
+    keeps an infeasible turn and that search finds fewer."""
     result = orderer.order(problem)
     if result.infeasible_transitions and isinstance(orderer, GeneticOrder):
         fallback = ExactOrder(seed=orderer.seed).order(problem)
