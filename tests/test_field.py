@@ -119,7 +119,8 @@ def test_geojson_pentagon_round_trips_the_projected_area_and_entrance():
     assert field.area_m2 == pytest.approx(projected.area_m2, rel=0.005)
     assert field.entrance.edge == projected.entrance.edge
     assert field.georef.origin_e == 0.0 and "+proj=tmerc" in field.georef.crs
-    assert np.abs(field.vertices.mean(axis=0)).max() < 1.0  # frame centred on the field
+    centroid = field.boundary.centroid  # the projection is tangent at the polygon centroid
+    assert (centroid.x, centroid.y) == pytest.approx((0.0, 0.0), abs=0.01)
     lon, lat = field.georef.to_lonlat(field.vertices)
     expected_lon, expected_lat = projected.georef.to_lonlat(projected.vertices)
     assert lon == pytest.approx(expected_lon, abs=1e-8)

@@ -339,8 +339,8 @@ def _field_from_geojson(
     ring = _polygon_ring(geometry)
     labels = [f"vertex {k}" for k in range(len(ring))]
     _refuse_crossing_edges(ring, labels)
-    unique = ring[:-1] if len(ring) > 1 and np.allclose(ring[0], ring[-1]) else ring
-    lon0, lat0 = (float(v) for v in unique.mean(axis=0))
+    centroid = Polygon(ring).centroid  # in degrees: close enough to centre the projection
+    lon0, lat0 = (centroid.x, centroid.y) if not centroid.is_empty else ring.mean(axis=0)
     georef = Georeference.centred_on(lon0, lat0)
     local = georef.from_lonlat(ring[:, 0], ring[:, 1])
     lonlat_entrance = entrance if entrance is not None else properties.get("entrance")
