@@ -1,0 +1,68 @@
+"""`paddy plan`: the four output files, their headers, and one-line errors (exit 2)."""
+
+import csv
+import json
+
+import pytest
+
+from paddy.cli import main
+from paddy.route import CSV_COLUMNS, read_csv
+
+SUMMARY_KEYS = {
+    "plan_ms", "n_h", "n_i", "w_o_m", "predicted_time_s", "predicted_distance_m",
+    "field_area_m2", "coverage_pct", "skipped_pct",
+}
+
+
+def test_plan_default_field_writes_route_geojson_summary_and_plot(tmp_path, capsys):
+    out = tmp_path / "plan"
+    code = main(["plan", "default", "--operation", "tillage", "--pattern", "X",
+                 "--implement-width", "2.2", "--min-turn-radius", "4", "--out", str(out)])
+    assert code == 0
+    written = {p.name for p in out.iterdir()}
+    assert written == {"route.csv", "route.geojson", "summary.json", "plan.png"}
+    with (out / "route.csv").open() as fh:
+        header = next(csv.reader(fh))
+    assert tuple(header) == CSV_COLUMNS  # x,y,lat,lon,lbo,speed_kmh,hitch,wings,reverse,segment,...
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) >= SUMMARY_KEYS
+    assert summary["predicted_time_s"]["total"] > 0
+    assert "inner_work" in summary["predicted_distance_m"]
+    assert summary["coverage_pct"] >= 99.0
+    assert summary["field_area_m2"] == pytest.approx(4361.3, abs=0.1)
+    geojson = json.loads((out / "route.geojson").read_text())
+    assert geojson["type"] == "FeatureCollection" and geojson["features"]
+    assert (out / "plan.png").read_bytes()[:4] == b"\x89PNG"
+    assert "planned tillage of pentagon" in capsys.readouterr().out
+
+
+def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
+    field = tmp_path / "field.txt"
+    field.write_text("# 60 x 50 m\n212000 410000\n212060 410000\n212060 410050\n212000 410050\n")
+    out = tmp_path / "out"
+    code = main(["plan", str(field), "--crs", "EPSG:5186", "--pattern", "C", "--out", str(out)])
+    assert code == 0
+    with (out / "route.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert all(212000 < float(r["x"]) < 212060 and 410000 < float(r["y"]) < 410050 for r in rows)
+    assert rows[0]["lat"] and rows[0]["lon"]
+    assert {r["hitch"] for r in rows} == {"0", "1"}
+    route = read_csv(out / "route.csv")
+    assert len(route) == len(rows)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["no/such/field.txt"], "cannot read field file"),
+        (["default", "--implement-width", "-1"], "implement_width_m must be a positive number"),
+        (["default", "--implement-width", "60"], "does not fit"),
+        (["default", "--overlap", "0.05", "--headland-passes", "0"], "headland_passes must be"),
+    ],
+)
+def test_bad_input_exits_2_with_a_one_line_error(tmp_path, capsys, arguments, message):
+    code = main(["plan", *arguments, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("paddy plan: error:") and message in err
+    assert err.count("\n") == 1
