@@ -75,7 +75,8 @@ class Field:
         _refuse_degrees(points, georef)
         polygon = Polygon(points)
         if not polygon.is_valid:
-            raise FieldError(f"field boundary is not a simple polygon: {shapely.validation.explain_validity(polygon)}")
+            reason = shapely.validation.explain_validity(polygon)
+            raise FieldError(f"field boundary is not a simple polygon: {reason}")
         if polygon.area < MIN_AREA_M2:
             raise FieldError(
                 f"field area {polygon.area:.3g} m2 is below {MIN_AREA_M2:g} m2; "
@@ -157,7 +158,9 @@ def _clean_vertices(vertices: Sequence[Sequence[float]] | np.ndarray) -> np.ndar
     except (TypeError, ValueError) as exc:
         raise FieldError(f"field vertices are not numbers: {exc}") from exc
     if points.ndim != 2 or points.shape[1] != 2:
-        raise FieldError(f"field vertices must be (x, y) pairs, got an array of shape {points.shape}")
+        raise FieldError(
+            f"field vertices must be (x, y) pairs, got an array of shape {points.shape}"
+        )
     bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
     if bad.size:
         k = int(bad[0])
