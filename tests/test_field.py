@@ -238,6 +238,8 @@ def test_concave_field_is_accepted_at_construction():
         ("two.txt", "212900 410200\n212950 410200\n", "at least 3 vertices, got 2"),
         ("bowtie.txt", "0 0\n60 0\n0 50\n60 50\n",
          "self-intersection: the edge line 2 -> line 3 crosses the edge line 4 -> line 1"),
+        ("touching.txt", "0 0\n60 0\n60 50\n30 0\n0 50\n",
+         r"not a simple polygon: Ring Self-intersection\[30 0\]"),  # a vertex on an edge
         ("tiny.txt", "212900 410200\n212905 410200\n212905 410205\n",
          "field area 12.5 m2 is below 50 m2; are the coordinates in metres"),
         ("nan.txt", "212900 410200\n212950 nan\n212950 410250\n", r"line 2: \(212950.0, nan\)"),

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
+from shapely.validation import explain_validity
 
 from paddy.errors import FieldError
 from paddy.geo import Georeference
@@ -75,7 +76,7 @@ class Field:
         _refuse_degrees(points, georef)
         polygon = Polygon(points)
         if not polygon.is_valid:
-            reason = shapely.validation.explain_validity(polygon)
+            reason = explain_validity(polygon)
             raise FieldError(f"field boundary is not a simple polygon: {reason}")
         if polygon.area < MIN_AREA_M2:
             raise FieldError(
