@@ -22,10 +22,10 @@ import shapely
 
 from paddy.errors import ConfigError
 from paddy.field import Field
-from paddy.route import Route, SegmentKind
+from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.sensors import GnssIns, GnssInsConfig
 from paddy.sim.vehicle import Vehicle, VehicleConfig, VehicleState
-from paddy.tracking.geometry import segment_errors, travel_yaw
+from paddy.tracking.geometry import RouteGeometry, segment_errors, travel_yaw
 from paddy.tracking.records import PoseSample, TrackerState, VehicleCommand
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
@@ -109,7 +109,8 @@ class SimResult:
 
     def work_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Implement lateral (m) and heading (rad) errors on straight work segments (eq. 3.9)."""
-        index = self.columns["waypoint"].astype(int)
+        geometry = RouteGeometry.of(self.route)
+        index = geometry.error_segment[self.columns["waypoint"].astype(int)]
         kinds = np.array([w.kind in WORK_KINDS and w.hitch for w in self.route.waypoints])
         mask = kinds[index] & (self.columns["state"] == TrackerState.FOLLOWING)
         xy = self.route.xy
@@ -313,6 +314,126 @@ def simulate(
         reason=tracker.status.reason if tracker.state != TrackerState.FOLLOWING else "time limit",
         vehicle_config=sim_config.vehicle,
         field=field,
+    )
+
+
+def straight_route(
+    length_m: float = 25.0,
+    *,
+    speed_kmh: float = 4.5,
+    spacing_m: float = 1.0,
+    heading: float = 0.0,
+    reverse: bool = False,
+) -> Route:
+    """A straight work line from the origin along `heading` (Fig. 69 (a): 25 m).
+
+    With `reverse` the implement still moves along `heading`, the tractor backing up (its
+    body yaw is `heading` + pi).
+    """
+    n = max(1, round(length_m / spacing_m))
+    yaw = math.remainder(heading + (math.pi if reverse else 0.0), 2 * math.pi)
+    return Route(
+        tuple(
+            Waypoint(
+                x=length_m * k / n * math.cos(heading),
+                y=length_m * k / n * math.sin(heading),
+                heading=yaw,
+                kind=SegmentKind.INNER_TRACK,
+                speed_mps=speed_kmh * KMH,
+                hitch=True,
+                reverse=reverse and k > 0,
+            )
+            for k in range(n + 1)
+        )
+    )
+
+
+def c_turn_route(
+    *,
+    track_m: float = 25.0,
+    track_spacing_m: float = 8.8,
+    radius_m: float = 4.0,
+    work_kmh: float = 4.5,
+    turn_kmh: float | None = None,
+    spacing_m: float = 1.0,
+    turn_spacing_m: float = 0.5,
+    left: bool = True,
+    offset_m: float = 1.6,
+) -> Route:
+    """Two straight work tracks joined by a C-type headland turn (Fig. 69 (b)).
+
+    Planned like `paddy.planning.turns`: the rear axle drives the first track east from
+    (`offset_m`, 0), a quarter circle of `radius_m`, a straight of `track_spacing_m` - 2 R, a
+    second quarter circle, and the second track back west; the waypoints are the implement
+    centre `offset_m` behind it (rigid hitch), with the hitch down on the tracks only.
+    """
+    if track_spacing_m < 2.0 * radius_m - 1e-9:
+        raise ConfigError(
+            f"track spacing {track_spacing_m} m is below 2 R = {2 * radius_m} m; a C turn "
+            "needs at least twice its radius"
+        )
+    turn_kmh = work_kmh if turn_kmh is None else turn_kmh
+    side = 1.0 if left else -1.0
+    poses: list[tuple[float, float, float, SegmentKind]] = []
+    n_track = max(1, round(track_m / spacing_m))
+    poses += [
+        (offset_m + track_m * k / n_track, 0.0, 0.0, SegmentKind.INNER_TRACK)
+        for k in range(n_track + 1)
+    ]
+    end = offset_m + track_m
+    n_arc = max(2, math.ceil(0.5 * math.pi * radius_m / turn_spacing_m))
+    gap = track_spacing_m - 2.0 * radius_m
+    n_gap = round(gap / turn_spacing_m)
+    for k in range(1, n_arc + 1):
+        a = 0.5 * math.pi * k / n_arc
+        poses.append(
+            (
+                end + radius_m * math.sin(a),
+                side * radius_m * (1 - math.cos(a)),
+                side * a,
+                SegmentKind.HEADLAND_TURN,
+            )
+        )
+    poses += [
+        (
+            end + radius_m,
+            side * (radius_m + gap * k / n_gap),
+            side * 0.5 * math.pi,
+            SegmentKind.HEADLAND_TURN,
+        )
+        for k in range(1, n_gap + 1)
+    ]
+    for k in range(1, n_arc + 1):
+        a = 0.5 * math.pi * (1 + k / n_arc)
+        poses.append(
+            (
+                end + radius_m * math.sin(a),
+                side * (gap + radius_m * (1 - math.cos(a))),
+                side * a,
+                SegmentKind.HEADLAND_TURN,
+            )
+        )
+    poses += [
+        (
+            end - track_m * k / n_track,
+            side * track_spacing_m,
+            side * math.pi,
+            SegmentKind.INNER_TRACK,
+        )
+        for k in range(1, n_track + 1)
+    ]
+    return Route(
+        tuple(
+            Waypoint(
+                x=x - offset_m * math.cos(yaw),
+                y=y - offset_m * math.sin(yaw),
+                heading=math.remainder(yaw, 2 * math.pi),
+                kind=kind,
+                speed_mps=(work_kmh if kind == SegmentKind.INNER_TRACK else turn_kmh) * KMH,
+                hitch=kind == SegmentKind.INNER_TRACK,
+            )
+            for x, y, yaw, kind in poses
+        )
     )
 
 

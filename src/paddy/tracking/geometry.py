@@ -5,6 +5,14 @@ Segment i runs from waypoint i-1 to waypoint i (i = 1..n-1), as in `paddy.route`
 direction is the direction of travel of the implement along the route, whether the tractor
 drives it forwards or in reverse.
 
+Waypoints also carry the body yaw the tractor has there: the planners plan a feasible
+rear-axle path and place the implement a rigid `offset` behind it, so (x, y, heading) of all
+waypoints is the pose sequence of one rigid body. A body point D ahead of the implement along
+the direction of travel (the look-ahead point) must then run on the route shifted by D along
+each waypoint's travel direction: `errors_ahead` measures it against that shifted route, and
+the path curvature the steering needs is the rate of change of the body yaw along the
+rear-axle path (`curvature`). On straight segments both equal the plain route.
+
 Error signs follow eqs. 3.9-3.10: positive to the right of the direction of travel, negative
 to the left. The functions take numpy arrays or floats alike, so the tracker (one point) and
 the metrics (a whole trajectory) share them.
@@ -62,43 +70,49 @@ def segment_errors(
 
 @dataclass(frozen=True, eq=False)
 class RouteGeometry:
-    """The route's polyline, precomputed once for fast queries.
-
-    Arrays are indexed by segment number i = 1..n-1 minus one (index k = i - 1).
-    """
+    """The route's polyline and poses, precomputed once for fast queries (arrays (n, ...))."""
 
     xy: np.ndarray
     """Waypoints (n, 2), metres in `map`."""
     arc_m: np.ndarray
     """Arc length (n,) of each waypoint from waypoint 0 along the polyline."""
     reverse: np.ndarray
-    """(n,) bool: the segment ending at waypoint i is driven in reverse (element 0 unused)."""
+    """(n,) bool: the segment ending at waypoint i is driven in reverse (element 0 = 1's)."""
     block_end: np.ndarray
     """(n,) int: for segment i, the last waypoint of its run of equal driving direction."""
+    heading: np.ndarray
+    """(n,) body yaw at each waypoint, rad, unwrapped along the route."""
+    error_segment: np.ndarray
+    """(n,) int: segment to measure errors against while heading for waypoint i: i itself,
+    or for a zero-length segment (a repeated waypoint) the nearest earlier one with length."""
     curvature: np.ndarray
-    """(n,) 1/m, positive left: the turn at waypoint i over the mean length of its two
-    segments; 0 at both ends and at cusps (block ends)."""
+    """(n,) 1/m, positive left: d(body yaw)/d(rear-axle distance) at each waypoint, from its
+    two neighbours; 0 at both ends and at cusps (block ends)."""
 
     @classmethod
-    def of(cls, route: Route) -> RouteGeometry:
+    def of(cls, route: Route, *, offset_m: float = 0.0) -> RouteGeometry:
+        """Geometry of `route` for an implement `offset_m` behind the rear axle."""
         xy = route.xy
         steps = np.hypot(*np.diff(xy, axis=0).T)
         reverse = route.column("reverse").astype(bool)
-        block_end = np.empty(len(xy), dtype=int)
-        block_end[-1] = len(xy) - 1
-        for i in range(len(xy) - 2, 0, -1):
-            block_end[i] = block_end[i + 1] if reverse[i + 1] == reverse[i] else i
-        block_end[0] = block_end[1]
-        yaw = np.arctan2(*np.diff(xy, axis=0).T[::-1])
-        turn = wrap_angle(np.diff(yaw))
-        mean_length = np.maximum(0.5 * (steps[:-1] + steps[1:]), 1e-9)
+        reverse[0] = reverse[1]
+        block_end = _run_ends(reverse)
+        heading = np.unwrap(route.headings)
+        rear = xy + offset_m * np.column_stack([np.cos(heading), np.sin(heading)])
+        rear_steps = np.hypot(*np.diff(rear, axis=0).T)
+        span = rear_steps[:-1] + rear_steps[1:]
         curvature = np.zeros(len(xy))
-        curvature[1:-1] = np.where(
-            (steps[:-1] > 1e-9) & (steps[1:] > 1e-9), turn / mean_length, 0.0
+        curvature[1:-1] = np.divide(
+            heading[2:] - heading[:-2], span, out=np.zeros_like(span), where=span > 1e-9
         )
         curvature[block_end] = 0.0
         arc = np.concatenate([[0.0], np.cumsum(steps)])
-        return cls(xy, arc, reverse, block_end, curvature)
+        has_length = np.concatenate([[False], steps > 1e-9])
+        has_length[1] |= not has_length[1:].any()
+        error_segment = np.maximum.accumulate(np.where(has_length, np.arange(len(xy)), 0))
+        first_with_length = int(np.argmax(has_length))
+        error_segment = np.where(error_segment == 0, first_with_length, error_segment)
+        return cls(xy, arc, reverse, block_end, heading, error_segment, curvature)
 
     @property
     def count(self) -> int:
@@ -107,10 +121,6 @@ class RouteGeometry:
     def segment_ends(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Start and end waypoints of segment i (1..n-1)."""
         return self.xy[i - 1], self.xy[i]
-
-    def segment_yaw(self, i: int) -> float:
-        (x0, y0), (x1, y1) = self.xy[i - 1], self.xy[i]
-        return math.atan2(y1 - y0, x1 - x0)
 
     def arc_of(self, i: int, x: float, y: float) -> float:
         """Arc length (m) of the projection of (x, y) on segment i, clamped to the segment."""
@@ -126,45 +136,68 @@ class RouteGeometry:
         i = int(np.searchsorted(self.arc_m, arc_m, side="left"))
         return min(max(i, 1), self.count - 1)
 
-    def curvature_at(self, i: int, x: float, y: float) -> float:
-        """Path curvature (1/m, positive left) at the projection of (x, y) on segment i,
-        interpolated between the curvatures of its two waypoints."""
-        length = self.arc_m[i] - self.arc_m[i - 1]
-        if length <= 0.0:
-            return float(self.curvature[i])
-        t = min(max((self.arc_of(i, x, y) - self.arc_m[i - 1]) / length, 0.0), 1.0)
-        return float((1.0 - t) * self.curvature[i - 1] + t * self.curvature[i])
+    def curvature_along(self, arc_m: float, first: int, last: int) -> float:
+        """Path curvature (1/m) at arc length `arc_m`, interpolated over waypoints first-1..last."""
+        return float(
+            np.interp(arc_m, self.arc_m[first - 1 : last + 1], self.curvature[first - 1 : last + 1])
+        )
 
-    def nearest_segment(self, x: float, y: float, first: int, last: int) -> int:
-        """Segment number in [first, last] whose (clamped) closest point is nearest (x, y).
-
-        Segment `last` is treated as a ray beyond its end (the point may run past the end of a
-        driving block or of the route); ties go to the earlier segment.
-        """
-        a = self.xy[first - 1 : last]
-        b = self.xy[first : last + 1]
-        d = b - a
-        length_sq = np.maximum(np.einsum("ij,ij->i", d, d), 1e-12)
-        t = ((x - a[:, 0]) * d[:, 0] + (y - a[:, 1]) * d[:, 1]) / length_sq
-        upper = np.ones_like(t)
-        upper[-1] = np.inf
-        t = np.clip(t, 0.0, upper)
-        gap = np.hypot(a[:, 0] + t * d[:, 0] - x, a[:, 1] + t * d[:, 1] - y)
-        return first + int(np.argmin(gap))
-
-    def window_end(self, i: int, reach_m: float) -> int:
-        """Last segment of segment i's driving block within `reach_m` of arc past waypoint i-1."""
-        end = int(self.block_end[i])
+    def window(self, i: int, reach_m: float) -> tuple[int, int]:
+        """Segments [first, last] around segment i that a point up to `reach_m` of arc past
+        waypoint i-1 may lie on: from i-1 (same block) to the block end at most."""
+        first = i - 1 if i > 1 and self.reverse[i - 1] == self.reverse[i] else i
         j = int(np.searchsorted(self.arc_m, self.arc_m[i - 1] + reach_m, side="left"))
-        return max(i, min(end, j))
+        return first, max(i, min(int(self.block_end[i]), j))
 
-    def errors_near(
-        self, x: float, y: float, yaw: float, first: int, last: int
-    ) -> tuple[float, float, int]:
-        """Lateral and heading error of a point against its nearest segment in [first, last].
+    def errors_ahead(
+        self,
+        x: np.ndarray | float,
+        y: np.ndarray | float,
+        yaw: float,
+        distance_m: np.ndarray | float,
+        first: int,
+        last: int,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Errors of points `distance_m` ahead of the implement against the shifted route.
 
-        Returns (lateral_m, heading_rad, segment); signs as in `segment_errors`.
+        Segments first..last of the route, each end shifted by `distance_m` along the
+        segment's direction of travel at that waypoint's body yaw, are searched for the
+        nearest (the last one extended past its end). Returns (lateral_m, heading_rad,
+        segment, t) per point: the lateral error against that shifted segment, the heading
+        error of `yaw` (direction of travel) against the travel yaw interpolated between its
+        waypoints at the projection parameter t; signs as in `segment_errors`.
         """
-        i = self.nearest_segment(x, y, first, last)
-        lateral, heading = segment_errors(self.xy[i - 1], self.xy[i], x, y, yaw)
-        return float(lateral), float(heading), i
+        x, y, distance = np.atleast_1d(x), np.atleast_1d(y), np.atleast_1d(distance_m)
+        seg = np.arange(first, last + 1)
+        flip = np.where(self.reverse[seg], math.pi, 0.0)
+        yaw0, yaw1 = self.heading[seg - 1] + flip, self.heading[seg] + flip
+        d = distance[:, None]
+        ax = self.xy[seg - 1, 0] + d * np.cos(yaw0)
+        ay = self.xy[seg - 1, 1] + d * np.sin(yaw0)
+        bx = self.xy[seg, 0] + d * np.cos(yaw1)
+        by = self.xy[seg, 1] + d * np.sin(yaw1)
+        dx, dy = bx - ax, by - ay
+        length_sq = np.maximum(dx * dx + dy * dy, 1e-12)
+        px, py = x[:, None], y[:, None]
+        t = ((px - ax) * dx + (py - ay) * dy) / length_sq
+        t = np.maximum(t, 0.0)
+        t[:, :-1] = np.minimum(t[:, :-1], 1.0)
+        gap = np.hypot(ax + t * dx - px, ay + t * dy - py)
+        k = np.argmin(gap, axis=1)
+        rows = np.arange(len(k))
+        dx, dy, length = dx[rows, k], dy[rows, k], np.sqrt(length_sq[rows, k])
+        left = (dx * (y - ay[rows, k]) - dy * (x - ax[rows, k])) / length
+        tk = np.minimum(t[rows, k], 1.0)
+        desired = yaw0[k] + tk * (yaw1[k] - yaw0[k])
+        return -left, wrap_angle(desired - yaw), seg[k], tk
+
+
+def _run_ends(keys: np.ndarray) -> np.ndarray:
+    """For each segment i (1..n-1), the last waypoint of its run of equal `keys[i]`."""
+    n = len(keys)
+    ends = np.empty(n, dtype=int)
+    ends[-1] = n - 1
+    for i in range(n - 2, 0, -1):
+        ends[i] = ends[i + 1] if keys[i + 1] == keys[i] else i
+    ends[0] = ends[1] if n > 1 else 0
+    return ends

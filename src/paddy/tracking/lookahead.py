@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 
 from paddy.errors import ConfigError
-from paddy.tracking.geometry import RouteGeometry, segment_errors
+from paddy.tracking.geometry import RouteGeometry
 
 STATUS_POINTS = 151
 """Points in each driving-status array (0 .. 7.5 m every 5 cm)."""
@@ -74,31 +74,18 @@ def driving_status(
     """The two driving-status arrays of Fig. 67 as a (2 * points,) vector: lateral then heading.
 
     Point k lies k * `spacing_m` ahead of the implement centre along the direction of travel
-    (the tractor "virtually located" there); its errors are taken against the nearest segment
-    of the current driving block (the last one extended past its end). Normalised by 3 m and
+    (the tractor "virtually located" there); its errors are taken against the route shifted
+    by the same distance (`RouteGeometry.errors_ahead`), in the current driving block. Normalised by 3 m and
     pi/2 when `normalise`, else metres and radians.
     """
     g = state.geometry
-    reach = (points - 1) * spacing_m
-    first = max(1, state.segment - 1)
-    if g.reverse[first] != g.reverse[state.segment]:
-        first = state.segment
-    last = g.window_end(
-        state.segment, reach + (g.arc_m[state.segment] - g.arc_m[state.segment - 1])
-    )
     distance = np.arange(points) * spacing_m
+    first, last = g.window(
+        state.segment, g.arc_m[state.segment] - g.arc_m[state.segment - 1] + distance[-1] + 1.0
+    )
     px = state.x + distance * math.cos(state.yaw)
     py = state.y + distance * math.sin(state.yaw)
-    a = g.xy[first - 1 : last][:, None, :]
-    b = g.xy[first : last + 1][:, None, :]
-    d = b - a
-    length_sq = np.maximum(np.sum(d * d, axis=-1), 1e-12)
-    t = ((px - a[..., 0]) * d[..., 0] + (py - a[..., 1]) * d[..., 1]) / length_sq
-    t[:-1] = np.clip(t[:-1], 0.0, 1.0)
-    t[-1] = np.maximum(t[-1], 0.0)
-    gap = np.hypot(a[..., 0] + t * d[..., 0] - px, a[..., 1] + t * d[..., 1] - py)
-    nearest = np.argmin(gap, axis=0)
-    lateral, heading = segment_errors(a[nearest, 0], b[nearest, 0], px, py, state.yaw)
+    lateral, heading, _, _ = g.errors_ahead(px, py, state.yaw, distance, first, last)
     if normalise:
         return np.concatenate(
             [lateral / STATUS_LATERAL_SCALE_M, heading / STATUS_HEADING_SCALE_RAD]

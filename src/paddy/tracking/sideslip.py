@@ -88,7 +88,7 @@ class SideslipObserver:
 
     def __post_init__(self) -> None:
         self._estimate: np.ndarray | None = None
-        self._last: tuple[np.ndarray, float] | None = None
+        self._last: tuple[np.ndarray, float, float, float] | None = None
         self.sideslip = np.zeros(2)
 
     def reset(self) -> None:
@@ -105,28 +105,37 @@ class SideslipObserver:
     def update(
         self, y: float, theta: float, stamp_s: float, *, steer: float, speed: float
     ) -> np.ndarray:
+        """Take the measurement X = (y, theta~) at `stamp_s` with the steering angle and speed
+        then; returns the filtered (beta_f, beta_r).
+
+        Discretisation: X^ is propagated over the step with dX^/dt = X_dot + H (X^ - X), and
+        eq. 5.5 is evaluated at the middle of the step (mean of both ends for X, X^, delta and
+        v), where the finite-difference X_dot is second-order accurate.
+        """
         measured = np.array([y, theta])
         if speed < self.min_speed_mps:
             self.reset()
             return self.sideslip
-        last, self._last = self._last, (measured, stamp_s)
+        last, self._last = self._last, (measured, stamp_s, steer, speed)
         if last is None or self._estimate is None:
             self._estimate = measured
             return self.sideslip
-        dt = stamp_s - last[1]
+        last_measured, last_stamp, last_steer, last_speed = last
+        dt = stamp_s - last_stamp
         if dt <= 0.0:
             return self.sideslip
-        rate = (measured - last[0]) / dt
+        rate = (measured - last_measured) / dt
+        estimate = self._estimate + dt * (rate + self.hurwitz @ (self._estimate - last_measured))
         u = sideslip_estimate(
-            self._estimate,
-            measured,
+            0.5 * (self._estimate + estimate),
+            0.5 * (last_measured + measured),
             rate,
-            steer=steer,
-            speed=speed,
+            steer=0.5 * (last_steer + steer),
+            speed=0.5 * (last_speed + speed),
             wheelbase_m=self.wheelbase_m,
             hurwitz=self.hurwitz,
         )
-        self._estimate = self._estimate + dt * (rate + self.hurwitz @ (self._estimate - measured))
+        self._estimate = estimate
         blend = min(dt / self.filter_s, 1.0)
         self.sideslip = np.clip(
             self.sideslip + blend * (u - self.sideslip),

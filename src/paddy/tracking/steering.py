@@ -40,7 +40,7 @@ def steering_angle(
     `lateral_m` and `heading_rad` are the errors at the look-ahead point, right of travel
     positive (eqs. 3.9-3.10); the sideslip angles are eq. 5.1's beta_f, beta_r (rad).
     `curvature_per_m` (1/m, positive left) is the curvature c of the path the rear axle must
-    drive; 0 gives eq. 5.2 exactly, otherwise Lenain et al.'s law before the chapter's c = 0
+    drive, in the direction of travel; 0 gives eq. 5.2 exactly, otherwise Lenain et al.'s law before the chapter's c = 0
     simplification (without its dc/ds term):
     delta = atan{L/cos(b_r) [cos^3(t)/a^2 (-K_P y - K_D a tan t + c a tan^2 t) + c cos(t)/a]
     + tan(b_r)} - b_f, with t = theta~ + b_r and a = 1 - c y.
@@ -64,15 +64,3 @@ def steering_angle(
         - sideslip_front_rad
     )
     return min(max(delta, -max_steer_rad), max_steer_rad)
-
-
-def rear_axle_curvature(implement_curvature_per_m: float, offset_m: float) -> float:
-    """Curvature (1/m) of the rear-axle path that keeps a point `offset_m` behind it on a
-    path of curvature `implement_curvature_per_m`: radius sqrt(R^2 - a^2) (rigid hitch)."""
-    c = implement_curvature_per_m
-    if c == 0.0:
-        return 0.0
-    radius_sq = 1.0 / (c * c) - offset_m * offset_m
-    if radius_sq <= 1e-6:
-        return math.copysign(1e3, c)
-    return math.copysign(1.0 / math.sqrt(radius_sq), c)

@@ -19,7 +19,7 @@ opposite the body, the rear axle moves as a forward bicycle's rear axle steered 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -38,7 +38,7 @@ from paddy.tracking.records import (
 )
 from paddy.tracking.safety import SafeHitch
 from paddy.tracking.sideslip import SideslipObserver
-from paddy.tracking.steering import rear_axle_curvature, steering_angle
+from paddy.tracking.steering import steering_angle
 from paddy.tracking.waypoints import advance
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
@@ -56,8 +56,11 @@ class TrackerConfig:
     lookahead_m: float = 3.0
     """Look-ahead distance D of the default fixed policy, from the implement centre."""
     curvature_feedforward: bool = True
-    """Use the route's curvature at the look-ahead point (Lenain's law before eq. 5.2's c = 0
-    simplification); False is eq. 5.2 exactly."""
+    """Use the route's curvature (Lenain's law before eq. 5.2's c = 0 simplification); False
+    is eq. 5.2 exactly."""
+    curvature_lead_s: float = 0.5
+    """The curvature is taken this far (times the speed) ahead of the look-ahead point's
+    projection, to make up for the steering actuator's lag and rate limit."""
     pose_timeout_s: float = 0.3
     """A pose older than this stops the tractor."""
     require_rtk: bool = True
@@ -84,6 +87,8 @@ class TrackerConfig:
     """Below this forward speed the observer is frozen at zero."""
     stopped_speed_mps: float = 0.05
     """At a cusp, the tractor counts as stopped below this speed."""
+    cusp_dwell_s: float = 1.0
+    """Standstill at a cusp after stopping, steering already for the new direction."""
     creep_speed_mps: float = 0.15
     """Slowest speed commanded on the approach to a cusp or the route end."""
     approach_gain_per_s: float = 0.5
@@ -110,7 +115,13 @@ class TrackerConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"tracker {name} must be a positive number, got {value!r}")
-        for name in ("hitch_delay_s", "wings_delay_s", "observer_min_speed_mps"):
+        for name in (
+            "hitch_delay_s",
+            "wings_delay_s",
+            "observer_min_speed_mps",
+            "curvature_lead_s",
+            "cusp_dwell_s",
+        ):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError(f"tracker {name} must be >= 0, got {getattr(self, name)!r}")
         if self.max_sideslip_rad >= math.pi / 4:
@@ -147,6 +158,7 @@ class Tracker:
         self._estop = False
         self._target = 1
         self._at_cusp = False
+        self._dwell_until = -math.inf
         self._observer_segment = 0
         self._command = VehicleCommand(hitch=self.config.initial_hitch)
         self._status = TrackerStatus(state=TrackerState.IDLE, reason=self._reason)
@@ -171,10 +183,11 @@ class Tracker:
         if self._state == TrackerState.FOLLOWING:
             raise ConfigError("cannot load a route while following one; stop or finish first")
         self._route = route
-        self._geometry = RouteGeometry.of(route)
+        self._geometry = RouteGeometry.of(route, offset_m=self.config.implement.offset_m)
         self._lbo = [w.lbo_m for w in route.waypoints]
         self._target = 1
         self._at_cusp = False
+        self._dwell_until = -math.inf
         self._observer.reset()
         self._set(TrackerState.READY, "waiting for start")
 
@@ -219,7 +232,7 @@ class Tracker:
         i = self._target
         reverse = bool(g.reverse[i])
         yaw = float(wrap_angle(pose.yaw + (math.pi if reverse else 0.0)))
-        start, end = g.segment_ends(i)
+        start, end = g.segment_ends(int(g.error_segment[i]))
         lateral, heading = (float(e) for e in segment_errors(start, end, ix, iy, yaw))
         reason = safety.stop_reason(
             estop=self._estop,
@@ -233,7 +246,7 @@ class Tracker:
         if reason is not None:
             return self._stop(reason, lateral=lateral, heading=heading)
         if self._at_cusp:
-            return self._turn_round(pose, lateral, heading)
+            return self._turn_round(pose, now_s, lateral, heading)
         speed = abs(pose.speed)
         view = LookaheadInput(
             geometry=g,
@@ -250,14 +263,15 @@ class Tracker:
         # Along the course (yaw + beta_r), so that a crabbing tractor's look-ahead point
         # lies on the line its implement travels.
         px, py = point_ahead(ix, iy, yaw + beta_r, distance)
-        first = i - 1 if i > 1 and g.reverse[i - 1] == reverse else i
-        last = g.window_end(i, g.arc_m[i] - g.arc_m[i - 1] + distance + 1.0)
-        la_lateral, la_heading, la_segment = g.errors_near(float(px), float(py), yaw, first, last)
+        first, last = g.window(i, g.arc_m[i] - g.arc_m[i - 1] + distance + 1.0)
+        la_lateral, la_heading, la_segment, la_t = (
+            float(v[0]) for v in g.errors_ahead(px, py, yaw, distance, first, last)
+        )
         curvature = 0.0
         if cfg.curvature_feedforward:
-            curvature = rear_axle_curvature(
-                g.curvature_at(la_segment, float(px), float(py)), cfg.implement.offset_m
-            )
+            j = int(la_segment)
+            arc_ahead = g.arc_m[j - 1] + la_t * (g.arc_m[j] - g.arc_m[j - 1])
+            curvature = g.curvature_along(arc_ahead + cfg.curvature_lead_s * speed, first, last)
         steer = steering_angle(
             la_lateral,
             la_heading,
@@ -279,6 +293,8 @@ class Tracker:
         )
         hitch = self._route[g.segment_at(arc + cfg.hitch_delay_s * speed)].hitch
         wings = self._route[g.segment_at(arc + cfg.wings_delay_s * speed)].wings
+        if now_s < self._dwell_until:
+            target_speed = 0.0
         self._command = VehicleCommand(
             steering_rad=steer,
             speed_mps=target_speed,
@@ -313,24 +329,17 @@ class Tracker:
         return float(beta[0]), float(beta[1])
 
     def _turn_round(
-        self, pose: PoseSample, lateral: float, heading: float
+        self, pose: PoseSample, now_s: float, lateral: float, heading: float
     ) -> tuple[VehicleCommand, TrackerStatus]:
-        """At a cusp: brake to a stop in the old direction, then switch to the next block."""
-        direction = self._command.direction
+        """At a cusp: brake to a stop in the old direction, then switch to the next block and
+        wait `cusp_dwell_s` (steering already for the new block) before driving off."""
         if abs(pose.speed) < self.config.stopped_speed_mps:
             self._target += 1
             self._at_cusp = False
             self._observer.reset()
-            direction = REVERSE if self._geometry.reverse[self._target] else FORWARD
-        self._command = VehicleCommand(
-            steering_rad=self._command.steering_rad,
-            speed_mps=0.0,
-            throttle=0.0,
-            direction=direction,
-            hitch=self._command.hitch,
-            wings=self._command.wings,
-            safe_stop=False,
-        )
+            self._dwell_until = now_s + self.config.cusp_dwell_s
+            return self.step(pose, now_s)
+        self._command = replace(self._command, speed_mps=0.0, throttle=0.0)
         self._status = self._report(lateral, heading, self._status.lookahead_m, (0.0, 0.0))
         return self._command, self._status
 
