@@ -1,0 +1,171 @@
+"""The puddling and leveling planner (paddy.planning.puddling, dissertation ch. 4, Fig. 30)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from paddy.cli import main
+from paddy.errors import ConfigError, PlanningError
+from paddy.field import Field, reference_field
+from paddy.planning.diagnostics import check_route
+from paddy.planning.puddling import (
+    PuddlingConfig,
+    harrow_clearance_m,
+    plan_puddling,
+    route_traffic,
+    sequence_problem,
+    traffic_rasters,
+)
+from paddy.planning.sequence import Gathering, gathering_tracks
+from paddy.planning.tillage import TillageConfig, TurnPattern
+from paddy.route import SegmentKind
+from paddy.vehicle import Implement
+
+
+@pytest.fixture(scope="module")
+def field_test() -> Field:
+    return reference_field("field_test")
+
+
+@pytest.fixture(scope="module")
+def route(field_test):
+    return plan_puddling(field_test, PuddlingConfig())
+
+
+def runs(route) -> list[tuple[SegmentKind, bool]]:
+    """(segment kind, wings) of each run of equal waypoints, in route order."""
+    out: list[tuple[SegmentKind, bool]] = []
+    for w in route.waypoints[1:]:
+        key = (w.kind, w.wings)
+        if not out or out[-1] != key:
+            out.append(key)
+    return out
+
+
+# --- the four stages -------------------------------------------------------------------------
+
+
+def test_route_starts_with_the_outermost_round_wings_folded(route):
+    first = runs(route)[:8]
+    assert first[0] == (SegmentKind.HEADLAND_PASS, False)
+    # a rectangle: four outermost passes joined by corner turns, then connection path 1
+    kinds = [k for k, _ in runs(route)]
+    assert kinds[: kinds.index(SegmentKind.INNER_TRACK)].count(SegmentKind.HEADLAND_PASS) == 4
+    assert kinds[kinds.index(SegmentKind.INNER_TRACK) - 1] is SegmentKind.CONNECTION
+
+
+def test_odd_tracks_are_worked_folded_and_even_tracks_unfolded(route):
+    order = route.info["order"]
+    n_odd = math.ceil(len(order) / 2)
+    assert all(t % 2 == 1 for t in order[:n_odd]) and all(t % 2 == 0 for t in order[n_odd:])
+    tracks = [wings for kind, wings in runs(route) if kind is SegmentKind.INNER_TRACK]
+    assert tracks == [False] * n_odd + [True] * (len(order) - n_odd)
+
+
+def test_route_ends_with_the_remaining_rounds_wings_unfolded(route):
+    kinds_wings = runs(route)
+    last_track = max(i for i, (k, _) in enumerate(kinds_wings) if k is SegmentKind.INNER_TRACK)
+    tail = kinds_wings[last_track + 1:]
+    assert all(wings for _, wings in tail)
+    # n_h - 1 rounds of four passes after connection path 2
+    passes = sum(k is SegmentKind.HEADLAND_PASS for k, _ in tail)
+    assert passes == 4 * (route.info["n_h"] - 1)
+    assert tail[0][0] is SegmentKind.CONNECTION
+
+
+def test_every_headland_turn_is_a_forward_c_turn_between_distant_tracks(route):
+    turns = [w for w in route.waypoints if w.kind is SegmentKind.HEADLAND_TURN]
+    assert turns and not any(w.reverse for w in turns)
+    assert route.info["infeasible_transitions"] == 0
+
+
+def test_route_passes_the_tillage_diagnostics(field_test, route):
+    config = PuddlingConfig()
+    assert check_route(field_test, route, config.geometry.tractor, config.geometry.implement) == []
+
+
+def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
+    traffic = {k: r.report() for k, r in route_traffic(field_test, route, PuddlingConfig()).items()}
+    assert traffic["puddling"].covered_pct >= 98.5
+    assert traffic["leveling"].covered_pct >= 99.3
+    assert traffic["puddling"].outside_m2 == 0.0
+    assert traffic["leveling"].outside_m2 == 0.0
+    # one puddling pass; the leveling passes overlap by design (odd swaths twice)
+    assert traffic["leveling"].max_intensity > traffic["puddling"].max_intensity >= 1
+
+
+def test_outermost_offset_keeps_the_wider_folded_harrow_inside():
+    # 0.5 (2.4 - 2.2) + 0.01 margin beats the 0.05 levee clearance
+    assert harrow_clearance_m(PuddlingConfig()) == pytest.approx(0.11)
+
+
+def test_gathering_sequence_gives_the_gathering_order(field_test):
+    config = PuddlingConfig(orderer=Gathering())
+    routed = plan_puddling(field_test, config)
+    problem = sequence_problem(field_test, config, routed.info["n_h"])
+    expected = [t + 1 for block in problem.blocks for t in gathering_tracks(block)]
+    assert routed.info["order"] == expected
+    assert routed.info["sequence"] == "gathering"
+
+
+# --- traffic rasters ---------------------------------------------------------------------------
+
+
+def test_traffic_rasters_sweep_the_rotary_and_the_harrow_by_its_wings():
+    field = Field.from_vertices([(0, 0), (40, 0), (40, 20), (0, 20)])
+    xy = np.column_stack([np.linspace(5.0, 35.0, 31), np.full(31, 10.0)])
+    wings = np.arange(31) > 15  # unfolded over the second half
+    rasters = traffic_rasters(field, xy, np.zeros(31), np.ones(31, bool), wings,
+                              config=PuddlingConfig())
+    puddled = rasters["puddling"].report().covered_m2
+    leveled = rasters["leveling"].report().covered_m2
+    assert puddled == pytest.approx(30.0 * 2.2, rel=0.01)
+    # 15 m folded (2.4 m) + 15 m unfolded (5.64 m): the width changes over the middle step
+    assert leveled == pytest.approx(15.0 * 2.4 + 15.0 * 5.64, rel=0.03)
+
+
+# --- errors ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"geometry": TillageConfig(headland_passes=1)}, "headland_passes >= 2"),
+        ({"geometry": TillageConfig(pattern=TurnPattern.X)}, "C turns"),
+        ({"harrow": Implement(name="plank", width_m=2.4)}, "'plank' has no wings"),
+        ({"start_weight": -1.0}, "w1 -1.0"),
+    ],
+)
+def test_impossible_configs_are_refused(options, message):
+    with pytest.raises(ConfigError, match=message):
+        PuddlingConfig(**options)
+
+
+def test_concave_field_is_refused_by_name():
+    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)], name="ell")
+    with pytest.raises(PlanningError, match="'ell' is concave"):
+        plan_puddling(field, PuddlingConfig())
+
+
+# --- CLI -----------------------------------------------------------------------------------
+
+
+def test_plan_cli_writes_the_traffic_maps_and_their_figures(tmp_path):
+    from paddy.field import __file__ as field_module
+
+    path = f"{field_module.rsplit('/', 1)[0]}/data/field_test.txt"
+    code = main(["plan", path, "--operation", "puddling", "--sequence", "gathering",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    for name in ("route.csv", "summary.json", "traffic_puddling.png", "traffic_leveling.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["operation"] == "puddling" and summary["sequence"] == "gathering"
+    assert summary["traffic"]["puddling"]["covered_pct"] >= 98.5
+    header, *rows = (tmp_path / "route.csv").read_text().splitlines()
+    wings = header.split(",").index("wings")
+    assert {row.split(",")[wings] for row in rows} == {"0", "1"}
