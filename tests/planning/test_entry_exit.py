@@ -375,6 +375,13 @@ def test_complete_route_keeps_the_entrance_u_when_only_the_work_end_is_too_narro
     assert exit_info["inside"]
 
 
+def test_a_pose_inside_the_other_ends_u_obstacle_is_too_narrow(pentagon):
+    # 4 m along and 3 m in: the centre of the entrance's turning circle on that side
+    inside_circle = _work_pose(pentagon, 4.0, 3.0, 0.0)
+    with pytest.raises(TooNarrowError, match=r"obstacle at the other end covers the goal"):
+        entry_path(pentagon, inside_circle, COARSE, u_at_work=False)
+
+
 def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
     inward, _ = entrance_poses(pentagon)
     with pytest.raises(ConfigError, match="ENTRY or EXIT"):

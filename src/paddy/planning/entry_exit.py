@@ -422,7 +422,7 @@ def plan_path(
         config.u_obstacles and u_at_start) else None
     goal_u = _u_obstacle(goal, arrive=True, config=config) if (
         config.u_obstacles and u_at_goal) else None
-    _check_u_fits(space, start_u, goal_u, config)
+    _check_u_fits(space, (start, start_u), (goal, goal_u), config)
     placed = [u for u in (start_u, goal_u) if u is not None]
     grid = _build_grid(field, space, placed, config)
     s_cell, g_cell = _snap(grid, start, "start"), _snap(grid, goal, "goal")
@@ -555,14 +555,20 @@ def _strip(a: np.ndarray, b: np.ndarray, half: float) -> Polygon:
     return Polygon([a + n, b + n, b - n, a - n])
 
 
-def _check_u_fits(space: Polygon | MultiPolygon, start_u: _UObstacle | None,
-                  goal_u: _UObstacle | None, config: EntryExitConfig) -> None:
-    """Each buffer track must lie in the search space and clear of the other U obstacle."""
+def _check_u_fits(space: Polygon | MultiPolygon, start: tuple[Pose2D, _UObstacle | None],
+                  goal: tuple[Pose2D, _UObstacle | None], config: EntryExitConfig) -> None:
+    """Each buffer track must lie in the search space and clear of the other U obstacle; an
+    end without a U must lie clear of the other end's."""
     tolerant = space.buffer(1e-6)
-    for name, own, other in (("start", start_u, goal_u), ("goal", goal_u, start_u)):
+    for name, (pose, own), (_, other) in (("start", start, goal), ("goal", goal, start)):
+        x, y = pose.x, pose.y
         if own is None:
+            if other is not None and other.obstacle.intersects(Point(x, y)):
+                raise TooNarrowError(
+                    f"field too narrow for the U-shaped obstacles: the obstacle at the other "
+                    f"end covers the {name} ({x:.2f}, {y:.2f})"
+                )
             continue
-        x, y = own.track.coords[0]
         if not tolerant.covers(own.track):
             raise TooNarrowError(
                 f"field too narrow for the U-shaped obstacles: the {config.lookahead_m:g} m "
