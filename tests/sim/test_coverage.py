@@ -211,3 +211,17 @@ def test_full_sweep_covers_the_field_and_the_histogram_adds_up(field):
 def test_impossible_raster_options_are_refused(field, options, message):
     with pytest.raises(ConfigError, match=message):
         CoverageRaster(field, **options)
+
+
+@pytest.mark.parametrize(
+    ("headings", "widths", "message"),
+    [
+        (np.zeros(3), 2.2, "one value per sample \\(4\\)"),
+        (np.array([0.0, np.nan, 0.0, 0.0]), 2.2, "sweep sample 1 is not finite"),
+        (0.0, np.array([2.2, 2.2, 2.2, np.inf]), "sweep sample 3 is not finite"),
+    ],
+)
+def test_malformed_sweep_samples_are_refused(field, headings, widths, message):
+    raster = CoverageRaster(field)
+    with pytest.raises(ConfigError, match=message):
+        raster.sweep(straight((10.0, 10.0), 0.0, 30.0, steps=3), headings, widths, True)

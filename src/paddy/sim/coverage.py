@@ -141,11 +141,22 @@ class CoverageRaster:
         """
         xy = np.asarray(implement_xy, dtype=float).reshape(-1, 2)
         n = len(xy)
-        yaw = np.unwrap(np.broadcast_to(np.asarray(headings, dtype=float), (n,)))
-        width = np.broadcast_to(np.asarray(widths, dtype=float), (n,))
-        hitch = np.broadcast_to(np.asarray(down, dtype=bool), (n,))
-        if not (np.isfinite(xy).all() and np.isfinite(yaw).all() and np.isfinite(width).all()):
-            raise ConfigError("sweep samples must be finite")
+        try:
+            yaw = np.unwrap(np.broadcast_to(np.asarray(headings, dtype=float), (n,)))
+            width = np.broadcast_to(np.asarray(widths, dtype=float), (n,))
+            hitch = np.broadcast_to(np.asarray(down, dtype=bool), (n,))
+        except ValueError as exc:
+            raise ConfigError(
+                f"sweep: headings, widths and down must be scalars or have one value per "
+                f"sample ({n}): {exc}"
+            ) from exc
+        bad = np.flatnonzero(~(np.isfinite(xy).all(axis=1) & np.isfinite(yaw) & np.isfinite(width)))
+        if bad.size:
+            k = int(bad[0])
+            raise ConfigError(
+                f"sweep sample {k} is not finite: xy {tuple(xy[k])}, heading {yaw[k]}, "
+                f"width {width[k]}"
+            )
         if n < 2 or not hitch[1:].any():
             return
         xy, yaw, width, hitch = self._densify(xy, yaw, width, hitch)
@@ -159,8 +170,9 @@ class CoverageRaster:
     def sweep_route(self, route: Route, implement: Implement) -> None:
         """Sweep an implement along a route with ideal following (straight between waypoints).
 
-        Waypoint i's `hitch` says whether the segment from waypoint i-1 to i is worked, its
-        `wings` set the working width there (`Implement.working_width`).
+        Waypoint i's `hitch` says whether the segment from waypoint i-1 to i is worked; its
+        `wings` set the working width at waypoint i (`Implement.working_width`), so a segment
+        whose end waypoints differ in `wings` sweeps a trapezoid (the wings unfolding on it).
         """
         widths = np.array([implement.working_width(w.wings) for w in route.waypoints])
         self.sweep(route.xy, route.headings, widths, route.column("hitch").astype(bool))
