@@ -15,6 +15,7 @@ from paddy.planning.tillage import (
     candidate_angles,
     field_efficiency_pct,
     gathering_order,
+    min_headland_passes,
     plan_tillage,
 )
 from paddy.route import KMH, Route, SegmentKind
@@ -211,3 +212,15 @@ def test_implement_wider_than_the_field_is_refused():
 def test_impossible_configs_are_refused(options, message):
     with pytest.raises(ConfigError, match=message):
         TillageConfig(**options)
+
+
+def test_minimum_headland_passes_hold_a_turn_at_a_square_border():
+    # rear axle 1.6 m past the border + front corner swing hypot(2.9, 4 + 1.0) = 5.78 m
+    # + margin 0.01 = 7.39 m <= d_HL = n_h 2.1 + 0.1 + 0.05 -> n_h = 4 (8.55 m; 3 gives 6.45)
+    assert min_headland_passes(TillageConfig()) == 4
+
+
+def test_a_field_too_small_for_the_corner_turns_is_refused():
+    # the 586.7 m2 trapezoid: 16.7 m edges leave no room to reverse onto the outer passes
+    with pytest.raises(PlanningError, match="headland is too narrow"):
+        plan_tillage(reference_field("trapezoid"), TillageConfig())

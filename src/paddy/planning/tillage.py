@@ -297,6 +297,23 @@ def candidate_angles(field: Field) -> list[float]:
     return unique
 
 
+def min_headland_passes(config: TillageConfig) -> int:
+    """Smallest n_h whose headland can hold a headland turn at a square border (>= 1).
+
+    At a track end the rear axle is `offset_m` past the inner border, and a forward arc of
+    R swings the tractor's outer front corner sqrt(front^2 + (R + half width)^2) - R
+    beyond the arc's start along the track (front = length - rear overhang); the headland
+    d_HL (eq. 3.1) must hold that plus R. Fewer passes never plan; more may be needed at
+    oblique borders, which the diagnostics find.
+    """
+    t, w, wo = config.tractor, config.implement.width_m, config.overlap_init_m
+    front = t.length_m - t.rear_overhang_m
+    swing = math.hypot(front, t.min_turn_radius_m + 0.5 * t.width_m)
+    need = config.implement.offset_m + swing + config.levee_margin_m
+    passes = math.ceil((need - wo - config.levee_clearance_m) / (w - wo) - 1e-9)
+    return max(1, min(passes, config.max_headland_passes))
+
+
 def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise: bool) -> _Plan:
     """Plan with the outer work going round counter-clockwise, or clockwise (mirrored)."""
     frame_field = _mirrored(field) if clockwise else field
@@ -304,7 +321,7 @@ def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise:
     counts = (
         [config.headland_passes]
         if config.headland_passes is not None
-        else range(1, config.max_headland_passes + 1)
+        else range(min_headland_passes(config), config.max_headland_passes + 1)
     )
     failure: PlanningError | None = None
     for n_h in counts:
