@@ -161,8 +161,9 @@ def test_candidate_angles_hold_every_edge_direction():
     field = Field.from_vertices([(0, 0), (50, 0), (40, 30), (5, 35)])
     edges = field.edge_vectors()
     candidates = np.array(candidate_angles(field))
-    for e in np.arctan2(edges[:, 1], edges[:, 0]) % math.pi:
-        assert np.abs(candidates - e).min() < 1e-9
+    assert candidates[0] == pytest.approx(field.longest_edge_angle())
+    for e in np.arctan2(edges[:, 1], edges[:, 0]):
+        assert np.abs(np.sin(candidates - e)).min() < 1e-9
 
 
 def test_fixed_headland_passes_that_do_not_fit_are_refused():

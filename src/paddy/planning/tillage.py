@@ -286,13 +286,17 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
 
 
 def candidate_angles(field: Field) -> list[float]:
-    """Driving angles the search tries: every edge direction and a coarse sweep (rad)."""
+    """Driving angles the search tries (rad): every edge direction, then a coarse sweep.
+
+    The longest edge's direction (the default plan) comes first, so the search never does
+    worse; a candidate within 1 deg of an earlier one or of its opposite is dropped.
+    """
     edges = field.edge_vectors()
-    angles = list(np.arctan2(edges[:, 1], edges[:, 0]) % math.pi)
+    angles = [field.longest_edge_angle(), *np.arctan2(edges[:, 1], edges[:, 0])]
     angles += list(np.radians(np.arange(0.0, 180.0, ANGLE_SWEEP_STEP_DEG)))
     unique: list[float] = []
-    for a in sorted(angles):
-        if not unique or a - unique[-1] > math.radians(1.0):
+    for a in angles:
+        if all(abs(math.sin(a - b)) > math.sin(math.radians(1.0)) for b in unique):
             unique.append(float(a))
     return unique
 
