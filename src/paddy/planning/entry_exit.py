@@ -426,7 +426,12 @@ def plan_path(
     placed = [u for u in (start_u, goal_u) if u is not None]
     grid = _build_grid(field, space, placed, config)
     s_cell, g_cell = _snap(grid, start, "start"), _snap(grid, goal, "goal")
-    found = astar(grid.blocked, s_cell, g_cell)
+    # A* floods every cell with f below the optimum, so start it at the end whose U forces
+    # the detour: paid first, it no longer leaves a plateau of equal f to sweep
+    backward = goal_u is not None and start_u is None
+    found = astar(grid.blocked, g_cell, s_cell) if backward else astar(grid.blocked, s_cell, g_cell)
+    if found is not None and backward:
+        found = found._replace(cells=found.cells[::-1])
     if found is None:
         raise _unreachable(field, space, start, goal, config, s_cell, g_cell, bool(placed))
     # smooth from mouth to mouth (or the snapped cell at an end without U), then write the
