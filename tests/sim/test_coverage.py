@@ -8,7 +8,7 @@ import pytest
 from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.sim.coverage import CoverageRaster
+from paddy.sim.coverage import CoverageRaster, travel_directions
 from paddy.vehicle import PADDY_HARROW
 
 CELL = 0.05
@@ -102,6 +102,30 @@ def test_jittering_samples_within_one_pass_still_count_once(field):
     raster = CoverageRaster(field)
     raster.sweep(xy, headings, 2.2, True)
     assert raster.report().max_intensity == 1
+
+
+def test_position_jitter_at_a_standstill_does_not_start_a_new_pass(field):
+    rng = np.random.default_rng(7)
+    # stopped on a column of cell centres (x = 25.025), 5 mm position noise
+    stop = np.full((300, 2), [25.025, 20.0]) + rng.normal(0.0, 0.005, (300, 2))
+    xy = np.concatenate([straight((10.0, 20.0), 0.0, 15.025, steps=300), stop,
+                         straight((25.025, 20.0), 0.0, 15.0, steps=300)])
+    raster = CoverageRaster(field)
+    raster.sweep(xy, 0.0, 2.2, True)
+    assert raster.report().max_intensity == 1
+
+
+@pytest.mark.parametrize(
+    ("along", "expected"),
+    [
+        ([0.05, 0.05, -0.01, 0.05], [1, 1, 1, 1]),  # a 1 cm step back: jitter
+        ([0.05, 0.05, -0.04, -0.04, -0.04], [1, 1, 1, -1, -1]),  # flips 5 cm behind the turn
+        ([0.0, -0.01, -0.05, 0.02], [-1, -1, -1, -1]),  # starts in reverse
+        ([0.0, 0.0], [1, 1]),  # never moves: forward
+    ],
+)
+def test_travel_direction_flips_only_after_coming_back_one_cell(along, expected):
+    assert travel_directions(np.array(along), CELL).tolist() == expected
 
 
 def test_reversing_over_the_ground_just_covered_is_a_second_pass(field):

@@ -240,12 +240,7 @@ class CoverageRaster:
         step = np.diff(xy, axis=0)
         length = np.hypot(step[:, 0], step[:, 1])
         along = step[:, 0] * np.cos(yaw[1:]) + step[:, 1] * np.sin(yaw[1:])
-        # travel direction of each step; a standstill keeps the direction before it
-        direction = np.where(length > 1e-6, np.sign(along), 0.0)
-        last_moving = np.maximum.accumulate(
-            np.where(direction != 0.0, np.arange(len(step)), -1)
-        )
-        direction = np.where(last_moving >= 0, direction[np.maximum(last_moving, 0)], 1.0)
+        direction = travel_directions(along, self.cell_m)
         active = hitch[1:]
         chunks: list[tuple[int, int]] = []
         boundaries = np.flatnonzero(
@@ -287,6 +282,29 @@ class CoverageRaster:
     def _beyond_keys(self) -> np.ndarray:
         """Distinct swept cells beyond the grid, as row * 2**32 + column keys."""
         return np.unique(np.concatenate([np.empty(0, dtype=np.int64), *self._beyond]))
+
+
+def travel_directions(along: np.ndarray, reversal_m: float) -> np.ndarray:
+    """+1 (forward) or -1 (reverse) for each step, from its displacement along the body axis.
+
+    With hysteresis: the direction flips only once the implement has come back `reversal_m`
+    from the farthest point it reached in the current direction, so position jitter at a
+    standstill does not start a new pass. The first `reversal_m` of a real reversal is then
+    still counted with the pass before it (an error of one cell row at 5 cm).
+    """
+    directions = np.empty(len(along))
+    position = extreme = 0.0
+    cumulative = np.cumsum(along)
+    first_move = np.flatnonzero(np.abs(cumulative) > reversal_m)
+    direction = float(np.sign(cumulative[first_move[0]])) if first_move.size else 1.0
+    for k, step in enumerate(along.tolist()):
+        position += step
+        if (position - extreme) * direction > 0.0:
+            extreme = position
+        elif (extreme - position) * direction > reversal_m:
+            direction, extreme = -direction, position
+        directions[k] = direction
+    return directions
 
 
 def _winding(
