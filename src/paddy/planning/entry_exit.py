@@ -24,6 +24,8 @@ Three stages, as in Figure 49 of the dissertation:
 
    The turning zone is the corridor plus the free cells within `turning_zone_m` of the
    obstacles; waypoints there get the turning speed.
+   Either end can go without its U (`u_at_start` / `u_at_goal`); a work route that starts
+   or ends close to the levee often leaves no room for one (`TooNarrowError`).
 3. **A\*** (eq. 4.2, f = g + h + o) 8-connected with move costs 10 / 14, diagonal-distance
    heuristic; o is 0 on free cells and prohibitive elsewhere, so blocked cells are closed
    from the start. Then **LOPS** (drop B while the straight A-C stays in free cells; A-C is
