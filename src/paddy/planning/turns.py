@@ -47,6 +47,8 @@ class Leg:
     """(n, 3) rear-axle x, y (m) and heading (rad); row 0 is where the leg starts."""
     reverse: bool = False
     hitch: bool = False
+    wings: bool = False
+    """Harrow wings unfolded on this leg (puddling); tillage legs keep them folded."""
 
     @property
     def end(self) -> np.ndarray:
@@ -228,6 +230,7 @@ def legs_to_waypoints(
                 speed_mps=speed,
                 lbo_m=lbo_m,
                 hitch=leg.hitch,
+                wings=leg.wings,
                 reverse=leg.reverse,
             )
             for x, y, h in zip(xs, ys, heads, strict=True)
