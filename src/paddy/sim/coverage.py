@@ -11,10 +11,11 @@ share an edge never both take a cell on it).
 Intensity counts distinct passes. A pass is a maximal run of steps with the implement down
 and one travel direction (forward or reverse); reversing over the ground just covered is a
 second pass, as it is on the field (the direction changes once the implement has come
-back a cell, `travel_directions`, so jitter at a standstill is no reversal). Each pass is cut into chunks of at most `chunk_m` of
-travel; within a chunk the swept cells are OR-ed (a cell swept by many small steps counts
-once) and chunks are added. Consecutive chunks share only their boundary line, which the
-half-open rule gives to one of them, so a straight or turning pass counts 1 everywhere.
+back a cell, `travel_directions`, so jitter at a standstill is no reversal). Each pass is
+cut into chunks of about `chunk_m` of travel; within a chunk the swept cells are OR-ed (a
+cell swept by many small steps counts once) and chunks are added. Consecutive chunks share
+only their boundary line, which the half-open rule gives to one of them, so a straight or
+turning pass counts 1 everywhere.
 The swept area of a chunk is rasterised by scan conversion with signed edge crossings
 (winding number), all in numpy.
 """
