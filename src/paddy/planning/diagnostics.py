@@ -30,6 +30,9 @@ from paddy.vehicle import Implement, Tractor
 
 INSIDE_TOL_M = 1e-6
 """Rounding allowance of every inside test."""
+TURN_TOL_RAD = 1e-3
+"""Allowance of the sharp-turn check: chords of an arc sampled every 0.3 m with R = 4 m
+fall short of its length by about 1e-4 rad of allowed turn."""
 DENSIFY_STEP_M = 0.1
 """Straight-line interpolation step between waypoints for the outline check."""
 
@@ -131,10 +134,10 @@ def check_route(
 ) -> list[Problem]:
     """All diagnostic failures of a route (empty when it passes), never raising.
 
-    Checks: implement centres inside the levee moved in by 0.5 w (worked waypoints use the
-    width they work with); rear-axle path no sharper than R; tractor and implement outlines
-    inside the levee at every waypoint and every densified step; consecutive waypoints no
-    farther apart than `max_gap_m` (continuity).
+    Checks: implement centres inside the levee moved in by 0.5 w (w of each waypoint's wings
+    setting); rear-axle path no sharper than R; tractor and implement outlines (wings as
+    set) inside the levee at every waypoint and every densified step; consecutive
+    waypoints no farther apart than `max_gap_m` (continuity).
     """
     problems: list[Problem] = []
     width = np.array([implement.working_width(w.wings) for w in route.waypoints])
@@ -157,7 +160,7 @@ def check_route(
     run_starts = np.flatnonzero(np.diff(reverse.astype(int)) != 0) + 1
     for first, last in zip(np.r_[0, run_starts - 1], np.r_[run_starts, len(route)], strict=True):
         excess = turn_excess(axle[first:last], tractor.min_turn_radius_m)
-        for i in np.flatnonzero(excess > 1e-3)[:3]:
+        for i in np.flatnonzero(excess > TURN_TOL_RAD)[:3]:
             problems.append(
                 Problem(
                     "sharp_turn",
@@ -177,13 +180,21 @@ def check_route(
         for i in gaps[:3]
     ]
     poses, owner = densified_poses(route)
+    # a step is driven with the wings of the waypoint that ends it
+    wings = route.column("wings").astype(bool)[owner]
     levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
     shapely.prepare(levee)
-    for name, outline in (
-        ("tractor_outline", _tractor_corners),
-        ("implement_outline", _implement_corners),
-    ):
-        corners = outline(poses, tractor, implement)
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    axle_x, axle_y = poses[:, 0] + implement.offset_m * c, poses[:, 1] + implement.offset_m * s
+    outlines = {
+        "tractor_outline": _place(tractor.outline(0.0, 0.0, 0.0), axle_x, axle_y, c, s),
+        "implement_outline": np.where(
+            wings[:, None, None],
+            _place(implement.outline(0.0, 0.0, 0.0, wings=True), poses[:, 0], poses[:, 1], c, s),
+            _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s),
+        ),
+    }
+    for name, corners in outlines.items():
         inside = shapely.contains_xy(levee, corners[..., 0].ravel(), corners[..., 1].ravel())
         bad_pose = np.flatnonzero(~inside.reshape(corners.shape[:2]).all(axis=1))
         for p in bad_pose[:3]:
@@ -196,18 +207,6 @@ def check_route(
                 )
             )
     return problems
-
-
-def _tractor_corners(poses: np.ndarray, tractor: Tractor, implement: Implement) -> np.ndarray:
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    ax = poses[:, 0] + implement.offset_m * c
-    ay = poses[:, 1] + implement.offset_m * s
-    return _place(tractor.outline(0.0, 0.0, 0.0), ax, ay, c, s)
-
-
-def _implement_corners(poses: np.ndarray, tractor: Tractor, implement: Implement) -> np.ndarray:
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    return _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s)
 
 
 def _place(
