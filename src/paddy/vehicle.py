@@ -104,7 +104,9 @@ class Implement:
     def outline(self, x: float, y: float, heading: float, *, wings: bool = False) -> np.ndarray:
         """Corners (4x2, map frame) of the implement rectangle around its centre."""
         half_w, half_d = 0.5 * self.working_width(wings), 0.5 * self.depth_m
-        local = np.array([[-half_d, -half_w], [half_d, -half_w], [half_d, half_w], [-half_d, half_w]])
+        local = np.array(
+            [[-half_d, -half_w], [half_d, -half_w], [half_d, half_w], [-half_d, half_w]]
+        )
         return _place(local, x, y, heading)
 
 

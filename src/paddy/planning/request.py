@@ -157,5 +157,7 @@ def plan(field: Field, request: PlanRequest) -> Route:
     else:
         raise ConfigError(f"operation {request.operation.value!r} is not available yet")
     if request.entry_exit:
-        route = complete_route(field, route, request.entry_exit_config())
+        route = complete_route(
+            field, route, request.entry_exit_config(), without_u_if_too_narrow=True
+        )
     return route
