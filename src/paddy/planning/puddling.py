@@ -37,7 +37,7 @@ import numpy as np
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, check_route, pose_clearance
+from paddy.planning.diagnostics import ConvexField, body_points, check_route, pose_clearance
 from paddy.planning.headland import (
     MIN_PASS_M,
     ManoeuvreLimits,
@@ -164,6 +164,12 @@ def harrow_clearance_m(config: PuddlingConfig) -> float:
     return max(geometry.levee_clearance_m, spill + geometry.levee_margin_m)
 
 
+def unfolded_harrow(config: PuddlingConfig) -> Implement:
+    """The harrow with its wings unfolded, as an implement of that width (for outlines)."""
+    harrow = config.harrow
+    return replace(harrow, width_m=harrow.working_width(True), wings_width_m=None)
+
+
 def _geometry(config: PuddlingConfig) -> TillageConfig:
     return replace(config.geometry, levee_clearance_m=harrow_clearance_m(config))
 
@@ -231,9 +237,11 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     odd_tracks = len(order.tracks) - len(order.tracks) // 2
     split = _leg_index_of_track(inner, odd_tracks) + 1
     # stage 4: connection path 2 (Fig. 14) and the remaining rounds
-    first_edge, turn_out, approach = connection_start(cf, inner[-1].end, limits)
-    remaining = headland_passes(cf, offsets[1:], first_edge, limits)
-    stage4 = headland_legs(cf, remaining, limits, cover_band_m=d_hl, approach=approach)
+    # the unfolded wings stick out of the rotary's outline, raised or lowered
+    unfolded = replace(limits, body=body_points(geometry.tractor, unfolded_harrow(config)))
+    first_edge, turn_out, approach = connection_start(cf, inner[-1].end, unfolded)
+    remaining = headland_passes(cf, offsets[1:], first_edge, unfolded)
+    stage4 = headland_legs(cf, remaining, unfolded, cover_band_m=d_hl, approach=approach)
     return _Stages(
         folded=stage1 + inner[:split],
         unfolded=inner[split:] + turn_out + stage4,
