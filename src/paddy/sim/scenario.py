@@ -364,8 +364,9 @@ def c_turn_route(
 
     Planned like `paddy.planning.turns`: the rear axle drives the first track east from
     (`offset_m`, 0), a quarter circle of `radius_m`, a straight of `track_spacing_m` - 2 R, a
-    second quarter circle, and the second track back west; the waypoints are the implement
-    centre `offset_m` behind it (rigid hitch), with the hitch down on the tracks only.
+    second quarter circle, and back west until the implement has covered the second track
+    from x = `track_m` to 0; the waypoints are the implement centre `offset_m` behind the rear
+    axle (rigid hitch), with the hitch down on the two tracks only.
     """
     if track_spacing_m < 2.0 * radius_m - 1e-9:
         raise ConfigError(
@@ -413,15 +414,14 @@ def c_turn_route(
                 SegmentKind.HEADLAND_TURN,
             )
         )
-    poses += [
-        (
-            end - track_m * k / n_track,
-            side * track_spacing_m,
-            side * math.pi,
-            SegmentKind.INNER_TRACK,
-        )
-        for k in range(1, n_track + 1)
-    ]
+    # back west: the implement trails 2 offsets behind where it left the first track and
+    # works from x = track_m down to 0
+    lead = 2.0 * offset_m
+    n_lead = max(1, math.ceil(lead / spacing_m))
+    back = [(end - lead * k / n_lead, SegmentKind.HEADLAND_TURN) for k in range(1, n_lead + 1)]
+    back += [(end - lead - track_m * k / n_track, SegmentKind.INNER_TRACK)
+             for k in range(1, n_track + 1)]
+    poses += [(x, side * track_spacing_m, side * math.pi, kind) for x, kind in back]
     return Route(
         tuple(
             Waypoint(

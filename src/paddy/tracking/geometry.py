@@ -65,7 +65,8 @@ def segment_errors(
     rel_y = np.asarray(y) - start[..., 1]
     left = (d[..., 0] * rel_y - d[..., 1] * rel_x) / length
     heading = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - yaw)
-    return -left, heading
+    lateral, heading = np.broadcast_arrays(-left, heading)
+    return lateral, heading
 
 
 @dataclass(frozen=True, eq=False)

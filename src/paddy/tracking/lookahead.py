@@ -75,8 +75,8 @@ def driving_status(
 
     Point k lies k * `spacing_m` ahead of the implement centre along the direction of travel
     (the tractor "virtually located" there); its errors are taken against the route shifted
-    by the same distance (`RouteGeometry.errors_ahead`), in the current driving block. Normalised by 3 m and
-    pi/2 when `normalise`, else metres and radians.
+    by the same distance (`RouteGeometry.errors_ahead`), in the current driving block.
+    Normalised by 3 m and pi/2 when `normalise`, else metres and radians.
     """
     g = state.geometry
     distance = np.arange(points) * spacing_m

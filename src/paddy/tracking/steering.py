@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import math
 
-MAX_ERROR_ANGLE_RAD = math.radians(80.0)
-"""theta~ + beta_r is clamped to this so that tan() and cos^3() stay finite (eq. 5.2 is
-singular at 90 deg); beyond it the law already asks for full lock."""
+MAX_ERROR_ANGLE_RAD = math.radians(60.0)
+"""Beyond this |theta~ + beta_r| eq. 5.2 loses its authority (its cos^3 factor takes the
+steering back to zero at 90 deg), so the tractor turns at full lock towards the path
+heading instead."""
 
 
 def steering_angle(
@@ -40,14 +41,15 @@ def steering_angle(
     `lateral_m` and `heading_rad` are the errors at the look-ahead point, right of travel
     positive (eqs. 3.9-3.10); the sideslip angles are eq. 5.1's beta_f, beta_r (rad).
     `curvature_per_m` (1/m, positive left) is the curvature c of the path the rear axle must
-    drive, in the direction of travel; 0 gives eq. 5.2 exactly, otherwise Lenain et al.'s law before the chapter's c = 0
-    simplification (without its dc/ds term):
+    drive, in the direction of travel; 0 gives eq. 5.2 exactly, otherwise Lenain et al.'s
+    law before the chapter's c = 0 simplification (without its dc/ds term):
     delta = atan{L/cos(b_r) [cos^3(t)/a^2 (-K_P y - K_D a tan t + c a tan^2 t) + c cos(t)/a]
     + tan(b_r)} - b_f, with t = theta~ + b_r and a = 1 - c y.
     """
     y = -lateral_m
     angle = -heading_rad + sideslip_rear_rad
-    angle = min(max(angle, -MAX_ERROR_ANGLE_RAD), MAX_ERROR_ANGLE_RAD)
+    if abs(angle) > MAX_ERROR_ANGLE_RAD:
+        return -math.copysign(max_steer_rad, angle)
     c = curvature_per_m
     alpha = max(1.0 - c * y, 0.1)
     tan_angle, cos_angle = math.tan(angle), math.cos(angle)

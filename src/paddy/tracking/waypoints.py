@@ -21,7 +21,7 @@ def reached(geometry: RouteGeometry, i: int, x: float, y: float, lbo_m: float) -
 
     A zero-length segment i (a repeated waypoint, e.g. at a cusp) counts as reached.
     """
-    (x0, y0), (x1, y1) = geometry.xy[i - 1], geometry.xy[i]
+    (x0, y0), (x1, y1) = geometry.xy[i - 1].tolist(), geometry.xy[i].tolist()
     if math.hypot(x - x1, y - y1) <= lbo_m:
         return True
     dx, dy = x1 - x0, y1 - y0

@@ -1,0 +1,80 @@
+"""The in-process closed loop: metrics, coverage and boundary, faults, trajectory file."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+from paddy.errors import ConfigError
+from paddy.field import Field
+from paddy.sim.scenario import (
+    TRAJECTORY_COLUMNS,
+    SimConfig,
+    c_turn_route,
+    simulate,
+    straight_route,
+    write_trajectory_csv,
+)
+from paddy.sim.sensors import GnssInsConfig
+from paddy.tracking.records import TrackerState
+
+ROUTE = c_turn_route(work_kmh=4.0, turn_kmh=2.0)
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    field = Field.from_vertices([(-6, -6), (40, -6), (40, 15), (-6, 15)])
+    return simulate(ROUTE, seed=4, field=field)
+
+
+def test_a_noisy_run_reports_the_issue_metrics(noisy):
+    m = noisy.metrics()
+    for key in ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "time_s", "distance_m",
+                "field_efficiency_time_pct", "covered_pct", "skipped_pct",
+                "boundary_violations", "realtime_factor", "step_p99_ms"):
+        assert key in m
+    assert m["finished"] and m["reason"] == "end of route"
+    assert 0.0 < m["lateral_rmse_m"] < 0.05
+    assert m["heading_rmse_deg"] < 1.5
+    assert m["boundary_violations"] == 0
+    # two 25 m x 2.2 m swaths on a 46 x 21 m field
+    assert m["covered_pct"] == pytest.approx(100 * 2 * 25 * 2.2 / (46 * 21), rel=0.06)
+    assert m["realtime_factor"] > 5.0
+    assert m["time_s"] == pytest.approx(m["predicted_time_s"], rel=0.25)
+
+
+def test_leaving_the_field_is_counted_as_boundary_violations():
+    small = Field.from_vertices([(-6, -6), (27, -6), (27, 15), (-6, 15)])
+    result = simulate(ROUTE, seed=4, field=small, sim_config=SimConfig(max_time_s=40.0))
+    assert result.boundary_violations() > 10
+
+
+def test_a_gnss_dropout_stops_the_tractor_for_a_stale_pose():
+    config = SimConfig(sensors=GnssInsConfig(dropouts=((5.0, 30.0),)))
+    result = simulate(straight_route(20.0), sim_config=config, seed=1)
+    assert result.final_state == TrackerState.SAFE_STOP
+    assert result.reason.startswith("pose stale 0.3")
+    stopped = result.state == TrackerState.SAFE_STOP
+    assert abs(result.speed[-1]) < 0.05
+    assert result.t[np.argmax(stopped)] == pytest.approx(5.3, abs=0.1)
+
+
+def test_the_trajectory_file_has_the_contract_columns(noisy, tmp_path):
+    path = tmp_path / "trajectory.csv"
+    write_trajectory_csv(noisy, path)
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == TRAJECTORY_COLUMNS
+    assert len(rows) == len(noisy.t)
+    assert float(rows[-1]["impl_x"]) == pytest.approx(noisy.impl_x[-1], abs=1e-4)
+
+
+def test_impossible_sim_configs_are_refused():
+    with pytest.raises(ConfigError, match=r"latency 0\.06 s must be below its period"):
+        SimConfig(sensors=GnssInsConfig(latency_s=0.06))
+    with pytest.raises(ConfigError, match="whole number of integration steps"):
+        SimConfig(sensors=GnssInsConfig(rate_hz=30.0))
+    with pytest.raises(ConfigError, match="needs at least twice its radius"):
+        c_turn_route(track_spacing_m=5.0)
