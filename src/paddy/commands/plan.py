@@ -15,8 +15,6 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from paddy.errors import ConfigError
 from paddy.field import Field, default_field, read_field
 from paddy.planning.request import Operation, PlanRequest, plan
@@ -71,7 +69,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="add the entry and exit paths from and back to the entrance",
     )
     parser.add_argument(
-        "--sequence", choices=("ga", "gathering", "exact", "one_way"), default="",
+        "--sequence",
+        choices=("ga", "gathering", "exact", "one_way"),
+        default="",
         help="track order (puddling; default ga)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
@@ -99,7 +99,9 @@ def run(args: argparse.Namespace) -> int:
     if request.operation is Operation.PUDDLING:
         summary["traffic"] = _traffic_maps(field, route, request, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    _plot(field, route, out / "plan.png")
+    _plot(
+        field, route, out / "plan.png", width_m=implement.width_m, overlap_m=request.overlap_init_m
+    )
     print(
         f"planned {args.operation} of {field.name} ({summary['field_area_m2']:.1f} m2): "
         f"n_h {summary['n_h']}, n_i {summary['n_i']}, {len(route)} waypoints, "
@@ -180,58 +182,8 @@ def _traffic_maps(field: Field, route: Route, request: PlanRequest, out: Path) -
     return stats
 
 
-KIND_COLOURS = {
-    "inner_track": "tab:green",
-    "headland_turn": "tab:orange",
-    "headland_pass": "tab:blue",
-    "corner_turn": "tab:red",
-    "connection": "tab:purple",
-    "entry": "tab:gray",
-    "exit": "tab:brown",
-}
+def _plot(field: Field, route: Route, path: Path, *, width_m: float, overlap_m: float) -> None:
+    from paddy.planning.headland import operating_limit_m
+    from paddy.report import plot_plan
 
-
-def _plot(field: Field, route: Route, path: Path) -> None:
-    """Field and route coloured by segment kind; reversing segments dashed with arrows."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(8, 8))
-    ring = np.vstack([field.vertices, field.vertices[:1]])
-    ax.plot(ring[:, 0], ring[:, 1], color="black", lw=1.5, label="levee")
-    xy = route.xy
-    kinds = [w.kind.value for w in route.waypoints]
-    reverse = route.column("reverse").astype(bool)
-    seen: set[str] = set()
-    for i in range(1, len(route)):
-        kind = kinds[i]
-        ax.plot(
-            xy[i - 1 : i + 1, 0],
-            xy[i - 1 : i + 1, 1],
-            color=KIND_COLOURS.get(kind, "black"),
-            lw=0.8,
-            ls="--" if reverse[i] else "-",
-            label=None if kind in seen else kind,
-        )
-        seen.add(kind)
-    starts = np.flatnonzero(reverse[1:] & ~reverse[:-1]) + 1
-    for i in starts:
-        ax.annotate(
-            "",
-            xy=xy[i],
-            xytext=xy[i - 1],
-            arrowprops={"arrowstyle": "->", "color": "tab:red", "lw": 1.2},
-        )
-    info = route.info
-    ax.set_title(
-        f"{field.name}: {info.get('operation', '')} {info.get('pattern', '')}, "
-        f"n_h {info.get('n_h')}, n_i {info.get('n_i')}"
-    )
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m, local)")
-    ax.set_ylabel("y north (m, local)")
-    ax.legend(loc="best", fontsize=8)
-    fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    plot_plan(field, route, path, operating_limit_m=operating_limit_m(width_m, overlap_m))
