@@ -83,11 +83,16 @@ def body_points(tractor: Tractor, implement: Implement) -> np.ndarray:
 
 def pose_clearance(field: ConvexField, poses: np.ndarray, body: np.ndarray) -> np.ndarray:
     """Clearance (N,) of the body outline for rear-axle poses (N, 3) = (x, y, heading)."""
+    return point_clearance(field, poses, body).min(axis=-1)
+
+
+def point_clearance(field: ConvexField, poses: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Clearance (N, P) of each body-frame point (P, 2) at each rear-axle pose (N, 3)."""
     poses = np.asarray(poses, dtype=float).reshape(-1, 3)
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    px = poses[:, :1] + c[:, None] * body[:, 0] - s[:, None] * body[:, 1]
-    py = poses[:, 1:2] + s[:, None] * body[:, 0] + c[:, None] * body[:, 1]
-    return field.clearance(np.stack([px, py], axis=-1)).min(axis=-1)
+    px = poses[:, :1] + c[:, None] * points[:, 0] - s[:, None] * points[:, 1]
+    py = poses[:, 1:2] + s[:, None] * points[:, 0] + c[:, None] * points[:, 1]
+    return field.clearance(np.stack([px, py], axis=-1))
 
 
 def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:

@@ -65,7 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paddy.errors import PlanningError
-from paddy.planning.diagnostics import ConvexField, pose_clearance
+from paddy.planning.diagnostics import ConvexField, point_clearance
 from paddy.planning.turns import Leg, arc, join, mirror, straight, to_frame, transform
 from paddy.route import SegmentKind
 
@@ -160,9 +160,8 @@ class HeadlandPass:
 
 def fits(cf: ConvexField, poses: np.ndarray, limits: ManoeuvreLimits) -> bool:
     """Whether tractor and implement keep `margin_m` from the levee at all rear-axle poses."""
-    clear = pose_clearance(cf, poses, limits.body).min()
-    centre = pose_clearance(cf, poses, limits.points[-1:]).min()
-    return bool(clear >= limits.margin_m - 1e-6 and centre >= limits.centre_margin_m - 1e-6)
+    spare = point_clearance(cf, poses, limits.points) - limits.point_margins
+    return bool(spare.min() >= -1e-6)
 
 
 def line_extent(
