@@ -225,3 +225,20 @@ def test_a_field_too_small_for_the_corner_turns_is_refused():
     # the 586.7 m2 trapezoid: 16.7 m edges leave no room to reverse onto the outer passes
     with pytest.raises(PlanningError, match="headland is too narrow"):
         plan_tillage(reference_field("trapezoid"), TillageConfig())
+
+
+def test_bench_planner_prints_the_output_contract(capsys):
+    import json
+
+    from paddy.cli import main
+
+    code = main(["bench", "planner", "--json", "--fields", "rectangle", "--no-search",
+                 "--repeat", "1"])
+    assert code == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["field"], r["pattern"]) for r in rows] == [("rectangle", "X"), ("rectangle", "C")]
+    for row in rows:
+        assert {"plan_ms", "n_h", "n_i", "w_o_m", "coverage_pct", "skipped_pct"} <= set(row)
+        for key in ("predicted_time_s", "predicted_distance_m"):
+            assert {"inner_work", "headland_turning", "outer_work", "total"} <= set(row[key])
+        assert row["coverage_pct"] >= 99.0

@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"reference fields (default: all that plan; known: {', '.join(REFERENCE_FIELDS)})",
     )
     parser.add_argument("--no-search", action="store_true", help="skip the angle-search rows")
-    parser.add_argument("--repeat", type=int, default=3, help="plans per case; the fastest counts")
+    parser.add_argument("--repeat", type=int, default=3, help="plans per case without the angle search; the fastest counts")
 
 
 def run(args: argparse.Namespace) -> list[dict]:
@@ -49,7 +49,9 @@ def run(args: argparse.Namespace) -> list[dict]:
                     search_driving_angle=search,
                 )
                 try:
-                    route, plan_ms = _plan(field, config, max(1, args.repeat))
+                    # the search plans ~20 angles: one run of it is timing enough
+                    repeat = 1 if search else max(1, args.repeat)
+                    route, plan_ms = _plan(field, config, repeat)
                 except PlanningError as exc:
                     rows.append(
                         {
