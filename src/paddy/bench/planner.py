@@ -31,7 +31,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"reference fields (default: all that plan; known: {', '.join(REFERENCE_FIELDS)})",
     )
     parser.add_argument("--no-search", action="store_true", help="skip the angle-search rows")
-    parser.add_argument("--repeat", type=int, default=3, help="plans per case without the angle search; the fastest counts")
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        help="plans per case without the angle search; the fastest counts",
+    )
 
 
 def run(args: argparse.Namespace) -> list[dict]:
