@@ -31,7 +31,12 @@ tractor ends the previous pass heading h0, so it must turn through delta = pi - 
    sqrt(4 R H - H^2), the dimensionally consistent form of eq. 3.7's second case, whose
    printed root adds a length to a squared length);
 4. a reverse straight into the corner until the implement reaches the reversing gap p_k,
-   then the next pass starts forward with the implement down.
+   or until its centre is 0.5 w from the previous edge where that is farther (diagnostic
+   1 of sec. 3.2 holds for every waypoint), then the next pass starts forward with the
+   implement down.
+Eq. 3.5, R_req = tan(theta/2) L_c csc(theta) sqrt(2 - 2 cos theta) = L_c sin(theta/2) /
+cos^2(theta/2), is the radius of a single arc joining the two passes; the search below
+replaces it, because it must also keep the tractor's outline inside the levee.
 
 **Reversing gap (eq. 3.8).** Reversing along a pass at angle theta_k to the previous
 edge, the implement's rear corner on the acute side touches that edge first. In the
