@@ -88,7 +88,7 @@ def test_penalty_applies_when_w_times_index_gap_is_at_most_2r(gap, infeasible):
     layout = TrackLayout.parallel(W * np.arange(8))
     problem = SequenceProblem.build(layout, implement_width_m=W, turn_radius_m=R,
                                     odd_then_even=False)
-    assert bool(problem.infeasible[0, gap]) is infeasible
+    assert bool(problem.infeasible[1, 0, gap]) is infeasible
     factor = PENALTY_FACTOR if infeasible else 1.0
     assert problem.turn[1, 0, gap] == pytest.approx(factor * problem.turn_m[1, 0, gap])
 
@@ -96,7 +96,7 @@ def test_penalty_applies_when_w_times_index_gap_is_at_most_2r(gap, infeasible):
 def test_penalty_counts_a_separation_of_exactly_2r_as_infeasible():
     layout = TrackLayout.parallel([0.0, 8.0, 16.0])
     problem = SequenceProblem.build(layout, turn_radius_m=R, odd_then_even=False)
-    assert problem.infeasible[0, 1] and not problem.infeasible[0, 2]
+    assert problem.infeasible[:, 0, 1].all() and not problem.infeasible[:, 0, 2].any()
 
 
 def test_entrance_distances_follow_the_first_and_last_direction():
@@ -111,6 +111,19 @@ def test_entrance_distances_follow_the_first_and_last_direction():
     expected = (math.hypot(40, 5), math.hypot(40, 15))
     assert (backward.start_m, backward.end_m) == pytest.approx(expected)
     assert problem.evaluate([0, 1]).first_forward is True
+
+
+def test_blocked_turns_are_penalised_and_avoided_like_close_ones():
+    layout = layout_of(11)
+    blocked = np.zeros((2, 11, 11), dtype=bool)
+    blocked[1, 0, 4] = blocked[1, 4, 0] = True  # the 1 <-> 5 turn at the end ends leaves the levee
+    problem = SequenceProblem.build(layout, blocked=blocked)
+    assert problem.turn[1, 0, 4] == pytest.approx(PENALTY_FACTOR * problem.turn_m[1, 0, 4])
+    assert problem.turn[0, 0, 4] == pytest.approx(problem.turn_m[0, 0, 4])
+    order = ExactOrder().order(problem)
+    assert order.infeasible_transitions == 0
+    forced = problem.evaluate([0, 4, 8, 2, 6, 10, 1, 5, 9, 3, 7], first_forward=True)
+    assert forced.infeasible_transitions == 1
 
 
 def test_tabulated_lengths_take_the_builder_only_where_a_c_turn_fits():

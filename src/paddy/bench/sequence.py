@@ -93,6 +93,7 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
         row[f"{label}_total_m"] = round(info["predicted_distance_m"]["total"], 1)
         row[f"{label}_total_s"] = round(info["predicted_time_s"]["total"], 1)
         row[f"{label}_route_turning_m"] = round(info["predicted_distance_m"]["headland_turning"], 1)
+        row[f"{label}_route_n_h"] = info["n_h"]
     if name == "field_test":
         row["paper_total_m"] = FIELD_TEST_TOTAL_M
         row["ga_total_vs_paper_pct"] = round(
@@ -101,7 +102,13 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
 
 
 def _route_info(field, config: PuddlingConfig, geometry, orderer: TrackOrderer) -> dict:
-    route = plan_puddling(field, dataclasses.replace(config, geometry=geometry, orderer=orderer))
+    """Route facts with `orderer` at the GA route's n_h; a fixed pattern whose order cannot
+    be driven there (a turn or exit that leaves the levee) gets the n_h it needs."""
+    try:
+        route = plan_puddling(field, dataclasses.replace(config, geometry=geometry,
+                                                         orderer=orderer))
+    except PlanningError:
+        route = plan_puddling(field, dataclasses.replace(config, orderer=orderer))
     return route.info
 
 

@@ -51,6 +51,7 @@ from paddy.planning.sequence import (
     AnalyticCTurn,
     GeneticOrder,
     SequenceProblem,
+    TabulatedTurnLengths,
     TrackOrder,
     TrackOrderer,
     layout_of_tracks,
@@ -200,13 +201,39 @@ def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> Sequence
         entrance = (field.entrance.x, field.entrance.y) if field.entrance is not None else (
             tuple(field.vertices[start_edges(field, None)[0]])
         )
+    cf = ConvexField(field.vertices)
+    turns = c_turn_table(layout.tracks, field=cf, limits=geometry.limits(), implement_width_m=w)
     return SequenceProblem.build(
         layout_of_tracks(layout.tracks, inner_area=layout.inner_area, implement_width_m=w),
         implement_width_m=w, turn_radius_m=radius, entrance_xy=entrance,
         start_weight=config.start_weight, end_weight=config.end_weight, odd_then_even=True,
-        turn_lengths=c_turn_lengths(layout.tracks, radius_m=radius,
-                                    offset_m=geometry.implement.offset_m, implement_width_m=w),
+        turn_lengths=turns, blocked=turns.blocked,
+        blocked_exits=blocked_exits(layout.tracks, field=cf, limits=_unfolded_limits(config)),
     )
+
+
+def blocked_exits(
+    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits
+) -> np.ndarray:
+    """(2, n) True where connection path 2 (`connection_start`) cannot leave track k driven
+    backward [0] / forward [1]: the arc onto the edge ahead leaves the levee."""
+    out = np.zeros((2, len(tracks)), dtype=bool)
+    for k, track in enumerate(tracks):
+        for forward in (False, True):
+            heading = track.direction if forward else track.direction + math.pi
+            u = np.array([math.cos(heading), math.sin(heading)])
+            exit_xy = np.asarray(track.end if forward else track.start) + limits.offset_m * u
+            try:
+                connection_start(field, np.array([*exit_xy, heading]), limits)
+            except PlanningError:
+                out[int(forward), k] = True
+    return out
+
+
+def _unfolded_limits(config: PuddlingConfig) -> ManoeuvreLimits:
+    """Manoeuvre limits with the unfolded wings, which stick out of the rotary's outline."""
+    geometry = _geometry(config)
+    return replace(geometry.limits(), body=body_points(geometry.tractor, unfolded_harrow(config)))
 
 
 def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
@@ -237,8 +264,7 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     odd_tracks = len(order.tracks) - len(order.tracks) // 2
     split = _leg_index_of_track(inner, odd_tracks) + 1
     # stage 4: connection path 2 (Fig. 14) and the remaining rounds
-    # the unfolded wings stick out of the rotary's outline, raised or lowered
-    unfolded = replace(limits, body=body_points(geometry.tractor, unfolded_harrow(config)))
+    unfolded = _unfolded_limits(config)
     first_edge, turn_out, approach = connection_start(cf, inner[-1].end, unfolded)
     remaining = headland_passes(cf, offsets[1:], first_edge, unfolded)
     stage4 = headland_legs(cf, remaining, unfolded, cover_band_m=d_hl, approach=approach)
@@ -278,27 +304,34 @@ def _outermost_round(
     raise PlanningError(f"no connection path into the first track: {failure}") from failure
 
 
-def c_turn_lengths(
-    tracks: tuple[InnerTrack, ...], *, radius_m: float, offset_m: float, implement_width_m: float
-):
-    """d_turn of eq. 4.1 from the `CTurn`s the route will drive (rear-axle path length, m)."""
+def c_turn_table(
+    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits,
+    implement_width_m: float,
+) -> TabulatedTurnLengths:
+    """d_turn of eq. 4.1 from the `CTurn`s the route would drive (rear-axle path length, m),
+    each built once; turns whose tractor or implement outline leaves the levee are
+    `blocked`, so the order avoids them where it can."""
     layout = layout_of_tracks(tracks, implement_width_m=implement_width_m)
-    turn = CTurn(radius_m)
+    turn = CTurn(limits.radius_m)
 
     def pose(track: InnerTrack, at_end: bool, leaving: bool) -> np.ndarray:
         forward = at_end == leaving  # leave at the end ends / enter at the start ends forward
         heading = track.direction if forward else track.direction + math.pi
         u = np.array([math.cos(heading), math.sin(heading)])
         point = np.asarray(track.end if at_end else track.start)
-        return np.array([*(point + offset_m * u), heading])
+        return np.array([*(point + limits.offset_m * u), heading])
 
-    def length_of(i: int, j: int, at_end: bool) -> float:
+    def length_of(i: int, j: int, at_end: bool) -> float | None:
         legs = turn_legs(turn, pose(tracks[i], at_end, True), pose(tracks[j], at_end, False),
                          SegmentKind.HEADLAND_TURN)
+        poses = np.vstack([leg.poses for leg in legs])
+        if pose_clearance(field, poses, limits.body).min() < limits.margin_m:
+            return None
         return sum(leg.length_m for leg in legs)
 
-    fallback = AnalyticCTurn(turn_radius_m=radius_m, implement_width_m=implement_width_m)
-    return tabulate_turn_lengths(layout, length_of, turn_radius_m=radius_m, fallback=fallback)
+    fallback = AnalyticCTurn(turn_radius_m=limits.radius_m, implement_width_m=implement_width_m)
+    return tabulate_turn_lengths(layout, length_of, turn_radius_m=limits.radius_m,
+                                 fallback=fallback)
 
 
 def start_edges(field: Field, entrance_xy: tuple[float, float] | None) -> list[int]:

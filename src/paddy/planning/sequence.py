@@ -221,6 +221,9 @@ class TabulatedTurnLengths:
 
     table: np.ndarray
     """(2, n, n) metres; [0] at the start ends, [1] at the end ends."""
+    blocked: np.ndarray | None = None
+    """(2, n, n) True where the built turn does not fit the field (its outline leaves the
+    levee); `SequenceProblem.build(blocked=...)` penalises those like eq. 4.5."""
 
     def lengths(self, layout: TrackLayout, *, at_end: bool) -> np.ndarray:
         n = len(layout)
@@ -233,20 +236,26 @@ class TabulatedTurnLengths:
 
 def tabulate_turn_lengths(
     layout: TrackLayout,
-    length_of: Callable[[int, int, bool], float],
+    length_of: Callable[[int, int, bool], float | None],
     *,
     turn_radius_m: float,
     fallback: TurnLengthModel,
 ) -> TabulatedTurnLengths:
     """Table of `length_of(i, j, at_end)` (metres) for every pair a C turn can join (lateral
-    separation over 2R); pairs closer than that take the `fallback` model's value."""
+    separation over 2R); pairs closer than that take the `fallback` model's value. A None
+    from `length_of` marks a turn that does not fit (`blocked`, fallback length)."""
     n = len(layout)
     table = np.stack([fallback.lengths(layout, at_end=side) for side in (False, True)])
+    blocked = np.zeros((2, n, n), dtype=bool)
     feasible = ~close_pairs(layout, turn_radius_m=turn_radius_m)
     for side, i, j in itertools.product((0, 1), range(n), range(n)):
         if feasible[i, j]:
-            table[side, i, j] = length_of(i, j, bool(side))
-    return TabulatedTurnLengths(table)
+            length = length_of(i, j, bool(side))
+            if length is None:
+                blocked[side, i, j] = True
+            else:
+                table[side, i, j] = length
+    return TabulatedTurnLengths(table, blocked)
 
 
 def overrun_m(angles_rad: np.ndarray, implement_width_m: float) -> np.ndarray:
@@ -346,7 +355,7 @@ class TrackOrder:
     end_m: float
     """Last exit point to the entrance (d_end, unweighted)."""
     infeasible_transitions: int
-    """Consecutive tracks closer than 2R (eq. 4.5)."""
+    """Turns between tracks closer than 2R (eq. 4.5) or known not to fit."""
     info: dict[str, float | int | str] = field(default_factory=dict, compare=False)
 
     @property
@@ -364,7 +373,7 @@ class SequenceProblem:
     turn_m: np.ndarray
     """(2, n, n) d_turning without penalty."""
     infeasible: np.ndarray
-    """(n, n) bool, eq. 4.5."""
+    """(2, n, n) bool: eq. 4.5 (closer than 2R), or a turn known not to fit (`blocked`)."""
     start_m: np.ndarray
     """(2, n) d_start by first direction (backward, forward)."""
     end_m: np.ndarray
@@ -375,6 +384,11 @@ class SequenceProblem:
     """Sets of track indices visited one after the other (odd numbers, then even ones)."""
     lateral_m: np.ndarray
     """(n,) lateral offsets (for the fixed patterns)."""
+    blocked_exits: np.ndarray
+    """(2, n) bool: the inner work cannot be left from this track driven backward [0] /
+    forward [1] (the connection path does not fit)."""
+    exit_cost: np.ndarray
+    """(2, n) w2 d_end, plus M pi R (a penalised turn) where the exit is blocked."""
 
     @classmethod
     def build(
@@ -388,10 +402,14 @@ class SequenceProblem:
         end_weight: float = 1.0,
         odd_then_even: bool = True,
         turn_lengths: TurnLengthModel | None = None,
+        blocked: np.ndarray | None = None,
+        blocked_exits: np.ndarray | None = None,
         penalty_factor: float = PENALTY_FACTOR,
     ) -> SequenceProblem:
         """Tables for `layout`. `odd_then_even` gives the puddling blocks (eqs. 4.2-4.4); False
-        gives one block (tillage, C pattern). `turn_lengths` defaults to `AnalyticCTurn`."""
+        gives one block (tillage, C pattern). `turn_lengths` defaults to `AnalyticCTurn`;
+        `blocked` (2, n, n) marks turns that do not fit the field, penalised by M like the
+        turns of eq. 4.5; `blocked_exits` (2, n) last tracks the route cannot leave from."""
         if not (implement_width_m > 0.0 and turn_radius_m > 0.0):
             raise ConfigError(
                 f"implement_width_m {implement_width_m} and turn_radius_m {turn_radius_m} "
@@ -410,20 +428,32 @@ class SequenceProblem:
         turn_m = distance.tables(layout)
         start_m, end_m = entrance.tables(layout)
         n = len(layout)
+        infeasible = np.broadcast_to(penalty.infeasible(layout), (2, n, n)).copy()
+        if blocked is not None:
+            if blocked.shape != (2, n, n):
+                raise PlanningError(f"blocked turns have shape {blocked.shape}, need (2, {n}, {n})")
+            infeasible |= blocked
+        exits = np.zeros((2, n), dtype=bool) if blocked_exits is None else np.asarray(
+            blocked_exits, dtype=bool)
+        if exits.shape != (2, n):
+            raise PlanningError(f"blocked exits have shape {exits.shape}, need (2, {n})")
         if odd_then_even and n > 1:
             blocks = (tuple(range(0, n, 2)), tuple(range(1, n, 2)))
         else:
             blocks = (tuple(range(n)),)
         return cls(
-            turn=turn_m * penalty.factors(layout)[None],
+            turn=turn_m * np.where(infeasible, penalty.factor, 1.0),
             turn_m=turn_m,
-            infeasible=penalty.infeasible(layout),
+            infeasible=infeasible,
             start_m=start_m,
             end_m=end_m,
             start_weight=start_weight,
             end_weight=end_weight,
             blocks=blocks,
             lateral_m=layout.lateral_m,
+            blocked_exits=exits,
+            exit_cost=end_weight * end_m + np.where(exits, penalty_factor * math.pi * turn_radius_m,
+                                                    0.0),
         )
 
     @property
@@ -445,7 +475,7 @@ class SequenceProblem:
         side = forward[:-1].astype(np.intp)
         total = self.turn[side[None, :], orders[:, :-1], orders[:, 1:]].sum(axis=1)
         total = total + self.start_weight * self.start_m[int(forward[0]), orders[:, 0]]
-        return total + self.end_weight * self.end_m[int(forward[-1]), orders[:, -1]]
+        return total + self.exit_cost[int(forward[-1]), orders[:, -1]]
 
     def best_costs(self, orders: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per row the lower J over both first directions, and whether it is forward."""
@@ -469,7 +499,8 @@ class SequenceProblem:
             turn_m=float(self.turn_m[side, order[:-1], order[1:]].sum()),
             start_m=float(self.start_m[int(forward[0]), order[0]]),
             end_m=float(self.end_m[int(forward[-1]), order[-1]]),
-            infeasible_transitions=int(self.infeasible[order[:-1], order[1:]].sum()),
+            infeasible_transitions=int(self.infeasible[side, order[:-1], order[1:]].sum())
+            + int(self.blocked_exits[int(forward[-1]), order[-1]]),
             info=dict(info),
         )
 
@@ -812,7 +843,7 @@ def _held_karp_direction(problem: SequenceProblem, first_forward: bool) -> tuple
         tables.append((tracks, dp, parent, entry_from))
         offset += len(tracks)
     last_tracks, last_dp = tables[-1][0], tables[-1][1][-1]
-    finish = last_dp + problem.end_weight * problem.end_m[side[-1], last_tracks]
+    finish = last_dp + problem.exit_cost[side[-1], last_tracks]
     cost, last = float(finish.min()), int(finish.argmin())
     order: list[int] = []
     for tracks, dp, parent, entry_from in reversed(tables):
@@ -889,13 +920,14 @@ def order_tracks(
     start_weight: float = 1.0,
     end_weight: float = 1.0,
     turn_lengths: TurnLengthModel | None = None,
+    blocked: np.ndarray | None = None,
 ) -> TrackOrder:
     """Order `layout`'s tracks for C turns: puddling (`odd_then_even`) or tillage (one block),
     through `solve`."""
     problem = SequenceProblem.build(
         layout, implement_width_m=implement_width_m, turn_radius_m=turn_radius_m,
         entrance_xy=entrance_xy, start_weight=start_weight, end_weight=end_weight,
-        odd_then_even=odd_then_even, turn_lengths=turn_lengths,
+        odd_then_even=odd_then_even, turn_lengths=turn_lengths, blocked=blocked,
     )
     return solve(problem, orderer)
 
