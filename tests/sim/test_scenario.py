@@ -78,3 +78,26 @@ def test_impossible_sim_configs_are_refused():
         SimConfig(sensors=GnssInsConfig(rate_hz=30.0))
     with pytest.raises(ConfigError, match="needs at least twice its radius"):
         c_turn_route(track_spacing_m=5.0)
+
+
+def test_paddy_simulate_writes_the_output_contract(tmp_path):
+    import json
+
+    from paddy.cli import main
+    from paddy.route import write_csv
+    from paddy.vehicle import ROTARY_CULTIVATOR
+
+    write_csv(ROUTE, tmp_path / "in.csv", implement=ROTARY_CULTIVATOR)
+    out = tmp_path / "run"
+    assert main(["simulate", str(tmp_path / "in.csv"), "--soil", "dry", "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {
+        "route.csv", "trajectory.csv", "metrics.json", "report.png"
+    }
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "skipped_pct",
+                "boundary_violations", "realtime_factor"):
+        assert key in metrics
+    assert metrics["skipped_pct"] is None  # no field given
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:10] == ["t", "x", "y", "heading", "impl_x", "impl_y", "hitch", "wings",
+                           "speed", "steer"]

@@ -36,9 +36,9 @@ def test_eq_5_5_recovers_the_sideslip_from_exact_rates(beta_f, beta_r):
 
 
 def circle(radius_m: float, speed_kmh: float, offset_m: float = 1.6) -> Route:
-    """One and a half laps of a left circle of the rear axle, implement waypoints."""
+    """Three laps of a left circle of the rear axle, implement waypoints."""
     step = 0.5
-    n = int(3 * math.pi * radius_m / step)
+    n = int(6 * math.pi * radius_m / step)
     return Route(tuple(
         Waypoint(
             x=radius_m * math.sin(a) - offset_m * math.cos(a),
@@ -54,7 +54,7 @@ def circle(radius_m: float, speed_kmh: float, offset_m: float = 1.6) -> Route:
 def test_the_observer_converges_to_the_simulated_sideslip_on_a_steady_turn(soil):
     config = SimConfig(vehicle=VehicleConfig(soil=SOILS[soil]), sensors=GnssInsConfig().noiseless())
     result = simulate(circle(6.0, 3.0), sim_config=config, seed=1)
-    steady = result.t > 20.0
+    steady = result.t > 100.0  # the observer output is filtered with 10 s
     true_f, true_r = result.sideslip_front[steady].mean(), result.sideslip_rear[steady].mean()
     # a left turn makes both axles slide outwards (right): negative angles of a degree or so
     assert true_f < -0.01 and true_r < -0.01

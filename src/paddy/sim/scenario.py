@@ -55,6 +55,11 @@ TRAJECTORY_COLUMNS = (
 """trajectory.csv header: true state (SI, map frame) then what the tracker reported."""
 
 
+FIELD_METRICS = ("covered_pct", "skipped_pct", "overlapped_m2", "outside_m2",
+                 "boundary_violations")
+"""Metrics that need the field; None when the run has none."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class SimConfig:
     """The simulated world and how the run starts and ends."""
@@ -94,7 +99,9 @@ class SimResult:
     columns: dict[str, np.ndarray]
     """One array per `TRAJECTORY_COLUMNS` name."""
     step_s: np.ndarray
-    """Wall time of each tracker step, s."""
+    """Wall time of each tracker step, s (includes preemption by other processes)."""
+    step_cpu_s: np.ndarray
+    """CPU time of each tracker step, s (this thread only)."""
     wall_s: float
     final_state: TrackerState
     reason: str
@@ -152,11 +159,14 @@ class SimResult:
             "final_state": self.final_state.name,
             "reason": self.reason,
             "realtime_factor": duration / self.wall_s if self.wall_s > 0 else math.inf,
-            "step_p99_ms": float(np.percentile(self.step_s, 99) * 1e3) if self.step_s.size else 0.0,
+            "step_p99_ms": _p99_ms(self.step_s),
             "step_mean_ms": float(self.step_s.mean() * 1e3) if self.step_s.size else 0.0,
+            "step_cpu_p99_ms": _p99_ms(self.step_cpu_s),
         }
         if self.field is not None:
             out.update(self._field_metrics())
+        else:
+            out.update(dict.fromkeys(FIELD_METRICS))
         return out
 
     def _field_metrics(self) -> dict[str, Any]:
@@ -198,6 +208,10 @@ class SimResult:
         ys = c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos
         inside = shapely.contains_xy(self.field.boundary, xs.ravel(), ys.ravel()).reshape(xs.shape)
         return int(np.count_nonzero(~inside.all(axis=1)))
+
+
+def _p99_ms(seconds: np.ndarray) -> float:
+    return float(np.percentile(seconds, 99) * 1e3) if seconds.size else 0.0
 
 
 def _rmse(errors: np.ndarray) -> float:
@@ -252,6 +266,7 @@ def simulate(
     command = VehicleCommand()
     rows: list[tuple[float, ...]] = []
     timings: list[int] = []
+    cpu_timings: list[int] = []
     stopped_at: float | None = None
     wall = time.perf_counter()
     s = vehicle.state
@@ -279,9 +294,10 @@ def simulate(
         while pending:
             pose = pending.popleft()
         if pose is not None:
-            began = time.perf_counter_ns()
+            began, began_cpu = time.perf_counter_ns(), time.thread_time_ns()
             command, status = tracker.step(pose, s.t)
             timings.append(time.perf_counter_ns() - began)
+            cpu_timings.append(time.thread_time_ns() - began_cpu)
             vehicle.apply(command)
             rows.append(
                 (
@@ -309,6 +325,7 @@ def simulate(
         route=route,
         columns={name: data[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)},
         step_s=np.array(timings, dtype=float) * 1e-9,
+        step_cpu_s=np.array(cpu_timings, dtype=float) * 1e-9,
         wall_s=wall,
         final_state=tracker.state,
         reason=tracker.status.reason if tracker.state != TrackerState.FOLLOWING else "time limit",

@@ -6,14 +6,25 @@ returns the `VehicleCommand` and `TrackerStatus` for this instant. States:
 IDLE -load-> READY -start-> FOLLOWING -> FINISHED (end of route) or SAFE_STOP (e-stop, stale
 pose, RTK lost, lateral error beyond its limit) -resume-> FOLLOWING.
 
-Per step while following: advance the target waypoint (LBO rule, `waypoints`); at a cusp
-(the end of a forward or reverse block) stop, then drive the other way; errors at the
-implement (status, safety), at the look-ahead point D ahead of the implement along the
-direction of travel (steering, eq. 5.2) and at the rear axle (observer, eqs. 5.3-5.5);
-speed from the target waypoint, slowed on the approach to a cusp or the end; hitch and wings
-from the route, looked up `delay * speed` ahead so the implement drops and rises where the
-route says. Reversing uses the same law on the mirrored bicycle: with the direction of travel
-opposite the body, the rear axle moves as a forward bicycle's rear axle steered by -delta.
+Per step while following:
+- advance the target waypoint (LBO rule, `waypoints`); at a cusp (the end of a forward or
+  reverse block) stop, dwell with the steering set for the new block, drive the other way;
+- errors at the implement against the target segment: status, safety;
+- the look-ahead point D ahead of the implement along the course (body yaw + observed
+  beta_r, so that a crabbing tractor looks along the line its implement travels), measured
+  against the route shifted by D along the waypoints' body yaw (`geometry`): the errors of
+  eq. 5.2. With the implement at a behind the rear axle, D - a is the lead of the look-ahead
+  point over the rear axle; eq. 5.2's damping comes from it (about K_D + K_P (D - a)), so a D
+  below about a at 4.5 km/h makes the loop oscillate or diverge (simulated: D = 2 m fails the
+  C turn at 4.5 km/h, D = 3 m holds it);
+- the curvature c of Lenain's law from the waypoints' body yaw, `curvature_lead_s` ahead;
+- the sideslip observer (eqs. 5.3-5.5) on the rear-axle errors against the target segment;
+- speed from the target waypoint, slowed on the approach to a cusp or the end; hitch and
+  wings from the route, looked up `delay * speed` ahead so the implement drops and rises
+  where the route says.
+Reversing uses the same law on the mirrored bicycle: with the direction of travel opposite
+the body, the rear axle moves as a forward bicycle's rear axle steered by -delta; the
+observer is frozen (zero) in reverse.
 """
 
 from __future__ import annotations
@@ -79,8 +90,10 @@ class TrackerConfig:
     """Estimate the sideslip (eqs. 5.3-5.5); False uses beta_f = beta_r = 0 in eq. 5.2."""
     observer_gain: float = 1.0
     """H = -observer_gain * I (the chapter's H = diag(-1, -1)), 1/s."""
-    sideslip_filter_s: float = 1.5
-    """Time constant of the low-pass filter on the observer output, s."""
+    sideslip_filter_s: float = 10.0
+    """Time constant of the low-pass filter on the observer output, s: eq. 5.5 differentiates
+    the measured errors, and with RTK noise of 1-2 cm a shorter filter feeds that noise into
+    the steering (simulated: 5.6 cm lateral RMSE at 1.5 s against 3.2 cm at 10 s, wet soil)."""
     max_sideslip_rad: float = math.radians(10.0)
     """Clamp of the estimated sideslip angles (eq. 5.3 linearises around 0)."""
     observer_min_speed_mps: float = 0.3

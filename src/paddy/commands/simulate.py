@@ -1,0 +1,106 @@
+"""`paddy simulate ROUTE_OR_FIELD [--soil wet] [--speed-kmh 4] [--seed 0] --out DIR`.
+
+Drives a route with the tracker against the simulated tractor (`paddy.sim.scenario.simulate`)
+and writes DIR/route.csv (the route followed), DIR/trajectory.csv (true state at 20 Hz,
+`TRAJECTORY_COLUMNS`), DIR/metrics.json (coverage and boundary figures null without a
+field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
+(`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
+tillage with the C pattern (`paddy.planning.request.plan`), which also gives coverage and
+boundary figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+from paddy.errors import ConfigError
+from paddy.field import Field, default_field, read_field
+from paddy.route import KMH, Route, read_csv, write_csv
+from paddy.sim.scenario import SimConfig, simulate, write_trajectory_csv
+from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
+from paddy.tracking.tracker import TrackerConfig
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", metavar="ROUTE_OR_FIELD",
+                        help="route.csv, a field file (GeoJSON or projected text) or 'default'")
+    parser.add_argument("--field", default=None, metavar="FILE",
+                        help="the field of a route.csv (for coverage and boundary figures)")
+    parser.add_argument("--soil", choices=[s.value for s in Soil], default=Soil.WET.value)
+    parser.add_argument("--speed-kmh", type=float, default=None, metavar="KMH",
+                        help="work speed (hitch down; default: the route's, 4 km/h planned)")
+    parser.add_argument("--turn-speed-kmh", type=float, default=2.0, metavar="KMH",
+                        help="turn speed when planning a field")
+    parser.add_argument("--lookahead", type=float, default=3.0, metavar="M",
+                        help="fixed look-ahead distance from the implement")
+    parser.add_argument("--noiseless", action="store_true", help="perfect GNSS/INS")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+
+
+def run(args: argparse.Namespace) -> int:
+    tracker_config = TrackerConfig(lookahead_m=args.lookahead)
+    field, route = load_route(args.source, work_kmh=args.speed_kmh,
+                              turn_kmh=args.turn_speed_kmh, config=tracker_config)
+    if args.field is not None:
+        field = default_field() if args.field == "default" else read_field(args.field)
+    sensors = GnssInsConfig()
+    sim_config = SimConfig(
+        vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], implement=tracker_config.implement),
+        sensors=sensors.noiseless() if args.noiseless else sensors,
+    )
+    out: Path = args.out
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create output folder {out}: {exc.strerror or exc}") from exc
+    result = simulate(route, tracker_config=tracker_config, sim_config=sim_config,
+                      seed=args.seed, field=field)
+    metrics = {"source": args.source, "soil": args.soil, "seed": args.seed,
+               "lookahead_m": args.lookahead, **result.metrics()}
+    write_csv(route, out / "route.csv", implement=tracker_config.implement)
+    write_trajectory_csv(result, out / "trajectory.csv")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    from paddy.sim.plots import plot_run  # matplotlib only when a run is drawn
+
+    plot_run(result, out / "report.png", title=f"{Path(args.source).name}, {args.soil} soil")
+    covered = "" if metrics["skipped_pct"] is None else f", skipped {metrics['skipped_pct']:.2f} %"
+    print(
+        f"simulated {len(route)} waypoints in {metrics['time_s']:.0f} s "
+        f"({metrics['final_state']}: {metrics['reason']}): lateral RMSE "
+        f"{100 * metrics['lateral_rmse_m']:.1f} cm, heading RMSE "
+        f"{metrics['heading_rmse_deg']:.2f} deg{covered}, "
+        f"{metrics['realtime_factor']:.0f}x real time -> {out}"
+    )
+    return 0
+
+
+def load_route(
+    source: str, *, work_kmh: float | None, turn_kmh: float, config: TrackerConfig
+) -> tuple[Field | None, Route]:
+    """(field or None, route) for a route.csv or a field planned as C-pattern tillage."""
+    if source.endswith(".csv"):
+        route = read_csv(Path(source))
+        return None, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
+    from paddy.planning.request import Operation, PlanRequest, plan
+
+    field = default_field() if source == "default" else read_field(source)
+    request = PlanRequest(
+        operation=Operation.TILLAGE, pattern="C",
+        implement_width_m=config.implement.width_m,
+        min_turn_radius_m=config.tractor.min_turn_radius_m,
+        work_speed_mps=(4.0 if work_kmh is None else work_kmh) * KMH,
+        turn_speed_mps=turn_kmh * KMH,
+    )
+    return field, plan(field, request)
+
+
+def with_work_speed(route: Route, speed_mps: float) -> Route:
+    """The route with every hitch-down waypoint's speed set to `speed_mps`."""
+    return Route(tuple(
+        dataclasses.replace(w, speed_mps=speed_mps) if w.hitch else w for w in route.waypoints
+    ), dict(route.info))

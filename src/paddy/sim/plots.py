@@ -1,0 +1,60 @@
+"""Figure of a simulated run: trajectory over the route, and errors against time (report.png).
+
+Drawn with matplotlib's object API on an Agg canvas, like `paddy.report`, in the local `map`
+frame (metres, ENU).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from paddy.sim.scenario import SimResult
+
+
+def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
+    """Route (grey), implement trajectory (green with the hitch down, blue up), tractor path,
+    the levee when known; lateral error and steering against time."""
+    c = result.columns
+    figure = Figure(figsize=(13, 6), layout="constrained")
+    FigureCanvasAgg(figure)
+    grid = figure.add_gridspec(2, 2, width_ratios=(1.3, 1.0))
+    plan = figure.add_subplot(grid[:, 0])
+    if result.field is not None:
+        levee = np.asarray(result.field.boundary.exterior.coords)
+        plan.plot(levee[:, 0], levee[:, 1], color="black", linewidth=1.2, label="levee")
+    xy = result.route.xy
+    plan.plot(xy[:, 0], xy[:, 1], color="0.6", linewidth=0.8, label="route (implement)")
+    plan.plot(c["x"], c["y"], color="tab:purple", linewidth=0.5, alpha=0.6, label="tractor")
+    down = c["hitch"].astype(bool)
+    plan.plot(np.where(down, c["impl_x"], np.nan), np.where(down, c["impl_y"], np.nan),
+              color="tab:green", linewidth=1.2, label="implement, down")
+    plan.plot(np.where(down, np.nan, c["impl_x"]), np.where(down, np.nan, c["impl_y"]),
+              color="tab:blue", linewidth=0.8, label="implement, raised")
+    plan.set_aspect("equal")
+    plan.set_xlabel("x east (m)")
+    plan.set_ylabel("y north (m)")
+    plan.legend(loc="best", fontsize=8)
+    plan.set_title(title or "simulated run")
+    errors = figure.add_subplot(grid[0, 1])
+    errors.plot(c["t"], 100.0 * c["lateral_error"], color="tab:red", linewidth=0.6)
+    errors.set_ylabel("implement lateral error (cm)")
+    errors.grid(alpha=0.3)
+    steer = figure.add_subplot(grid[1, 1], sharex=errors)
+    steer.plot(c["t"], np.degrees(c["steer"]), color="tab:blue", linewidth=0.6, label="steering")
+    steer.plot(c["t"], np.degrees(c["est_sideslip_rear"]) * 10.0, color="tab:orange",
+               linewidth=0.6, label="observed beta_r x 10")
+    steer.set_xlabel("time (s)")
+    steer.set_ylabel("deg")
+    steer.legend(loc="best", fontsize=8)
+    steer.grid(alpha=0.3)
+    m = result.metrics()
+    errors.set_title(
+        f"work: lateral RMSE {100 * m['lateral_rmse_m']:.1f} cm, max "
+        f"{100 * m['lateral_max_m']:.1f} cm, heading RMSE {m['heading_rmse_deg']:.2f} deg"
+        + ("" if m["skipped_pct"] is None else f", skipped {m['skipped_pct']:.2f} %")
+    )
+    figure.savefig(path, dpi=110)
