@@ -18,6 +18,7 @@ from paddy.errors import PaddyError
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "plan": ("paddy.commands.plan", "plan a complete-coverage route for a field"),
+    "simulate": ("paddy.commands.simulate", "drive a route or planned field in the simulator"),
     "bench": ("paddy.commands.bench", "run a benchmark and print its figures as JSON"),
 }
 """Subcommand name -> (module, one-line help). Each module defines

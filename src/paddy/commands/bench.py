@@ -17,6 +17,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "planner": ("paddy.bench.planner", "tillage planner on the reference fields"),
     "entry-exit": ("paddy.bench.entry_exit", "entry-exit A* planner, chapter 5 pentagon case"),
     "sequence": ("paddy.bench.sequence", "puddling track order (GA, gathering, exact) and traffic"),
+    "tracking": ("paddy.bench.tracking", "tracker vs simulator on the reference fields"),
     "coverage": ("paddy.bench.coverage", "traffic-intensity raster against exact swept areas"),
 }
 """Benchmark name -> (module, one-line help)."""
