@@ -17,12 +17,14 @@ from paddy.planning.sequence import (
     GeneticOrder,
     OneWay,
     SequenceProblem,
-    TrackLayout,
+    TrackEnds,
     gathering_tracks,
     held_karp,
+    inner_track_problem,
     order_crossover,
     order_tracks,
     orderer_named,
+    solve,
     tabulate_turn_lengths,
 )
 
@@ -32,14 +34,14 @@ SPACING = 2.1  # w - w_o-init
 
 
 def layout_of(n: int, *, start_skew: float = 0.0, end_skew: float = 0.0, jitter: float = 0.0,
-              seed: int = 0) -> TrackLayout:
+              seed: int = 0) -> TrackEnds:
     """n tracks 2.1 m apart, 60 m long; the ends shifted linearly by the skews (an oblique
     border) plus random jitter (an irregular one)."""
     rng = np.random.default_rng(seed)
     start = np.linspace(0.0, start_skew, n) + rng.uniform(-jitter, jitter, n)
     end = 60.0 + np.linspace(0.0, end_skew, n) + rng.uniform(-jitter, jitter, n)
     width = SPACING * n
-    return TrackLayout.parallel(
+    return TrackEnds.parallel(
         SPACING * np.arange(n), start_along_m=start, end_along_m=end,
         start_angle_rad=math.atan2(width, abs(start_skew)) if start_skew else 0.5 * math.pi,
         end_angle_rad=math.atan2(width, abs(end_skew)) if end_skew else 0.5 * math.pi,
@@ -59,7 +61,7 @@ def brute_force(problem: SequenceProblem) -> float:
 
 
 def test_turn_distance_adds_the_cot_overrun_at_both_ends_of_an_oblique_border():
-    layout = TrackLayout.parallel([0.0, 8.8], end_along_m=50.0,
+    layout = TrackEnds.parallel([0.0, 8.8], end_along_m=50.0,
                                   start_angle_rad=math.pi / 4, end_angle_rad=math.pi / 2)
     problem = SequenceProblem.build(layout, implement_width_m=W, turn_radius_m=R,
                                     odd_then_even=False)
@@ -70,7 +72,7 @@ def test_turn_distance_adds_the_cot_overrun_at_both_ends_of_an_oblique_border():
 
 
 def test_analytic_c_turn_joins_staggered_ends_along_the_dubins_tangent():
-    layout = TrackLayout.parallel([0.0, 11.0], end_along_m=[50.0, 54.0])
+    layout = TrackEnds.parallel([0.0, 11.0], end_along_m=[50.0, 54.0])
     lengths = AnalyticCTurn(turn_radius_m=R, implement_width_m=W).lengths(layout, at_end=True)
     # pi R + hypot(dx, s - 2R) = 4 pi + hypot(4, 3)
     assert lengths[0, 1] == pytest.approx(4.0 * math.pi + 5.0)
@@ -85,7 +87,7 @@ def test_analytic_c_turn_joins_staggered_ends_along_the_dubins_tangent():
     ],
 )
 def test_penalty_applies_when_w_times_index_gap_is_at_most_2r(gap, infeasible):
-    layout = TrackLayout.parallel(W * np.arange(8))
+    layout = TrackEnds.parallel(W * np.arange(8))
     problem = SequenceProblem.build(layout, implement_width_m=W, turn_radius_m=R,
                                     odd_then_even=False)
     assert bool(problem.infeasible[1, 0, gap]) is infeasible
@@ -94,13 +96,13 @@ def test_penalty_applies_when_w_times_index_gap_is_at_most_2r(gap, infeasible):
 
 
 def test_penalty_counts_a_separation_of_exactly_2r_as_infeasible():
-    layout = TrackLayout.parallel([0.0, 8.0, 16.0])
+    layout = TrackEnds.parallel([0.0, 8.0, 16.0])
     problem = SequenceProblem.build(layout, turn_radius_m=R, odd_then_even=False)
     assert problem.infeasible[:, 0, 1].all() and not problem.infeasible[:, 0, 2].any()
 
 
 def test_entrance_distances_follow_the_first_and_last_direction():
-    layout = TrackLayout.parallel([0.0, 10.0], end_along_m=40.0)
+    layout = TrackEnds.parallel([0.0, 10.0], end_along_m=40.0)
     problem = SequenceProblem.build(layout, entrance_xy=(0.0, -5.0), start_weight=2.0,
                                     end_weight=0.5, odd_then_even=False)
     forward = problem.evaluate([0, 1], first_forward=True)
@@ -127,7 +129,7 @@ def test_blocked_turns_are_penalised_and_avoided_like_close_ones():
 
 
 def test_tabulated_lengths_take_the_builder_only_where_a_c_turn_fits():
-    layout = TrackLayout.parallel(SPACING * np.arange(6))
+    layout = TrackEnds.parallel(SPACING * np.arange(6))
     calls = []
 
     def built(i: int, j: int, at_end: bool) -> float:
@@ -289,7 +291,7 @@ def test_unknown_sequence_name_is_refused_by_name():
 
 def test_tracks_not_numbered_across_the_field_are_refused():
     with pytest.raises(PlanningError, match="numbered across"):
-        TrackLayout.parallel([0.0, 4.0, 2.0])
+        TrackEnds.parallel([0.0, 4.0, 2.0])
 
 
 def test_an_order_that_mixes_the_blocks_is_refused():
@@ -301,3 +303,29 @@ def test_an_order_that_mixes_the_blocks_is_refused():
 def test_ga_refuses_impossible_rates():
     with pytest.raises(ConfigError, match="mutation_rate"):
         GeneticOrder(mutation_rate=1.5)
+
+
+# --- on real inner tracks ----------------------------------------------------------------------
+
+
+def test_tillage_orders_real_inner_tracks_in_one_block_with_the_turns_it_drives():
+    from paddy.field import reference_field
+    from paddy.planning.diagnostics import ConvexField
+    from paddy.planning.tillage import TillageConfig, connect_tracks
+    from paddy.planning.tracks import inner_border_distance_m, inner_tracks
+    from paddy.planning.turns import CTurn
+    from paddy.route import SegmentKind
+
+    field, config = reference_field("field_test"), TillageConfig()
+    layout = inner_tracks(field, width_m=W, inner_border_m=inner_border_distance_m(4, W, 0.1, 0.05),
+                          overlap_init_m=0.1, overlap_min_m=0.07)
+    problem = inner_track_problem(layout, ConvexField(field.vertices), limits=config.limits(),
+                                  implement_width_m=W, odd_then_even=False)
+    assert problem.blocks == (tuple(range(len(layout.tracks))),)
+    order = solve(problem, GeneticOrder(seed=0))
+    assert order.infeasible_transitions == 0
+    legs = connect_tracks(layout.tracks, order.tracks, first_forward=order.first_forward,
+                          turn=CTurn(R), offset_m=config.implement.offset_m)
+    built = sum(leg.length_m for leg in legs if leg.kind is SegmentKind.HEADLAND_TURN)
+    # a rectangle: tracks meet the inner border square, no cot term, eq. 4.1 = the C turns
+    assert order.turn_m == pytest.approx(built)

@@ -29,7 +29,6 @@ passes until every diagnostic passes, like the tillage planner.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -48,19 +47,16 @@ from paddy.planning.headland import (
     headland_passes,
 )
 from paddy.planning.sequence import (
-    AnalyticCTurn,
     GeneticOrder,
     SequenceProblem,
-    TabulatedTurnLengths,
     TrackOrder,
     TrackOrderer,
-    layout_of_tracks,
+    inner_track_problem,
     solve,
-    tabulate_turn_lengths,
 )
 from paddy.planning.tillage import TillageConfig, TurnPattern, connect_tracks, field_efficiency_pct
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
-from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints, turn_legs
+from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import PADDY_HARROW, Implement
@@ -195,39 +191,16 @@ def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> Sequence
     geometry = _geometry(config)
     layout = _inner_tracks(field, config, n_h)
     w = geometry.implement.width_m
-    radius = geometry.tractor.min_turn_radius_m
     entrance = config.entrance_xy
     if entrance is None:
         entrance = (field.entrance.x, field.entrance.y) if field.entrance is not None else (
             tuple(field.vertices[start_edges(field, None)[0]])
         )
-    cf = ConvexField(field.vertices)
-    turns = c_turn_table(layout.tracks, field=cf, limits=geometry.limits(), implement_width_m=w)
-    return SequenceProblem.build(
-        layout_of_tracks(layout.tracks, inner_area=layout.inner_area, implement_width_m=w),
-        implement_width_m=w, turn_radius_m=radius, entrance_xy=entrance,
-        start_weight=config.start_weight, end_weight=config.end_weight, odd_then_even=True,
-        turn_lengths=turns, blocked=turns.blocked,
-        blocked_exits=blocked_exits(layout.tracks, field=cf, limits=_unfolded_limits(config)),
+    return inner_track_problem(
+        layout, ConvexField(field.vertices), limits=geometry.limits(), implement_width_m=w,
+        odd_then_even=True, entrance_xy=entrance, start_weight=config.start_weight,
+        end_weight=config.end_weight, exit_limits=_unfolded_limits(config),
     )
-
-
-def blocked_exits(
-    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits
-) -> np.ndarray:
-    """(2, n) True where connection path 2 (`connection_start`) cannot leave track k driven
-    backward [0] / forward [1]: the arc onto the edge ahead leaves the levee."""
-    out = np.zeros((2, len(tracks)), dtype=bool)
-    for k, track in enumerate(tracks):
-        for forward in (False, True):
-            heading = track.direction if forward else track.direction + math.pi
-            u = np.array([math.cos(heading), math.sin(heading)])
-            exit_xy = np.asarray(track.end if forward else track.start) + limits.offset_m * u
-            try:
-                connection_start(field, np.array([*exit_xy, heading]), limits)
-            except PlanningError:
-                out[int(forward), k] = True
-    return out
 
 
 def _unfolded_limits(config: PuddlingConfig) -> ManoeuvreLimits:
@@ -302,36 +275,6 @@ def _outermost_round(
         return legs + connection
     assert failure is not None
     raise PlanningError(f"no connection path into the first track: {failure}") from failure
-
-
-def c_turn_table(
-    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits,
-    implement_width_m: float,
-) -> TabulatedTurnLengths:
-    """d_turn of eq. 4.1 from the `CTurn`s the route would drive (rear-axle path length, m),
-    each built once; turns whose tractor or implement outline leaves the levee are
-    `blocked`, so the order avoids them where it can."""
-    layout = layout_of_tracks(tracks, implement_width_m=implement_width_m)
-    turn = CTurn(limits.radius_m)
-
-    def pose(track: InnerTrack, at_end: bool, leaving: bool) -> np.ndarray:
-        forward = at_end == leaving  # leave at the end ends / enter at the start ends forward
-        heading = track.direction if forward else track.direction + math.pi
-        u = np.array([math.cos(heading), math.sin(heading)])
-        point = np.asarray(track.end if at_end else track.start)
-        return np.array([*(point + limits.offset_m * u), heading])
-
-    def length_of(i: int, j: int, at_end: bool) -> float | None:
-        legs = turn_legs(turn, pose(tracks[i], at_end, True), pose(tracks[j], at_end, False),
-                         SegmentKind.HEADLAND_TURN)
-        poses = np.vstack([leg.poses for leg in legs])
-        if pose_clearance(field, poses, limits.body).min() < limits.margin_m:
-            return None
-        return sum(leg.length_m for leg in legs)
-
-    fallback = AnalyticCTurn(turn_radius_m=limits.radius_m, implement_width_m=implement_width_m)
-    return tabulate_turn_lengths(layout, length_of, turn_radius_m=limits.radius_m,
-                                 fallback=fallback)
 
 
 def start_edges(field: Field, entrance_xy: tuple[float, float] | None) -> list[int]:

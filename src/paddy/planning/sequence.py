@@ -37,7 +37,11 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from paddy.errors import ConfigError, PlanningError
-from paddy.planning.tracks import InnerTrack
+from paddy.planning.diagnostics import ConvexField, pose_clearance
+from paddy.planning.headland import ManoeuvreLimits, connection_start
+from paddy.planning.tracks import InnerTrack, TrackLayout
+from paddy.planning.turns import CTurn, turn_legs
+from paddy.route import SegmentKind
 
 PENALTY_FACTOR = 1.0e4
 """Default M of eq. 4.5. A penalised turn costs at least M pi R (about 1.3e5 m for R = 4 m),
@@ -52,8 +56,9 @@ OR_OPT_LENGTHS = (1, 2, 3)
 
 
 @dataclass(frozen=True, eq=False)
-class TrackLayout:
-    """Ends of n parallel inner tracks (map frame, metres), numbered across the field.
+class TrackEnds:
+    """Ends of n parallel inner tracks (map frame, metres), numbered across the field: what
+    the order needs of a `paddy.planning.tracks.TrackLayout`.
 
     `start_angle_rad` / `end_angle_rad` are phi of eq. 4.1: the acute angle (0, pi/2] between
     the track and the inner border where the track meets it at its start / end end.
@@ -101,7 +106,7 @@ class TrackLayout:
         heading_rad: float = 0.0,
         start_angle_rad: Sequence[float] | np.ndarray | float = 0.5 * math.pi,
         end_angle_rad: Sequence[float] | np.ndarray | float = 0.5 * math.pi,
-    ) -> TrackLayout:
+    ) -> TrackEnds:
         """Tracks at `lateral_m` left of a line through the origin heading `heading_rad`,
         running from `start_along_m` to `end_along_m` along it (metres)."""
         lateral = np.asarray(lateral_m, dtype=float)
@@ -139,8 +144,8 @@ class TrackLayout:
 
 def layout_of_tracks(
     tracks: Sequence[InnerTrack], *, implement_width_m: float, inner_area: Polygon | None = None
-) -> TrackLayout:
-    """The `TrackLayout` of `paddy.planning.tracks` inner tracks (ordered across the field).
+) -> TrackEnds:
+    """The `TrackEnds` of `paddy.planning.tracks` inner tracks (ordered across the field).
 
     Their ends already include the over-covered lengths. Given the `inner_area`, the ends
     move back to where each centre line crosses the inner border and phi is recovered from
@@ -161,7 +166,7 @@ def layout_of_tracks(
             end_h[k] = max(0.0, float(b @ u - along.max()))
     u = (end - start) / np.hypot(*(end - start).T)[:, None]
     half = 0.5 * implement_width_m
-    return TrackLayout(
+    return TrackEnds(
         start_xy=start + start_h[:, None] * u,
         end_xy=end - end_h[:, None] * u,
         start_angle_rad=np.arctan2(half, start_h),
@@ -175,7 +180,7 @@ def layout_of_tracks(
 class TurnLengthModel(Protocol):
     """d_turn of eq. 4.1: the C-turn length between every pair of tracks at one side."""
 
-    def lengths(self, layout: TrackLayout, *, at_end: bool) -> np.ndarray:
+    def lengths(self, layout: TrackEnds, *, at_end: bool) -> np.ndarray:
         """(n, n) metres from leaving track i to entering track j at the end ends (True) or
         at the start ends (False)."""
         ...
@@ -203,7 +208,7 @@ class AnalyticCTurn:
                 f"{self.implement_width_m} must be positive"
             )
 
-    def lengths(self, layout: TrackLayout, *, at_end: bool) -> np.ndarray:
+    def lengths(self, layout: TrackEnds, *, at_end: bool) -> np.ndarray:
         angles = layout.end_angle_rad if at_end else layout.start_angle_rad
         outward = 1.0 if at_end else -1.0
         extended = layout.along_m(at_end) + outward * overrun_m(angles, self.implement_width_m)
@@ -225,7 +230,7 @@ class TabulatedTurnLengths:
     """(2, n, n) True where the built turn does not fit the field (its outline leaves the
     levee); `SequenceProblem.build(blocked=...)` penalises those like eq. 4.5."""
 
-    def lengths(self, layout: TrackLayout, *, at_end: bool) -> np.ndarray:
+    def lengths(self, layout: TrackEnds, *, at_end: bool) -> np.ndarray:
         n = len(layout)
         if self.table.shape != (2, n, n):
             raise PlanningError(
@@ -235,7 +240,7 @@ class TabulatedTurnLengths:
 
 
 def tabulate_turn_lengths(
-    layout: TrackLayout,
+    layout: TrackEnds,
     length_of: Callable[[int, int, bool], float | None],
     *,
     turn_radius_m: float,
@@ -263,7 +268,7 @@ def overrun_m(angles_rad: np.ndarray, implement_width_m: float) -> np.ndarray:
     return 0.5 * implement_width_m / np.tan(angles_rad)
 
 
-def close_pairs(layout: TrackLayout, *, turn_radius_m: float) -> np.ndarray:
+def close_pairs(layout: TrackEnds, *, turn_radius_m: float) -> np.ndarray:
     """(n, n) True where a C turn cannot join tracks i and j: lateral separation <= 2R
     (eq. 4.5, w |i - j| <= 2R with the actual spacing). The diagonal is True."""
     lateral = layout.lateral_m
@@ -277,7 +282,7 @@ class TurnDistance:
     implement_width_m: float
     turn_lengths: TurnLengthModel
 
-    def tables(self, layout: TrackLayout) -> np.ndarray:
+    def tables(self, layout: TrackEnds) -> np.ndarray:
         """(2, n, n) metres; [0] turns at the start ends, [1] at the end ends."""
         out = []
         for at_end in (False, True):
@@ -298,10 +303,10 @@ class InfeasibilityPenalty:
         if not self.factor >= 1.0:
             raise ConfigError(f"penalty factor M must be >= 1, got {self.factor!r}")
 
-    def infeasible(self, layout: TrackLayout) -> np.ndarray:
+    def infeasible(self, layout: TrackEnds) -> np.ndarray:
         return close_pairs(layout, turn_radius_m=self.turn_radius_m)
 
-    def factors(self, layout: TrackLayout) -> np.ndarray:
+    def factors(self, layout: TrackEnds) -> np.ndarray:
         """(n, n) p of eq. 4.5."""
         return np.where(self.infeasible(layout), self.factor, 1.0)
 
@@ -323,7 +328,7 @@ class EntranceDistance:
                 f"entrance weights w1 {self.start_weight}, w2 {self.end_weight} must be >= 0"
             )
 
-    def tables(self, layout: TrackLayout) -> tuple[np.ndarray, np.ndarray]:
+    def tables(self, layout: TrackEnds) -> tuple[np.ndarray, np.ndarray]:
         """Unweighted (2, n) distances: to the entry point and from the exit point of each
         track when driven backward [0] or forward [1]."""
         n = len(layout)
@@ -393,7 +398,7 @@ class SequenceProblem:
     @classmethod
     def build(
         cls,
-        layout: TrackLayout,
+        layout: TrackEnds,
         *,
         implement_width_m: float = 2.2,
         turn_radius_m: float = 4.0,
@@ -886,6 +891,87 @@ def _held_karp_block(
     return dp, parent
 
 
+# --- costs from the turn builder (the route's own C turns and connection paths) -----------
+
+
+def c_turn_table(
+    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits,
+    implement_width_m: float,
+) -> TabulatedTurnLengths:
+    """d_turn of eq. 4.1 from the `CTurn`s the route would drive (rear-axle path length, m),
+    each built once; turns whose tractor or implement outline leaves the levee are
+    `blocked`, so the order avoids them where it can."""
+    layout = layout_of_tracks(tracks, implement_width_m=implement_width_m)
+    turn = CTurn(limits.radius_m)
+
+    def pose(track: InnerTrack, at_end: bool, leaving: bool) -> np.ndarray:
+        forward = at_end == leaving  # leave at the end ends / enter at the start ends forward
+        heading = track.direction if forward else track.direction + math.pi
+        u = np.array([math.cos(heading), math.sin(heading)])
+        point = np.asarray(track.end if at_end else track.start)
+        return np.array([*(point + limits.offset_m * u), heading])
+
+    def length_of(i: int, j: int, at_end: bool) -> float | None:
+        legs = turn_legs(turn, pose(tracks[i], at_end, True), pose(tracks[j], at_end, False),
+                         SegmentKind.HEADLAND_TURN)
+        poses = np.vstack([leg.poses for leg in legs])
+        if pose_clearance(field, poses, limits.body).min() < limits.margin_m:
+            return None
+        return sum(leg.length_m for leg in legs)
+
+    fallback = AnalyticCTurn(turn_radius_m=limits.radius_m, implement_width_m=implement_width_m)
+    return tabulate_turn_lengths(layout, length_of, turn_radius_m=limits.radius_m,
+                                 fallback=fallback)
+
+
+def blocked_exits(
+    tracks: tuple[InnerTrack, ...], *, field: ConvexField, limits: ManoeuvreLimits
+) -> np.ndarray:
+    """(2, n) True where connection path 2 (`connection_start`) cannot leave track k driven
+    backward [0] / forward [1]: the arc onto the edge ahead leaves the levee."""
+    out = np.zeros((2, len(tracks)), dtype=bool)
+    for k, track in enumerate(tracks):
+        for forward in (False, True):
+            heading = track.direction if forward else track.direction + math.pi
+            u = np.array([math.cos(heading), math.sin(heading)])
+            exit_xy = np.asarray(track.end if forward else track.start) + limits.offset_m * u
+            try:
+                connection_start(field, np.array([*exit_xy, heading]), limits)
+            except PlanningError:
+                out[int(forward), k] = True
+    return out
+
+
+def inner_track_problem(
+    layout: TrackLayout,
+    field: ConvexField,
+    *,
+    limits: ManoeuvreLimits,
+    implement_width_m: float,
+    odd_then_even: bool,
+    entrance_xy: Sequence[float] | None = None,
+    start_weight: float = 1.0,
+    end_weight: float = 1.0,
+    exit_limits: ManoeuvreLimits | None = None,
+) -> SequenceProblem:
+    """The order problem of `paddy.planning.tracks.inner_tracks` output, costed with the C
+    turns the route will drive (`c_turn_table`, levee-aware) and, with `exit_limits`, the
+    exits where the connection path fits (`blocked_exits`). Puddling: `odd_then_even`;
+    tillage with the C pattern: one block."""
+    turns = c_turn_table(layout.tracks, field=field, limits=limits,
+                         implement_width_m=implement_width_m)
+    exits = None if exit_limits is None else blocked_exits(layout.tracks, field=field,
+                                                           limits=exit_limits)
+    return SequenceProblem.build(
+        layout_of_tracks(layout.tracks, inner_area=layout.inner_area,
+                         implement_width_m=implement_width_m),
+        implement_width_m=implement_width_m, turn_radius_m=limits.radius_m,
+        entrance_xy=entrance_xy, start_weight=start_weight, end_weight=end_weight,
+        odd_then_even=odd_then_even, turn_lengths=turns, blocked=turns.blocked,
+        blocked_exits=exits,
+    )
+
+
 # --- by name, for the CLI and the planners ---------------------------------------------------
 
 
@@ -910,7 +996,7 @@ def orderer_named(name: str, *, seed: int = 0) -> TrackOrderer:
 
 
 def order_tracks(
-    layout: TrackLayout,
+    layout: TrackEnds,
     *,
     orderer: TrackOrderer,
     implement_width_m: float,
