@@ -82,6 +82,8 @@ APPROACH_RADII = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """Approach-arc radii of the reversing S tried, in units of R."""
 EASING_SHIFT_M = 0.5
 """An easing arc turns until the rear axle has moved this far sideways."""
+EXTRA_CLEARANCE_M = (0.0, 0.05, 0.15, 0.3)
+"""Extra offsets tried, in order, for a pass that cannot be reached at its eq. 3.4 offset."""
 MIN_PASS_M = 1.0
 """Passes shorter than this (in narrow corners of small fields) are left out."""
 
@@ -157,6 +159,19 @@ class HeadlandPass:
     """Where reversing into the corner brings the rear axle (implement at the gap p_k)."""
     t_max: float
     """Farthest the rear axle may go forward with the outlines inside."""
+
+    def moved(
+        self, cf: ConvexField, extra_m: float, limits: ManoeuvreLimits
+    ) -> HeadlandPass | None:
+        """This pass `extra_m` farther from its edge (None when no longer than `MIN_PASS_M`)."""
+        normal = np.array([-self.direction[1], self.direction[0]])
+        origin = self.origin + extra_m * normal
+        t0, t1 = line_extent(cf, origin, self.direction, limits)
+        if t1 - t0 < MIN_PASS_M:
+            return None
+        return HeadlandPass(
+            self.loop, self.edge, self.offset_m + extra_m, origin, self.direction, t0, t1
+        )
 
     def pose(self, t: float) -> np.ndarray:
         x, y = self.origin + t * self.direction
@@ -342,11 +357,10 @@ def headland_legs(
     """
     if not passes:
         return []
+    passes = list(passes)
     legs: list[Leg] = []
     if approach is not None:
-        t, turn = corner_turn(
-            cf, limits, approach, passes[0].pose(passes[0].t_start), SegmentKind.CONNECTION
-        )
+        passes[0], (t, turn) = _reach(cf, limits, approach, passes[0], SegmentKind.CONNECTION)
         o, u, t_lo, _ = approach
         heading = math.atan2(u[1], u[0])
         if t - t_lo > 1e-9:
@@ -363,18 +377,39 @@ def headland_legs(
             turn = []
         else:
             t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
-            nxt = passes[i + 1]
-            end, turn = corner_turn(
-                cf,
-                limits,
-                (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max),
-                nxt.pose(nxt.t_start),
-            )
+            line = (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max)
+            passes[i + 1], (end, turn) = _reach(cf, limits, line, passes[i + 1])
         legs.append(
             Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
         )
         legs += turn
     return legs
+
+
+def _reach(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    line: tuple[np.ndarray, np.ndarray, float, float],
+    target: HeadlandPass,
+    kind: SegmentKind = SegmentKind.CORNER_TURN,
+) -> tuple[HeadlandPass, tuple[float, list[Leg]]]:
+    """Corner turn into `target`, moved inward by `EXTRA_CLEARANCE_M` steps if it must be.
+
+    Reversing onto an outer pass needs an approach of some 20 m (module docstring); along a
+    shorter edge the pass is moved a little off the levee, which allows tighter approach
+    arcs, at the cost of an untilled strip that wide along that edge.
+    """
+    failure: PlanningError | None = None
+    for extra in EXTRA_CLEARANCE_M:
+        moved = target if extra == 0.0 else target.moved(cf, extra, limits)
+        if moved is None:
+            break
+        try:
+            return moved, corner_turn(cf, limits, line, moved.pose(moved.t_start), kind)
+        except PlanningError as exc:
+            failure = exc
+    assert failure is not None
+    raise failure
 
 
 def _cover_limit(cf: ConvexField, p: HeadlandPass, offset_m: float, band_m: float) -> float:
