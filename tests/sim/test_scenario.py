@@ -49,6 +49,8 @@ def test_leaving_the_field_is_counted_as_boundary_violations():
     small = Field.from_vertices([(-6, -6), (27, -6), (27, 15), (-6, 15)])
     result = simulate(ROUTE, seed=4, field=small, sim_config=SimConfig(max_time_s=40.0))
     assert result.boundary_violations() > 10
+    # the turn reaches x = 25 + 1.6 + 4 for the rear axle; the front overhang goes farther
+    assert result.metrics()["boundary_max_depth_m"] > 3.0
 
 
 def test_a_gnss_dropout_stops_the_tractor_for_a_stale_pose():

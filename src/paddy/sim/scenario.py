@@ -56,7 +56,7 @@ TRAJECTORY_COLUMNS = (
 
 
 FIELD_METRICS = ("covered_pct", "skipped_pct", "overlapped_m2", "outside_m2",
-                 "boundary_violations")
+                 "boundary_violations", "boundary_max_depth_m")
 """Metrics that need the field; None when the run has none."""
 
 
@@ -183,19 +183,26 @@ class SimResult:
             c["hitch"].astype(bool),
         )
         report = raster.report()
+        depth = self.outline_depth()
         return {
             "covered_pct": report.covered_pct,
             "skipped_pct": report.skipped_pct,
             "overlapped_m2": report.overlapped_m2,
             "outside_m2": report.outside_m2,
-            "boundary_violations": self.boundary_violations(),
+            "boundary_violations": int(np.count_nonzero(depth > 0.0)),
+            "boundary_max_depth_m": float(depth.max(initial=0.0)),
         }
 
     def boundary_violations(self) -> int:
         """Recorded poses at which a corner of the tractor or implement outline is off the field."""
-        if self.field is None:
-            return 0
+        return int(np.count_nonzero(self.outline_depth() > 0.0))
+
+    def outline_depth(self) -> np.ndarray:
+        """Per recorded pose, how far (m) the outline's farthest corner is beyond the levee
+        (0 inside); zeros without a field."""
         c, cfg = self.columns, self.vehicle_config
+        if self.field is None:
+            return np.zeros(len(c["t"]))
         body = cfg.tractor.outline(0.0, 0.0, 0.0)
         folded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=False)
         unfolded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=True)
@@ -204,10 +211,14 @@ class SimResult:
             [np.broadcast_to(body, (len(wings), 4, 2)), np.where(wings, unfolded, folded)], axis=1
         )
         cos, sin = np.cos(c["heading"])[:, None], np.sin(c["heading"])[:, None]
-        xs = c["x"][:, None] + local[..., 0] * cos - local[..., 1] * sin
-        ys = c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos
-        inside = shapely.contains_xy(self.field.boundary, xs.ravel(), ys.ravel()).reshape(xs.shape)
-        return int(np.count_nonzero(~inside.all(axis=1)))
+        xs = (c["x"][:, None] + local[..., 0] * cos - local[..., 1] * sin).ravel()
+        ys = (c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos).ravel()
+        outside = ~shapely.contains_xy(self.field.boundary, xs, ys)
+        depth = np.zeros(len(xs))
+        if outside.any():
+            points = shapely.points(xs[outside], ys[outside])
+            depth[outside] = shapely.distance(self.field.boundary.exterior, points)
+        return depth.reshape(-1, 8).max(axis=1)
 
 
 def _p99_ms(seconds: np.ndarray) -> float:
