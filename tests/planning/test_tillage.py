@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import MultiPoint
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
@@ -35,8 +36,11 @@ def _plan(name: str, pattern: TurnPattern) -> Route:
     return plan_tillage(reference_field(name), config)
 
 
-CASES = [pytest.param(name, pattern, id=f"{name}-{pattern.value}") for name in FIELDS
-         for pattern in PATTERNS]
+CASES = [
+    pytest.param(name, pattern, id=f"{name}-{pattern.value}")
+    for name in FIELDS
+    for pattern in PATTERNS
+]
 
 
 # --- the shows of issue 3, on every reference field, X and C ------------------------------
@@ -95,8 +99,13 @@ def test_commands_follow_the_segment_kind(name, pattern):
         assert w.speed_mps == pytest.approx(4 * KMH if w.kind in worked else 2 * KMH)
         assert not (w.reverse and w.hitch)
     kinds = {w.kind for w in route.waypoints}
-    assert {SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_TURN, SegmentKind.HEADLAND_PASS,
-            SegmentKind.CORNER_TURN, SegmentKind.CONNECTION} <= kinds
+    assert {
+        SegmentKind.INNER_TRACK,
+        SegmentKind.HEADLAND_TURN,
+        SegmentKind.HEADLAND_PASS,
+        SegmentKind.CORNER_TURN,
+        SegmentKind.CONNECTION,
+    } <= kinds
 
 
 @pytest.mark.parametrize(("name", "pattern"), CASES)
@@ -232,8 +241,9 @@ def test_bench_planner_prints_the_output_contract(capsys):
 
     from paddy.cli import main
 
-    code = main(["bench", "planner", "--json", "--fields", "rectangle", "--no-search",
-                 "--repeat", "1"])
+    code = main(
+        ["bench", "planner", "--json", "--fields", "rectangle", "--no-search", "--repeat", "1"]
+    )
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     assert [(r["field"], r["pattern"]) for r in rows] == [("rectangle", "X"), ("rectangle", "C")]
@@ -242,3 +252,35 @@ def test_bench_planner_prints_the_output_contract(capsys):
         for key in ("predicted_time_s", "predicted_distance_m"):
             assert {"inner_work", "headland_turning", "outer_work", "total"} <= set(row[key])
         assert row["coverage_pct"] >= 99.0
+
+
+def _random_fields(seed: int, count: int) -> list[Field]:
+    """Convex hulls of 3-6 random points 35-60 m from the origin: paddies with corners of
+    at least 55 deg and edges of at least 20 m."""
+    rng = np.random.default_rng(seed)
+    fields: list[Field] = []
+    while len(fields) < count:
+        n = int(rng.integers(3, 7))
+        angles = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
+        points = rng.uniform(35.0, 60.0, n)[:, None] * np.column_stack(
+            [np.cos(angles), np.sin(angles)]
+        )
+        hull = MultiPoint(points).convex_hull
+        field = Field.from_vertices(
+            np.asarray(hull.exterior.coords)[:-1], name=f"random{len(fields)}"
+        )
+        edges = np.hypot(*field.edge_vectors().T)
+        if field.interior_angles().min() >= math.radians(55.0) and edges.min() >= 20.0:
+            fields.append(field)
+    return fields
+
+
+@pytest.mark.parametrize("field", _random_fields(4242, 3), ids=lambda f: f.name)
+def test_seeded_random_fields_plan_inside_the_levee(field):
+    route = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
+    assert check_route(field, route, Tractor(), Implement()) == []
+    raster = CoverageRaster(field)
+    raster.sweep_route(route, Implement())
+    report = raster.report()
+    assert report.outside_m2 == 0.0
+    assert report.covered_pct >= 98.0
