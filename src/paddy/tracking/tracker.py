@@ -167,14 +167,13 @@ class Tracker:
         self._route: Route | None = None
         self._geometry: RouteGeometry | None = None
         self._state = TrackerState.IDLE
-        self._reason = "no route"
         self._estop = False
         self._target = 1
         self._at_cusp = False
         self._dwell_until = -math.inf
         self._observer_segment = 0
         self._command = VehicleCommand(hitch=self.config.initial_hitch)
-        self._status = TrackerStatus(state=TrackerState.IDLE, reason=self._reason)
+        self._status = TrackerStatus(state=TrackerState.IDLE, reason="no route")
 
     # --- commands ------------------------------------------------------------------------
 
@@ -382,7 +381,7 @@ class Tracker:
         )
 
     def _set(self, state: TrackerState, reason: str) -> None:
-        self._state, self._reason = state, reason
+        self._state = state
         if state != TrackerState.FOLLOWING:
             self._command = safety.safe_command(self._command, hitch=SafeHitch.HOLD)
         self._status = self._report(
@@ -410,7 +409,7 @@ class Tracker:
         heading: float | None = None,
     ) -> tuple[VehicleCommand, TrackerStatus]:
         """Enter SAFE_STOP or FINISHED: the safe command, the configured hitch, the reason."""
-        self._state, self._reason = state, reason
+        self._state = state
         self._command = safety.safe_command(self._command, hitch=self.config.safe_hitch)
         self._status = self._report(
             self._status.lateral_error_m if lateral is None else lateral,
