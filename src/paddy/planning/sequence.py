@@ -50,6 +50,12 @@ EXACT_MAX_BLOCK = 15
 """Largest block (tracks of one parity) that `ExactOrder` solves by Held-Karp DP."""
 _FEASIBLE_TOL_M = 1e-9
 OR_OPT_LENGTHS = (1, 2, 3)
+NEIGHBOURHOOD_WINDOW = 15
+"""Farthest a local-search move reaches, in positions."""
+BUILT_TURN_GAP = 20
+"""Track-index gap up to which `c_turn_table` builds the real C turn (farther: analytic)."""
+KICK_SCALE_TRACKS = 30
+"""The GA kicks its elite every ceil(n / this) generations (every one on paddy fields)."""
 
 
 # --- the tracks as the optimiser sees them -------------------------------------------------
@@ -245,14 +251,19 @@ def tabulate_turn_lengths(
     *,
     turn_radius_m: float,
     fallback: TurnLengthModel,
+    max_index_gap: int | None = None,
 ) -> TabulatedTurnLengths:
     """Table of `length_of(i, j, at_end)` (metres) for every pair a C turn can join (lateral
     separation over 2R); pairs closer than that take the `fallback` model's value. A None
-    from `length_of` marks a turn that does not fit (`blocked`, fallback length)."""
+    from `length_of` marks a turn that does not fit (`blocked`, fallback length). Pairs
+    more than `max_index_gap` tracks apart take the fallback without being built."""
     n = len(layout)
     table = np.stack([fallback.lengths(layout, at_end=side) for side in (False, True)])
     blocked = np.zeros((2, n, n), dtype=bool)
     feasible = ~close_pairs(layout, turn_radius_m=turn_radius_m)
+    if max_index_gap is not None:
+        index = np.arange(n)
+        feasible &= np.abs(index[:, None] - index[None, :]) <= max_index_gap
     for side, i, j in itertools.product((0, 1), range(n), range(n)):
         if feasible[i, j]:
             length = length_of(i, j, bool(side))
@@ -563,16 +574,19 @@ class OneWay:
 # --- local search (2-opt, Or-opt, swap) -------------------------------------------------------
 
 
-def neighbourhood(problem: SequenceProblem) -> np.ndarray:
+def neighbourhood(problem: SequenceProblem, *, window: int = NEIGHBOURHOOD_WINDOW) -> np.ndarray:
     """(K, n) position maps: `order[moves[k]]` is neighbour k of `order`. Moves stay inside a
     block: segment reversal (2-opt), moving a segment of 1-3 tracks, optionally reversed
-    (Or-opt), and swapping two tracks."""
+    (Or-opt), and swapping two tracks, each over at most `window` positions (all of a block
+    of the reference fields; it keeps large fields' neighbourhoods linear in n)."""
     n = problem.n
     identity = np.arange(n)
     moves: list[np.ndarray] = []
     for where in problem.block_slices:
         lo, hi = where.start, where.stop
         for a, b in itertools.combinations(range(lo, hi), 2):
+            if b - a > window:
+                continue
             rev = identity.copy()
             rev[a:b + 1] = identity[a:b + 1][::-1]
             swap = identity.copy()
@@ -583,7 +597,7 @@ def neighbourhood(problem: SequenceProblem) -> np.ndarray:
                 segment = identity[a:a + length]
                 rest = np.concatenate([identity[lo:a], identity[a + length:hi]])
                 for c in range(len(rest) + 1):
-                    if c == a - lo:
+                    if c == a - lo or abs(c - (a - lo)) > window:
                         continue
                     for piece in (segment, segment[::-1]) if length > 1 else (segment,):
                         move = identity.copy()
@@ -696,11 +710,12 @@ class GeneticOrder:
             seeds[0] = local_search(problem, seeds[0], moves=moves)[0]
             population[: len(seeds)] = seeds
         fitness = problem.best_costs(population)[0]
-        for _ in range(self.generations):
+        kick_every = math.ceil(problem.n / KICK_SCALE_TRACKS)
+        for generation in range(self.generations):
             rank = np.argsort(fitness, kind="stable")
             elite = population[rank[: self.elite]]
             children = self._offspring(problem, population, fitness, rng)
-            if self.polish:
+            if self.polish and generation % kick_every == 0:
                 # iterated local search on the best: kick it, descend, let it compete first
                 for k in range(self.kicks_per_generation):
                     kicked = kick(elite[k % len(elite)], moves, rng, strength=self.kick_strength)
@@ -921,7 +936,7 @@ def c_turn_table(
 
     fallback = AnalyticCTurn(turn_radius_m=limits.radius_m, implement_width_m=implement_width_m)
     return tabulate_turn_lengths(layout, length_of, turn_radius_m=limits.radius_m,
-                                 fallback=fallback)
+                                 fallback=fallback, max_index_gap=BUILT_TURN_GAP)
 
 
 def blocked_exits(
