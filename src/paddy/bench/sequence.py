@@ -4,7 +4,8 @@ Per field (pentagon, trapezoid = the 'quadrilateral' file, rectangle, the 57.3 x
 test with its corner entrance): the headland-turning distance of eq. 4.1 for the gathering
 pattern, the GA and the best-known order (Held-Karp where the blocks allow, else the
 multi-start local search), the GA's run time and gap, the reduction against gathering (the
-dissertation's Table 14: 28.5 / 33.9 / 45.0 %), the predicted distance and time of the
+dissertation's Table 14: 28.5 / 33.9 / 45.0 %), the plain GA (the dissertation's operators
+only, no seeding or local search) for comparison, the predicted distance and time of the
 complete route with each order, and the ideal-following traffic rasters of the GA route
 (puddling with the rotary, leveling with the harrow folded or unfolded per waypoint).
 
@@ -55,6 +56,9 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
     started = time.perf_counter()
     ga = GeneticOrder(seed=seed).order(problem)
     ga_ms = 1000.0 * (time.perf_counter() - started)
+    started = time.perf_counter()
+    plain = GeneticOrder(seed=seed, polish=False).order(problem)
+    plain_ms = 1000.0 * (time.perf_counter() - started)
     best = ExactOrder(seed=seed).order(problem)
     _check(name, ga, best)
     fixed = dataclasses.replace(config.geometry, headland_passes=n_h)
@@ -74,6 +78,9 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
         "ga_ms": round(ga_ms, 1),
         "ga_gap_pct": round(100.0 * (ga.cost - best.cost) / best.cost, 3),
         "ga_turn_gap_pct": round(100.0 * (ga.turn_m - best.turn_m) / best.turn_m, 3),
+        "plain_ga_turn_m": round(plain.turn_m, 2),
+        "plain_ga_ms": round(plain_ms, 1),
+        "plain_ga_gap_pct": round(100.0 * (plain.cost - best.cost) / best.cost, 3),
         "reduction_vs_gathering_pct": round(
             100.0 * (gathering.turn_m - ga.turn_m) / gathering.turn_m, 2),
         "paper_reduction_pct": paper_reduction,
