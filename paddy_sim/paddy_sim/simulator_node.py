@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import Point, Vector3
@@ -33,7 +34,6 @@ from paddy_bridge.convert import command_from_msg, route_from_msg, yaw_to_quater
 from paddy_bridge.node import ConfigParameters, run
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rclpy.time import Time
@@ -42,7 +42,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 from std_srvs.srv import SetBool
 
-from paddy.errors import PaddyError
+from paddy.errors import ConfigError, PaddyError
 from paddy.geo import Georeference
 from paddy.sim.scenario import SimConfig, start_state
 from paddy.sim.sensors import GnssIns, GnssInsConfig
@@ -50,44 +50,50 @@ from paddy.sim.vehicle import SOILS, Soil, Vehicle, VehicleState
 from paddy.tracking.records import PoseSample
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-NODE_PARAMETERS = {
-    "rate_factor": (1.0, "simulated seconds per wall-clock second"),
-    "publish_clock": (False, "publish /clock with the simulated time (nodes use_sim_time)"),
-    "soil": ("wet", "soil condition: dry, wet or flooded"),
-    "seed": (0, "seed of the noise generators"),
-    "start_at_route": (True, "place the tractor at the first waypoint of each new route"),
-    "initial_x": (0.0, "initial rear-axle x in map, m"),
-    "initial_y": (0.0, "initial rear-axle y in map, m"),
-    "initial_yaw": (0.0, "initial body yaw, rad, ENU"),
-    "frame_id": ("map", "frame of the published poses"),
-}
+@dataclass(frozen=True, kw_only=True)
+class SimulatorNodeConfig:
+    """How the node runs the simulation (the simulated world is `paddy.sim`'s)."""
+
+    rate_factor: float = 1.0
+    """Simulated seconds per wall-clock second."""
+    publish_clock: bool = False
+    """Publish /clock with the simulated time (the other nodes then use_sim_time)."""
+    soil: Soil = Soil.WET
+    """Soil condition: dry, wet or flooded."""
+    seed: int = 0
+    """Seed of the noise generators."""
+    start_at_route: bool = True
+    """Place the tractor at the first waypoint of each new route."""
+    initial_x: float = 0.0
+    """Initial rear-axle x in map, m."""
+    initial_y: float = 0.0
+    """Initial rear-axle y in map, m."""
+    initial_yaw: float = 0.0
+    """Initial body yaw, rad, ENU."""
+    frame_id: str = "map"
+    """Frame of the published poses."""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.rate_factor) and 0.0 < self.rate_factor <= 1000.0):
+            raise ConfigError(f"rate_factor must lie in (0, 1000], got {self.rate_factor!r}")
 
 
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
-        for name, (value, description) in NODE_PARAMETERS.items():
-            self.declare_parameter(name, value, ParameterDescriptor(description=description))
+        p = ConfigParameters(self, SimulatorNodeConfig).config
         self._sensor_params = ConfigParameters(self, GnssInsConfig, prefix="gnss.")
-        p = {name: self.get_parameter(name).value for name in NODE_PARAMETERS}
-        if p["rate_factor"] <= 0.0:
-            self.get_logger().error(f"rate_factor {p['rate_factor']} must be positive; using 1.0")
-            p["rate_factor"] = 1.0
-        try:
-            soil = SOILS[Soil(p["soil"])]
-        except ValueError:
-            self.get_logger().error(f"unknown soil {p['soil']!r} (dry, wet, flooded); using wet")
-            soil = SOILS[Soil.WET]
+        soil = SOILS[p.soil]
         base = SimConfig()
         self._config = dataclasses.replace(
             base, vehicle=dataclasses.replace(base.vehicle, soil=soil),
             sensors=self._sensor_params.config,
         )
-        self._frame = p["frame_id"]
-        self._publish_clock = p["publish_clock"]
-        self._start_at_route = p["start_at_route"]
-        rng = np.random.default_rng(p["seed"])
-        state = VehicleState(x=p["initial_x"], y=p["initial_y"], heading=p["initial_yaw"])
+        self._frame = p.frame_id
+        self._publish_clock = p.publish_clock
+        self._start_at_route = p.start_at_route
+        rng = np.random.default_rng(p.seed)
+        state = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
         self._vehicle = Vehicle(self._config.vehicle, state, rng=rng)
         self._sensor = GnssIns(self._config.sensors, rng=rng)
         self._georef: Georeference | None = None
@@ -105,10 +111,10 @@ class SimulatorNode(Node):
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
-        period = self._config.sensors.period_s / p["rate_factor"]
+        period = self._config.sensors.period_s / p.rate_factor
         self.create_timer(period, self._tick)
         self.get_logger().info(
-            f"simulating a {soil.name} paddy at {p['rate_factor']}x real time, "
+            f"simulating a {soil.name} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
         )
 
