@@ -1,6 +1,7 @@
 """The tillage planner on the reference fields: diagnostics, coverage, radii, continuity."""
 
 import functools
+import itertools
 import math
 
 import numpy as np
@@ -14,11 +15,14 @@ from paddy.planning.tillage import (
     TillageConfig,
     TurnPattern,
     candidate_angles,
+    connect_tracks,
     field_efficiency_pct,
     gathering_order,
     min_headland_passes,
     plan_tillage,
 )
+from paddy.planning.tracks import inner_tracks
+from paddy.planning.turns import CTurn, XTurn
 from paddy.route import KMH, Route, SegmentKind
 from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
@@ -284,3 +288,49 @@ def test_seeded_random_fields_plan_inside_the_levee(field):
     report = raster.report()
     assert report.outside_m2 == 0.0
     assert report.covered_pct >= 98.0
+
+
+def test_connect_tracks_joins_any_order_with_alternating_directions():
+    field = Field.from_vertices([(0, 0), (80, 0), (80, 60), (0, 60)])
+    layout = inner_tracks(
+        field,
+        width_m=2.2,
+        inner_border_m=8.55,
+        overlap_init_m=0.1,
+        overlap_min_m=0.07,
+        angle_rad=0.0,
+    )
+    order = [0, 6, 1, 2]  # 1 -> 2 is closer than 2R: the X fallback joins it
+    legs = connect_tracks(
+        layout.tracks,
+        order,
+        first_forward=False,
+        turn=CTurn(R),
+        offset_m=1.6,
+        fallback=XTurn(R),
+    )
+    tracks = [leg for leg in legs if leg.kind is SegmentKind.INNER_TRACK]
+    assert len(tracks) == 4
+    headings = [math.cos(leg.poses[0, 2]) for leg in tracks]
+    assert headings == pytest.approx([-1.0, 1.0, -1.0, 1.0])  # first driven end -> start
+    # rear axle 1.6 m ahead of the implement centre at the track's entry end
+    entry_end = np.asarray(layout.tracks[0].end)
+    assert tracks[0].poses[0, :2] == pytest.approx(entry_end - np.array([1.6, 0.0]))
+    turns = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_TURN]
+    assert any(leg.reverse for leg in turns)  # the X turn between tracks 1 and 2
+    for a, b in itertools.pairwise(legs):
+        assert b.poses[0, :2] == pytest.approx(a.end[:2])
+
+
+def test_connect_tracks_without_fallback_refuses_close_tracks():
+    field = Field.from_vertices([(0, 0), (80, 0), (80, 60), (0, 60)])
+    layout = inner_tracks(
+        field,
+        width_m=2.2,
+        inner_border_m=8.55,
+        overlap_init_m=0.1,
+        overlap_min_m=0.07,
+        angle_rad=0.0,
+    )
+    with pytest.raises(PlanningError, match="no headland turn joins track 0 to track 1"):
+        connect_tracks(layout.tracks, [0, 1], first_forward=True, turn=CTurn(R), offset_m=1.6)
