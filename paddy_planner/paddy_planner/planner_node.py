@@ -61,7 +61,8 @@ def request_from_msg(msg: PlanCoverage.Request, defaults: PlanRequest) -> PlanRe
     if msg.sequence:
         changes["sequence"] = msg.sequence
     for name in ("implement_width", "wings_width", "min_turn_radius", "overlap_init",
-                 "overlap_min", "work_speed", "turn_speed", "lbo"):
+                 "overlap_min", "work_speed", "turn_speed", "lbo", "start_weight",
+                 "end_weight"):
         value = getattr(msg, name)
         if _given(value):
             changes[PlanRequest.FIELD_OF_SERVICE[name]] = value

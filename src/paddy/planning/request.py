@@ -76,7 +76,8 @@ class PlanRequest:
         "implement_width": "implement_width_m", "wings_width": "wings_width_m",
         "min_turn_radius": "min_turn_radius_m", "overlap_init": "overlap_init_m",
         "overlap_min": "overlap_min_m", "work_speed": "work_speed_mps",
-        "turn_speed": "turn_speed_mps", "lbo": "lbo_m",
+        "turn_speed": "turn_speed_mps", "lbo": "lbo_m", "start_weight": "start_weight",
+        "end_weight": "end_weight",
     }
     """`paddy_msgs/PlanCoverage` request field -> request attribute."""
 
@@ -104,6 +105,11 @@ class PlanRequest:
                 f"overlaps must satisfy 0 <= overlap_min_m ({self.overlap_min_m}) <= "
                 f"overlap_init_m ({self.overlap_init_m}) < implement_width_m "
                 f"({self.implement_width_m})"
+            )
+        if not (self.start_weight >= 0.0 and self.end_weight >= 0.0):
+            raise ConfigError(
+                f"entrance weights must be >= 0, got w1 {self.start_weight} and w2 "
+                f"{self.end_weight}"
             )
         if self.headland_passes is not None and self.headland_passes < 1:
             raise ConfigError(f"headland_passes must be >= 1, got {self.headland_passes}")
@@ -152,10 +158,8 @@ def plan(field: Field, request: PlanRequest) -> Route:
     """The route for `request` on `field`: coverage, then entry and exit when asked."""
     if request.operation is Operation.TILLAGE:
         route = plan_tillage(field, request.tillage_config())
-    elif request.operation is Operation.PUDDLING:
-        route = plan_puddling(field, request.puddling_config())
     else:
-        raise ConfigError(f"operation {request.operation.value!r} is not available yet")
+        route = plan_puddling(field, request.puddling_config())
     if request.entry_exit:
         route = complete_route(
             field, route, request.entry_exit_config(), without_u_if_too_narrow=True
