@@ -54,7 +54,9 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
     m = result.metrics()
     errors.set_title(
         f"work: lateral RMSE {100 * m['lateral_rmse_m']:.1f} cm, max "
-        f"{100 * m['lateral_max_m']:.1f} cm, heading RMSE {m['heading_rmse_deg']:.2f} deg"
+        f"{100 * m['lateral_max_m']:.1f} cm,\nheading RMSE {m['heading_rmse_deg']:.2f} deg"
         + ("" if m["skipped_pct"] is None else f", skipped {m['skipped_pct']:.2f} %")
+        + f", {m['time_s']:.0f} s",
+        fontsize=10,
     )
     figure.savefig(path, dpi=110)
