@@ -66,7 +66,7 @@ def request_from_msg(msg: PlanCoverage.Request, defaults: PlanRequest) -> PlanRe
         value = getattr(msg, name)
         if _given(value):
             changes[PlanRequest.FIELD_OF_SERVICE[name]] = value
-    if not math.isnan(msg.driving_angle):
+    if msg.use_driving_angle:
         changes["driving_angle_rad"] = msg.driving_angle
     if msg.search_driving_angle:
         changes["search_driving_angle"] = True
