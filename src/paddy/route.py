@@ -208,7 +208,8 @@ def write_csv(
     lat = lon = None
     if georef is not None:
         out_xy, out_tractor = georef.to_projected(xy), georef.to_projected(tractor)
-        lon, lat = georef.to_lonlat(xy)
+        if georef.has_crs:
+            lon, lat = georef.to_lonlat(xy)
     with Path(path).open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(CSV_COLUMNS)
@@ -263,6 +264,7 @@ def to_geojson(route: Route, georef: Georeference | None = None) -> dict[str, An
     Coordinates are lon/lat (RFC 7946) when a georeference is known, else local metres.
     """
     xy = route.xy
+    georef = georef if georef is not None and georef.has_crs else None
     coords = np.column_stack(georef.to_lonlat(xy)) if georef is not None else xy
     features = []
     first = 1  # segment i runs from waypoint i-1 to waypoint i

@@ -83,8 +83,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     field = _field(args)
     request = _request(args)
-    if request.operation not in IMPLEMENTS:
-        raise ConfigError(f"operation {request.operation.value!r} is not available yet")
     route = plan(field, request)
     implement = IMPLEMENTS[request.operation](request)
     out: Path = args.out
@@ -92,9 +90,8 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"cannot create output folder {out}: {exc.strerror or exc}") from exc
-    georef = field.georef if field.georef is not None and field.georef.has_crs else None
-    write_csv(route, out / "route.csv", implement=implement, georef=georef)
-    write_geojson(route, out / "route.geojson", georef)
+    write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
+    write_geojson(route, out / "route.geojson", field.georef)
     summary = _summary(field, route, implement)
     if request.operation is Operation.PUDDLING:
         summary["traffic"] = _traffic_maps(field, route, request, out)
