@@ -5,8 +5,8 @@ and writes DIR/route.csv (the route followed), DIR/trajectory.csv (true state at
 `TRAJECTORY_COLUMNS`), DIR/metrics.json (coverage and boundary figures null without a
 field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
-tillage with the C pattern (`paddy.planning.request.plan`), which also gives coverage and
-boundary figures.
+tillage with the C pattern, or puddling with `--implement harrow`
+(`paddy.planning.request.plan`), which also gives coverage and boundary figures.
 """
 
 from __future__ import annotations
@@ -23,6 +23,10 @@ from paddy.sim.scenario import SimConfig, simulate, write_trajectory_csv
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
+from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR
+
+IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": PADDY_HARROW}
+"""--implement choices: the tillage rotary cultivator, the puddling harrow with wings."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="route.csv, a field file (GeoJSON or projected text) or 'default'")
     parser.add_argument("--field", default=None, metavar="FILE",
                         help="the field of a route.csv (for coverage and boundary figures)")
+    parser.add_argument("--implement", choices=sorted(IMPLEMENTS), default="rotary",
+                        help="implement the route is planned for (harrow: puddling, wings)")
     parser.add_argument("--soil", choices=[s.value for s in Soil], default=Soil.WET.value)
     parser.add_argument("--speed-kmh", type=float, default=None, metavar="KMH",
                         help="work speed (hitch down; default: the route's, 4 km/h planned)")
@@ -43,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    tracker_config = TrackerConfig(lookahead_m=args.lookahead)
+    tracker_config = TrackerConfig(lookahead_m=args.lookahead,
+                                   implement=IMPLEMENTS[args.implement])
     field, route = load_route(args.source, work_kmh=args.speed_kmh,
                               turn_kmh=args.turn_speed_kmh, config=tracker_config)
     if args.field is not None:
@@ -82,15 +89,17 @@ def run(args: argparse.Namespace) -> int:
 def load_route(
     source: str, *, work_kmh: float | None, turn_kmh: float, config: TrackerConfig
 ) -> tuple[Field | None, Route]:
-    """(field or None, route) for a route.csv or a field planned as C-pattern tillage."""
+    """(field or None, route) for a route.csv, or a field planned for the implement: C-pattern
+    tillage for the rotary cultivator, puddling for an implement with wings."""
     if source.endswith(".csv"):
         route = read_csv(Path(source))
         return None, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
     from paddy.planning.request import Operation, PlanRequest, plan
 
     field = default_field() if source == "default" else read_field(source)
+    wings = config.implement.wings_width_m is not None
     request = PlanRequest(
-        operation=Operation.TILLAGE, pattern="C",
+        operation=Operation.PUDDLING if wings else Operation.TILLAGE, pattern="C",
         implement_width_m=config.implement.width_m,
         min_turn_radius_m=config.tractor.min_turn_radius_m,
         work_speed_mps=(4.0 if work_kmh is None else work_kmh) * KMH,
