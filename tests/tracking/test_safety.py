@@ -22,7 +22,8 @@ def pose(x: float = 5.0, y: float = 0.3, *, stamp: float = 10.0, rtk: bool = Tru
 
 
 def following(**config) -> tuple[Tracker, VehicleCommand]:
-    tracker = Tracker(TrackerConfig(**config))
+    """A tracker under way, implement already down (no standing at the start)."""
+    tracker = Tracker(TrackerConfig(initial_hitch=True, **config))
     tracker.load(ROUTE)
     assert tracker.start()
     command, status = tracker.step(pose(), 10.0)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.scenario import SimConfig, c_turn_route, simulate, straight_route
 from paddy.sim.sensors import GnssInsConfig
 from paddy.tracking.lookahead import FixedLookahead
-from paddy.tracking.records import TrackerState
+from paddy.tracking.records import PoseSample, TrackerState
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
 NOISELESS = GnssInsConfig().noiseless()
@@ -106,3 +107,16 @@ def test_the_tracker_uses_the_lookahead_policy_it_is_given():
     config = SimConfig(sensors=NOISELESS)
     result = simulate(straight_route(10.0), tracker=tracker, sim_config=config)
     assert set(result.lookahead[result.state == TrackerState.FOLLOWING]) == {4.0}
+
+
+def test_at_the_start_the_tractor_stands_until_the_implement_is_down():
+    tracker = Tracker(TrackerConfig(initial_hitch=False, hitch_delay_s=1.0))
+    tracker.load(straight_route(20.0))
+    assert tracker.start()
+    pose = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
+    command, _ = tracker.step(pose, 0.0)
+    assert command.hitch and command.speed_mps == 0.0 and not command.safe_stop
+    command, _ = tracker.step(replace(pose, stamp_s=0.95), 0.95)
+    assert command.speed_mps == 0.0
+    command, _ = tracker.step(replace(pose, stamp_s=1.05), 1.05)
+    assert command.hitch and command.speed_mps > 0.0

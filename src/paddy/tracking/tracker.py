@@ -9,6 +9,7 @@ pose, RTK lost, lateral error beyond its limit) -resume-> FOLLOWING.
 Per step while following:
 - advance the target waypoint (LBO rule, `waypoints`); at a cusp (the end of a forward or
   reverse block) stop, dwell with the steering set for the new block, drive the other way;
+  at the start, stand until the hitch and wings have reached the first segment's state;
 - errors at the implement against the target segment: status, safety;
 - the look-ahead point D ahead of the implement along the course (body yaw + observed
   beta_r, so that a crabbing tractor looks along the line its implement travels), measured
@@ -171,6 +172,7 @@ class Tracker:
         self._target = 1
         self._at_cusp = False
         self._dwell_until = -math.inf
+        self._starting = False
         self._observer_segment = 0
         self._command = VehicleCommand(hitch=self.config.initial_hitch)
         self._status = TrackerStatus(state=TrackerState.IDLE, reason="no route")
@@ -207,6 +209,7 @@ class Tracker:
         """READY -> FOLLOWING; False (and nothing changes) in any other state or under e-stop."""
         if self._state != TrackerState.READY or self._estop:
             return False
+        self._starting = True
         self._set(TrackerState.FOLLOWING, "")
         return True
 
@@ -305,6 +308,12 @@ class Tracker:
         )
         hitch = self._route[g.segment_at(arc + cfg.hitch_delay_s * speed)].hitch
         wings = self._route[g.segment_at(arc + cfg.wings_delay_s * speed)].wings
+        if self._starting:
+            # stand until the implement is where the first segment wants it
+            self._starting = False
+            waits = [cfg.hitch_delay_s] if hitch != self._command.hitch else []
+            waits += [cfg.wings_delay_s] if wings != self._command.wings else []
+            self._dwell_until = now_s + max(waits, default=0.0)
         if now_s < self._dwell_until:
             target_speed = 0.0
         self._command = VehicleCommand(
