@@ -41,6 +41,7 @@ direction of travel of the segment ending at each waypoint (body yaw, driven for
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -51,12 +52,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiLineString, MultiPolygon, Point, Polygon
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import ENTRANCE_TOL_M, Entrance, Field
+from paddy.planning.diagnostics import arc_radii, densified_poses
 from paddy.route import KMH, Route, SegmentKind, Waypoint
-from paddy.vehicle import Implement, Tractor
+from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 STRAIGHT_COST = 10
 """A* cost of a horizontal or vertical move (Figure 52 (a))."""
@@ -68,6 +70,18 @@ CORRIDOR_HALF_CELLS = 1.5
 """Half width of a buffer-track corridor, in cells (3 cells wide)."""
 WALL_CELLS = 3.0
 """Thickness of the corridor walls, in cells: at least 2 full cells, so no diagonal leaks."""
+SAMPLE_STEP_M = 0.25
+"""Largest spacing of the samples of a drivable path (arc waypoints, clearance checks)."""
+VIA_SPACING_M = 2.0
+"""Spacing of the via poses the drivable path takes from the smoothed A* polyline."""
+REVERSE_STEPS_M = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
+"""Straight reverses tried, shortest first, where forward travel cannot leave or reach a
+work end (a headland pass that ends 4.5 m short of the levee, facing it; a first pass that
+starts in a corner beside the entrance)."""
+MAX_HEADING_STEP_RAD = math.radians(5.0)
+"""Largest body-yaw change `check_entry_exit` accepts between consecutive waypoints."""
+RADIUS_TOL_M = 1e-3
+"""Allowance of `check_entry_exit` on the rear-axle arc radius."""
 
 
 class TooNarrowError(PlanningError):
@@ -111,8 +125,6 @@ class EntryExitConfig:
     """Transit speed outside the turning zones (4 km/h in the dissertation)."""
     turn_speed_mps: float = 1.0 * KMH
     """Speed inside the turning zones (1 km/h in the dissertation)."""
-    turning_zone_m: float = 0.5
-    """Free cells this close to a U obstacle form its turning zone."""
     u_obstacles: bool = True
     """Place the U-shaped virtual obstacles; False gives the plain A* path for comparison."""
     lbo_m: float = 0.1
@@ -121,6 +133,16 @@ class EntryExitConfig:
     """Keep the whole entrance edge in the search space, as the dissertation does; False
     keeps only a gate one implement wide at the entrance, so that no path runs along the
     entrance edge's levee closer than 0.5 w."""
+    tractor: Tractor = field(default_factory=Tractor)
+    """Body outline and implement hitch of the body-clearance checks; the path's radius is
+    `min_turn_radius_m`."""
+    implement: Implement = ROTARY_CULTIVATOR
+    """The implement, hitch up: its `offset_m` behind the rear axle and its folded outline."""
+    entrance_gap_m: float = 4.0
+    """Width of the opening in the levee at the entrance: the outlines may leave the field
+    only through it."""
+    max_reverse_m: float = 20.0
+    """Longest straight reverse tried at a work end where forward travel has no room."""
 
     def __post_init__(self) -> None:
         for name in ("implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
@@ -128,8 +150,14 @@ class EntryExitConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f"entry-exit {name} must be a positive number, got {value!r}")
-        if not (math.isfinite(self.turning_zone_m) and self.turning_zone_m >= 0.0):
-            raise ConfigError(f"turning_zone_m must be >= 0, got {self.turning_zone_m!r}")
+        narrowest = max(self.tractor.width_m, self.implement.width_m)
+        if not self.entrance_gap_m >= narrowest:
+            raise ConfigError(
+                f"entrance_gap_m {self.entrance_gap_m!r} is narrower than the tractor or the "
+                f"folded implement ({narrowest:g} m)"
+            )
+        if not (math.isfinite(self.max_reverse_m) and self.max_reverse_m >= 0.0):
+            raise ConfigError(f"max_reverse_m must be >= 0, got {self.max_reverse_m!r}")
         if self.grid_m > 0.25 * min(self.implement_width_m, self.lookahead_m):
             raise ConfigError(
                 f"grid_m {self.grid_m} m is too coarse for implement_width_m "
@@ -148,7 +176,8 @@ class EntryExitConfig:
         """Settings for this tractor and implement: R from the tractor, w the implement's
         width with the wings folded (entry and exit are driven folded, hitch up)."""
         return cls(implement_width_m=implement.width_m,
-                   min_turn_radius_m=tractor.min_turn_radius_m, **options)
+                   min_turn_radius_m=tractor.min_turn_radius_m, tractor=tractor,
+                   implement=implement, **options)
 
 
 @dataclass(frozen=True)
@@ -163,8 +192,6 @@ class SearchGrid:
     """(ny, nx) bool: outside the search space or inside a U obstacle (prohibitive cost)."""
     space: Polygon | MultiPolygon
     """The search space: levee moved in by 0.5 w except on the entrance edge."""
-    turning_zone: Polygon | MultiPolygon
-    """Where waypoints get the turning speed (empty without U obstacles)."""
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -310,7 +337,8 @@ def cns(points: np.ndarray, *, tol: float = 1e-9) -> np.ndarray:
 
 @dataclass(frozen=True)
 class EntryExitResult:
-    """A planned entry or exit path and what it cost."""
+    """A planned entry or exit path and what it cost; every figure is measured on the final
+    drivable path (`Drive`), not taken from its construction."""
 
     route: Route
     wp_astar: int
@@ -318,21 +346,31 @@ class EntryExitResult:
     wp_lops: int
     """Waypoints after LOPS (exact start/goal and buffer-track points included)."""
     wp_cns: int
-    """Waypoints after CNS, before turning-zone speed changes are split in."""
+    """Waypoints after CNS: the guide polyline of the drivable path."""
     length_m: float
+    """Length of the implement-centre polyline of the route."""
     ms: float
-    """Compute time of the whole plan (grid, obstacles, A*, smoothing), milliseconds."""
+    """Compute time of the whole plan (grid, obstacles, A*, smoothing, drivable path), ms."""
+    drive_ms: float
+    """Of `ms`, the time spent turning the guide polyline into the drivable path."""
     min_clearance_m: float
-    """Smallest distance of the path to the levee, entrance edge excluded."""
+    """Smallest signed distance of the tractor and implement outlines to the levee, outside
+    the entrance zone (`Rig`); negative where an outline crosses it."""
     arrival_heading_error_rad: float
-    """|heading of the last look-ahead length - required arrival heading|."""
+    """Angle between the implement's motion over the last look-ahead length (or the final
+    reverse, if shorter) and the required arrival direction."""
     departure_heading_error_rad: float
-    """|heading of the first look-ahead length - required departure heading|."""
+    """The same over the first look-ahead length (or the first reverse)."""
     max_turn_rad: float
-    """Largest heading change at a waypoint, start and goal yaw included (a turn in place
-    where the path ignores them)."""
+    """Largest body-yaw change between consecutive waypoints."""
+    min_radius_m: float
+    """Smallest arc radius of the rear-axle path (inf for a straight path)."""
+    reverse_m: float
+    """Length driven in reverse at a work end."""
     inside: bool
-    """Every segment of the path lies in the search space."""
+    """Every sample of the implement centre lies in the search space."""
+    body_inside: bool
+    """Every outline stays inside the levee or the entrance gap."""
     expanded: int
     """Cells A* expanded."""
     u_at_start: bool
@@ -340,17 +378,24 @@ class EntryExitResult:
     u_at_goal: bool
     """A U obstacle was placed at the goal."""
     grid: SearchGrid = field(repr=False)
+    guide: np.ndarray = field(repr=False)
+    """The smoothed A* polyline (n, 2) of implement centres, start to goal (after CNS)."""
+    drive: Drive = field(repr=False)
 
-    def stats(self) -> dict[str, float | int | bool]:
-        """The figures as a JSON-ready dict (degrees at this I/O edge)."""
+    def stats(self) -> dict[str, float | int | bool | None]:
+        """The figures as a JSON-ready dict (degrees at this I/O edge; no radius: None)."""
         return {
             "wp_astar": self.wp_astar, "wp_lops": self.wp_lops, "wp_cns": self.wp_cns,
-            "wp_route": len(self.route), "length_m": round(self.length_m, 3),
-            "ms": round(self.ms, 1), "min_clearance_m": round(self.min_clearance_m, 3),
+            "wp_final": len(self.route), "length_m": round(self.length_m, 3),
+            "ms": round(self.ms, 1), "drive_ms": round(self.drive_ms, 1),
+            "min_clearance_m": round(self.min_clearance_m, 3),
             "arrival_heading_err_deg": round(math.degrees(self.arrival_heading_error_rad), 3),
             "departure_heading_err_deg": round(math.degrees(self.departure_heading_error_rad), 3),
             "max_turn_deg": round(math.degrees(self.max_turn_rad), 3),
-            "inside": self.inside, "expanded": self.expanded,
+            "min_radius_m": round(self.min_radius_m, 3) if math.isfinite(self.min_radius_m)
+            else None,
+            "reverse_m": round(self.reverse_m, 3), "inside": self.inside,
+            "body_inside": self.body_inside, "expanded": self.expanded,
             "u_at_start": self.u_at_start, "u_at_goal": self.u_at_goal,
         }
 
@@ -398,15 +443,20 @@ def entrance_poses(field: Field) -> tuple[Pose2D, Pose2D]:
 
 def plan_path(
     field: Field, start: Pose2D, goal: Pose2D, config: EntryExitConfig, *, kind: SegmentKind,
-    u_at_start: bool = True, u_at_goal: bool = True,
+    u_at_start: bool = True, u_at_goal: bool = True, reverse_at_start: bool = False,
+    reverse_at_goal: bool = False,
 ) -> EntryExitResult:
-    """Plan from `start` (departing along its yaw) to `goal` (arriving along its yaw).
+    """Plan from `start` (departing along its yaw) to `goal` (arriving along its yaw); poses
+    of the implement centre, yaw the body yaw.
 
     With `config.u_obstacles`, a U obstacle is placed at the start and at the goal, unless
-    `u_at_start` / `u_at_goal` leave that end without one. Raises `FieldError` without an
-    entrance (it defines the search space), `TooNarrowError` when the U obstacles do not
-    fit, and `PlanningError` when a pose lies outside the search space or the goal cannot
-    be reached.
+    `u_at_start` / `u_at_goal` leave that end without one. A* and LOPS/CNS give the guide
+    polyline; `drive` turns it into the drivable path (arcs of radius R for the rear axle),
+    reversing at the start / goal where `reverse_at_start` / `reverse_at_goal` allow and
+    forward travel has no room. Raises `FieldError` without an entrance (it defines the
+    search space), `TooNarrowError` when the U obstacles do not fit, and `PlanningError`
+    when a pose lies outside the search space, the goal cannot be reached or no drivable
+    path keeps the implement centre in the search space.
     """
     if kind not in (SegmentKind.ENTRY, SegmentKind.EXIT):
         raise ConfigError(f"entry-exit kind must be ENTRY or EXIT, got {kind!r}")
@@ -447,21 +497,32 @@ def plan_path(
     inner = smooth[(start_u is None):len(smooth) - (goal_u is None)]
     points = np.vstack([start.xy, inner, goal.xy])
     wp_lops = len(smooth_lops) + (start_u is not None) + (goal_u is not None)
-    wp_cns = len(points)
-    points = _split_at(points, grid.turning_zone, config.grid_m)
-    route = Route(tuple(_waypoints(points, start, grid.turning_zone, config, kind)),
+    driving = time.perf_counter()
+    rig = Rig(field, space, config)
+    path = drive(rig, points, start, goal, config, reverse_at_start=reverse_at_start,
+                 reverse_at_goal=reverse_at_goal)
+    drive_ms = 1e3 * (time.perf_counter() - driving)
+    route = Route(tuple(_waypoints(path, config, kind)),
                   {"planner": "entry_exit", "kind": kind.value})
-    path = LineString(points)
+    implement = rig.implement_xy(path.poses)
+    arcs = [p for p in path.pieces if p.letter in "LR" and p.length_m > 1e-9]
+    steps = np.abs(np.diff(np.unwrap(route.headings)))
     return EntryExitResult(
-        route=route, wp_astar=len(found.cells), wp_lops=wp_lops, wp_cns=wp_cns,
-        length_m=float(path.length), ms=1e3 * (time.perf_counter() - began),
-        min_clearance_m=_clearance(field, path),
-        arrival_heading_error_rad=_heading_error(points[::-1], goal.yaw + math.pi,
-                                                 config.lookahead_m),
-        departure_heading_error_rad=_heading_error(points, start.yaw, config.lookahead_m),
-        max_turn_rad=_max_turn(points, start.yaw, goal.yaw),
-        inside=bool(space.buffer(1e-6).covers(path)), expanded=found.expanded,
-        u_at_start=start_u is not None, u_at_goal=goal_u is not None, grid=grid,
+        route=route, wp_astar=len(found.cells), wp_lops=wp_lops, wp_cns=len(points),
+        length_m=float(route.segment_lengths().sum()),
+        ms=1e3 * (time.perf_counter() - began), drive_ms=drive_ms,
+        min_clearance_m=rig.clearance(path.poses),
+        arrival_heading_error_rad=_heading_error(path, implement, goal.yaw, config.lookahead_m,
+                                                 arrival=True),
+        departure_heading_error_rad=_heading_error(path, implement, start.yaw,
+                                                   config.lookahead_m, arrival=False),
+        max_turn_rad=float(steps.max(initial=0.0)),
+        min_radius_m=config.min_turn_radius_m if arcs else math.inf,
+        reverse_m=sum(p.length_m for p in path.pieces if p.letter == "B"),
+        inside=bool(shapely.contains_xy(rig.space, implement[:, 0], implement[:, 1]).all()),
+        body_inside=not rig.outline_outside(path.poses).any(), expanded=found.expanded,
+        u_at_start=start_u is not None, u_at_goal=goal_u is not None, grid=grid, guide=points,
+        drive=path,
     )
 
 
@@ -469,20 +530,22 @@ def entry_path(
     field: Field, work_start: Pose2D, config: EntryExitConfig, *,
     u_at_entrance: bool = True, u_at_work: bool = True,
 ) -> EntryExitResult:
-    """Entrance (facing into the field) -> `work_start`, arriving along its yaw."""
+    """Entrance (facing into the field) -> `work_start`, arriving along its yaw (or, where
+    there is no room to arrive forward, overshooting and reversing onto it)."""
     inward, _ = entrance_poses(field)
     return plan_path(field, inward, work_start, config, kind=SegmentKind.ENTRY,
-                     u_at_start=u_at_entrance, u_at_goal=u_at_work)
+                     u_at_start=u_at_entrance, u_at_goal=u_at_work, reverse_at_goal=True)
 
 
 def exit_path(
     field: Field, work_end: Pose2D, config: EntryExitConfig, *,
     u_at_entrance: bool = True, u_at_work: bool = True,
 ) -> EntryExitResult:
-    """`work_end` (departing along its yaw) -> entrance, arriving perpendicular out of it."""
+    """`work_end` (departing along its yaw, or first reversing along it where the levee is
+    too close ahead) -> entrance, arriving perpendicular out of it."""
     _, outward = entrance_poses(field)
     return plan_path(field, work_end, outward, config, kind=SegmentKind.EXIT,
-                     u_at_start=u_at_work, u_at_goal=u_at_entrance)
+                     u_at_start=u_at_work, u_at_goal=u_at_entrance, reverse_at_start=True)
 
 
 def complete_route(
@@ -597,14 +660,10 @@ def _build_grid(field: Field, space: Polygon | MultiPolygon, structures: Sequenc
     shape = (math.ceil((ymax - ymin) / r) + 2, math.ceil((xmax - xmin) / r) + 2)
     # a cell is free only when its whole square is in the space: its centre r/sqrt(2) inside
     free = _rasterise(space.buffer(-r / math.sqrt(2.0)), origin, r, shape)
-    turning_zone: Polygon | MultiPolygon = Polygon()
     if structures:
         obstacles = shapely.union_all([s.obstacle for s in structures])
         free &= ~_rasterise(obstacles, origin, r, shape)
-        turning_zone = shapely.union_all(
-            [obstacles.buffer(config.turning_zone_m + r)] + [s.corridor for s in structures]
-        ).difference(obstacles)
-    return SearchGrid(origin, r, ~free, space, turning_zone)
+    return SearchGrid(origin, r, ~free, space)
 
 
 def _rasterise(geom: Polygon | MultiPolygon, origin: np.ndarray, cell: float,
@@ -701,66 +760,408 @@ def _between_corridors(nodes: np.ndarray, start_u: _UObstacle | None,
     return nodes[first:last + 1]
 
 
-def _split_at(points: np.ndarray, zone: Polygon | MultiPolygon, min_gap_m: float) -> np.ndarray:
-    """Insert a waypoint wherever the path crosses the turning-zone border, unless within
-    `min_gap_m` of a waypoint already there."""
-    if zone.is_empty:
-        return points
-    border = zone.boundary
-    out = [points[0]]
-    for a, b in itertools.pairwise(points):
-        segment = LineString([a, b])
-        crossings = segment.intersection(border)
-        cuts = sorted(segment.project(p) for p in _points_of(crossings))
-        for s in cuts:
-            if min_gap_m < s < segment.length - min_gap_m:
-                out.append(np.asarray(segment.interpolate(s).coords[0]))
-        out.append(b)
-    return np.array(out)
+# --- drivable geometry: a rear-axle path of arcs of radius R and straights -----------------
+
+class Piece(NamedTuple):
+    """One piece of a rear-axle path: `L` / `R` an arc of radius R to the left / right,
+    `S` a straight, `A` a look-ahead (buffer) straight, `B` a straight driven in reverse."""
+
+    letter: str
+    length_m: float
 
 
-def _points_of(geom: shapely.Geometry) -> list[Point]:
-    if geom.is_empty:
-        return []
-    if isinstance(geom, Point):
-        return [geom]
-    return [p for g in getattr(geom, "geoms", [geom]) for p in
-            ([g] if isinstance(g, Point) else [Point(c) for c in g.coords])]
+def dubins_words(start: Pose2D, goal: Pose2D, radius_m: float) -> list[tuple[Piece, Piece, Piece]]:
+    """The forward paths of curvature <= 1/R from `start` to `goal` (rear-axle poses), as
+    the six Dubins words (Dubins 1957; formulas of Shkel and Lumelsky 2001) that exist,
+    shortest first; each three pieces, lengths in metres."""
+    dx, dy = goal.x - start.x, goal.y - start.y
+    d = math.hypot(dx, dy) / radius_m
+    line = math.atan2(dy, dx)
+    a, b = (start.yaw - line) % math.tau, (goal.yaw - line) % math.tau
+    sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+    cab = math.cos(a - b)
+    tau = math.tau
+    words: list[tuple[str, float, float, float]] = []
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)
+    if p2 >= 0.0:
+        th = math.atan2(cb - ca, d + sa - sb)
+        words.append(("LSL", (th - a) % tau, math.sqrt(p2), (b - th) % tau))
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
+    if p2 >= 0.0:
+        th = math.atan2(ca - cb, d - sa + sb)
+        words.append(("RSR", (a - th) % tau, math.sqrt(p2), (th - b) % tau))
+    p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
+    if p2 >= 0.0:
+        p = math.sqrt(p2)
+        th = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        words.append(("LSR", (th - a) % tau, p, (th - b) % tau))
+    p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb)
+    if p2 >= 0.0:
+        p = math.sqrt(p2)
+        th = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        words.append(("RSL", (a - th) % tau, p, (b - th) % tau))
+    c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0
+    if abs(c) <= 1.0:
+        p = (tau - math.acos(c)) % tau
+        t = (a - math.atan2(ca - cb, d - sa + sb) + 0.5 * p) % tau
+        words.append(("RLR", t, p, (a - b - t + p) % tau))
+    c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0
+    if abs(c) <= 1.0:
+        p = (tau - math.acos(c)) % tau
+        t = (-a - math.atan2(ca - cb, d + sa - sb) + 0.5 * p) % tau
+        words.append(("LRL", t, p, (b - a - t + p) % tau))
+    words.sort(key=lambda w: w[1] + w[2] + w[3])
+    return [tuple(Piece(letter, radius_m * u) for letter, u in zip(word, units, strict=True))
+            for word, *units in words]  # type: ignore[misc]
 
 
-def _waypoints(points: np.ndarray, start: Pose2D, zone: Polygon | MultiPolygon,
-               config: EntryExitConfig, kind: SegmentKind) -> list[Waypoint]:
-    steps = np.diff(points, axis=0)
-    headings = np.concatenate([[start.yaw], np.arctan2(steps[:, 1], steps[:, 0])])
-    mids = np.vstack([points[:1], 0.5 * (points[:-1] + points[1:])])
-    turning = shapely.intersects_xy(zone, mids[:, 0], mids[:, 1]) if not zone.is_empty else (
-        np.zeros(len(points), dtype=bool))
-    return [
-        Waypoint(x=float(x), y=float(y), heading=float(math.remainder(yaw, math.tau)), kind=kind,
-                 speed_mps=config.turn_speed_mps if slow else config.speed_mps,
-                 lbo_m=config.lbo_m, hitch=False)
-        for (x, y), yaw, slow in zip(points, headings, turning, strict=True)
-    ]
+def sample_pieces(start: Pose2D, pieces: Sequence[Piece], radius_m: float,
+                  step_m: float = SAMPLE_STEP_M) -> tuple[np.ndarray, np.ndarray]:
+    """Rear-axle poses (n, 3) = (x, y, yaw) from `start` along `pieces`, at most `step_m`
+    apart (arcs and straights alike), the start first; and for each pose the index of the
+    piece that ends there (-1 for the start). Body yaw follows the rear axle's direction of
+    travel (reversed on `B`), so the poses are those of the kinematic model of sec. 5.2."""
+    x, y, yaw = start
+    poses, owner = [np.array([[x, y, yaw]])], [np.array([-1])]
+    for k, (letter, length) in enumerate(pieces):
+        if length <= 1e-9:
+            continue
+        s = length * np.arange(1, math.ceil(length / step_m) + 1) / math.ceil(length / step_m)
+        if letter in "SAB":
+            sign = -1.0 if letter == "B" else 1.0
+            xs, ys = x + sign * s * math.cos(yaw), y + sign * s * math.sin(yaw)
+            yaws = np.full_like(s, yaw)
+        else:
+            turn = 1.0 if letter == "L" else -1.0
+            cx, cy = x - turn * radius_m * math.sin(yaw), y + turn * radius_m * math.cos(yaw)
+            yaws = yaw + turn * s / radius_m
+            xs, ys = cx + turn * radius_m * np.sin(yaws), cy - turn * radius_m * np.cos(yaws)
+        poses.append(np.column_stack([xs, ys, yaws]))
+        owner.append(np.full(len(s), k))
+        x, y, yaw = float(xs[-1]), float(ys[-1]), float(yaws[-1])
+    return np.vstack(poses), np.concatenate(owner)
 
 
-def _clearance(field: Field, path: LineString) -> float:
-    verts = field.vertices
-    edge = _entrance(field).edge
-    others = MultiLineString([[verts[k], verts[(k + 1) % len(verts)]]
-                              for k in range(len(verts)) if k != edge])
-    return float(path.distance(others))
+def rig_length_m(tractor: Tractor, implement: Implement) -> float:
+    """From the rear of the implement to the front of the tractor, metres."""
+    return (tractor.length_m - tractor.rear_overhang_m + implement.offset_m
+            + 0.5 * implement.depth_m)
 
 
-def _max_turn(points: np.ndarray, start_yaw: float, goal_yaw: float) -> float:
-    steps = np.diff(points, axis=0)
-    yaws = np.concatenate([[start_yaw], np.arctan2(steps[:, 1], steps[:, 0]), [goal_yaw]])
-    return float(np.max(np.abs(np.remainder(np.diff(yaws) + math.pi, math.tau) - math.pi)))
+class Rig:
+    """Where the tractor and its implement may be on an entry or exit path (`map` frame).
+
+    The implement centre must stay in the search space (the levee moved in by 0.5 w but on
+    the entrance edge); the tractor and implement outlines (`Tractor.outline`,
+    `Implement.outline`, wings folded) inside the levee, except that near the entrance they
+    may pass through the **entrance gap**: a strip `entrance_gap_m` wide centred on the
+    entrance, perpendicular to its edge, reaching one rig length out of the field. The
+    **entrance zone** is the set of poses whose implement centre lies within one rig length
+    of the entrance; the reported body clearance leaves it out. Poses are rear-axle poses.
+    """
+
+    def __init__(self, field: Field, space: Polygon | MultiPolygon,
+                 config: EntryExitConfig) -> None:
+        self.offset_m = config.implement.offset_m
+        self.space = space.buffer(1e-6)
+        inward, _ = entrance_poses(field)
+        self.entrance = inward.xy
+        self.zone_m = rig_length_m(config.tractor, config.implement)
+        into, along = inward.direction, np.array([inward.direction[1], -inward.direction[0]])
+        half = 0.5 * config.entrance_gap_m
+        gap = Polygon([self.entrance + sa * half * along + si * into
+                       for sa, si in ((1, 0.5), (-1, 0.5), (-1, -self.zone_m),
+                                      (1, -self.zone_m))])
+        self.allowed = shapely.union(field.boundary, gap).buffer(1e-6)
+        self.levee = field.boundary.exterior
+        self.inside = field.boundary
+        for geom in (self.space, self.allowed, self.levee, self.inside):
+            shapely.prepare(geom)
+        self.corners = np.vstack([
+            config.tractor.outline(0.0, 0.0, 0.0),
+            config.implement.outline(-config.implement.offset_m, 0.0, 0.0),
+        ])
+        """Tractor and implement corners (8, 2) in the rear-axle body frame."""
+
+    def implement_xy(self, poses: np.ndarray) -> np.ndarray:
+        """Implement centres (n, 2) for rear-axle poses (n, 3)."""
+        return poses[:, :2] - self.offset_m * np.column_stack(
+            [np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+
+    def outlines(self, poses: np.ndarray) -> np.ndarray:
+        """Outline corners (n, 8, 2) for rear-axle poses (n, 3)."""
+        c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+        px = poses[:, :1] + c * self.corners[:, 0] - s * self.corners[:, 1]
+        py = poses[:, 1:2] + s * self.corners[:, 0] + c * self.corners[:, 1]
+        return np.stack([px, py], axis=-1)
+
+    def free(self, poses: np.ndarray, *, body: bool) -> bool:
+        """Implement centres in the search space and, with `body`, outlines allowed."""
+        xy = self.implement_xy(poses)
+        if not shapely.contains_xy(self.space, xy[:, 0], xy[:, 1]).all():
+            return False
+        if not body:
+            return True
+        corners = self.outlines(poses).reshape(-1, 2)
+        return bool(shapely.contains_xy(self.allowed, corners[:, 0], corners[:, 1]).all())
+
+    def outline_outside(self, poses: np.ndarray) -> np.ndarray:
+        """Per pose (n,): some outline corner lies outside the levee and the entrance gap."""
+        corners = self.outlines(poses)
+        inside = shapely.contains_xy(self.allowed, corners[..., 0], corners[..., 1])
+        return ~inside.all(axis=1)
+
+    def in_zone(self, poses: np.ndarray) -> np.ndarray:
+        """Per pose (n,): the implement centre lies in the entrance zone."""
+        return np.hypot(*(self.implement_xy(poses) - self.entrance).T) < self.zone_m
+
+    def clearance(self, poses: np.ndarray) -> float:
+        """Smallest signed distance (m, negative outside) of the outlines to the levee over
+        the poses outside the entrance zone (all poses when every one is inside it)."""
+        keep = ~self.in_zone(poses)
+        corners = self.outlines(poses[keep] if keep.any() else poses).reshape(-1, 2)
+        dist = shapely.distance(self.levee, shapely.points(corners))
+        inside = shapely.contains_xy(self.inside, corners[:, 0], corners[:, 1])
+        return float(np.min(np.where(inside, dist, -dist)))
 
 
-def _heading_error(points: np.ndarray, yaw: float, length: float) -> float:
-    """|direction of the straight from points[0] to the point `length` along the path - yaw|
-    (pass the points reversed and yaw + pi for the arrival end)."""
-    line = LineString(points)
-    far = np.asarray(line.interpolate(min(length, line.length)).coords[0])
-    d = far - points[0]
-    return abs(math.remainder(math.atan2(d[1], d[0]) - yaw, math.tau))
+class _End(NamedTuple):
+    """How a path leaves its start or reaches its goal: pieces and the Dubins end pose."""
+
+    pieces: tuple[Piece, ...]
+    pose: Pose2D
+    """Rear-axle pose where the Dubins part begins (departure) or ends (arrival)."""
+    reverse_m: float
+
+
+class Drive(NamedTuple):
+    """A drivable rear-axle path: pieces, their samples and whether the outlines fit."""
+
+    pieces: tuple[Piece, ...]
+    poses: np.ndarray
+    """Rear-axle poses (n, 3) every <= `SAMPLE_STEP_M`."""
+    owner: np.ndarray
+    """Index of the piece ending at each pose (-1 at the start)."""
+    body_inside: bool
+    """Every outline stays inside the levee or the entrance gap."""
+
+
+def _advance(pose: Pose2D, distance_m: float) -> Pose2D:
+    return Pose2D(pose.x + distance_m * math.cos(pose.yaw),
+                  pose.y + distance_m * math.sin(pose.yaw), pose.yaw)
+
+
+def _ends(axle: Pose2D, config: EntryExitConfig, *, arrive: bool, reverse: bool) -> list[_End]:
+    """Ways to leave (or reach) the rear-axle pose `axle`: along its yaw for one look-ahead
+    length; where `reverse`, first a straight reverse along it of each `REVERSE_STEPS_M`
+    (at the goal: overshoot by that much, then reverse onto the pose)."""
+    look = config.lookahead_m
+    steps = [0.0, *[b for b in REVERSE_STEPS_M if b <= config.max_reverse_m]] if reverse else [0.0]
+    ends = []
+    for back in steps:
+        if arrive:
+            ahead = _advance(axle, back)
+            pieces = (Piece("A", look), *([Piece("B", back)] if back else []))
+            ends.append(_End(pieces, _advance(ahead, -look), back))
+        elif back:
+            ends.append(_End((Piece("B", back),), _advance(axle, -back), back))
+        else:
+            ends.append(_End((Piece("A", look),), _advance(axle, look), 0.0))
+    return ends
+
+
+def _vias(guide: np.ndarray, config: EntryExitConfig) -> list[Pose2D]:
+    """Rear-axle via poses every `VIA_SPACING_M` along the smoothed A* polyline of implement
+    centres, one look-ahead length clear of its ends: the implement on the polyline, yaw
+    along it, the rear axle `offset_m` ahead."""
+    line = LineString(guide)
+    look = config.lookahead_m
+    vias = []
+    for s in np.arange(look, line.length - look, VIA_SPACING_M)[1:]:
+        a = np.asarray(line.interpolate(s - 0.5 * config.grid_m).coords[0])
+        b = np.asarray(line.interpolate(s + 0.5 * config.grid_m).coords[0])
+        yaw = math.atan2(b[1] - a[1], b[0] - a[0])
+        x, y = line.interpolate(s).coords[0]
+        vias.append(Pose2D(*config.implement.rear_axle_from_centre(x, y, yaw), yaw))
+    return vias
+
+
+def drive(rig: Rig, guide: np.ndarray, start: Pose2D, goal: Pose2D, config: EntryExitConfig, *,
+          reverse_at_start: bool, reverse_at_goal: bool) -> Drive:
+    """Turn the smoothed A* polyline `guide` (implement centres, `start` to `goal`) into a
+    path a tractor can drive.
+
+    The rear axle, `offset_m` ahead of the implement centre, drives the path; it leaves
+    the start and reaches the goal along their yaws for one look-ahead length, so the
+    implement, a rigid point behind it, moves along the required heading over that length.
+    In between, Dubins words (arcs of radius exactly R and straights, curvature <= 1/R)
+    join the end poses through via poses taken from the guide: greedily, from each pose to
+    the farthest via (or the end) that a collision-free word reaches, trying every word,
+    shortest first. Collision-free: at every sample (<= 0.25 m) the implement centre lies in
+    the search space and the outlines inside the levee or the entrance gap (`Rig`). Where
+    forward travel cannot leave (reach) a work end, a straight reverse of
+    `REVERSE_STEPS_M` is tried there. When no path keeps the outlines in, the implement
+    centre alone is held in the search space and `body_inside` is False. Raises
+    `PlanningError` when not even that is possible.
+    """
+    radius = config.min_turn_radius_m
+    s_axle = Pose2D(*config.implement.rear_axle_from_centre(start.x, start.y, start.yaw),
+                    start.yaw)
+    g_axle = Pose2D(*config.implement.rear_axle_from_centre(goal.x, goal.y, goal.yaw), goal.yaw)
+    vias = _vias(guide, config)
+    for body in (True, False):
+        hops: dict[tuple[Pose2D, Pose2D], tuple[Piece, ...] | None] = {}
+
+        def hop(a: Pose2D, b: Pose2D, body: bool = body,
+                hops: dict[tuple[Pose2D, Pose2D], tuple[Piece, ...] | None] = hops,
+                ) -> tuple[Piece, ...] | None:
+            if (a, b) not in hops:
+                hops[(a, b)] = _free_word(rig, a, b, radius, body=body)
+            return hops[(a, b)]
+
+        departures = [e for e in _ends(s_axle, config, arrive=False, reverse=reverse_at_start)
+                      if rig.free(sample_pieces(s_axle, e.pieces, radius)[0], body=body)]
+        arrivals = [e for e in _ends(g_axle, config, arrive=True, reverse=reverse_at_goal)
+                    if rig.free(sample_pieces(e.pose, e.pieces, radius)[0], body=body)]
+        pairs = sorted(itertools.product(departures, arrivals),
+                       key=lambda pair: pair[0].reverse_m + pair[1].reverse_m)
+        for leave, reach in pairs:
+            chain = _chain([leave.pose, *vias, reach.pose], hop)
+            if chain is not None:
+                pieces = (*leave.pieces, *chain, *reach.pieces)
+                poses, owner = sample_pieces(s_axle, pieces, radius)
+                return Drive(pieces, poses, owner, body)
+    raise PlanningError(
+        f"no drivable path from ({start.x:.2f}, {start.y:.2f}) to ({goal.x:.2f}, {goal.y:.2f}) "
+        f"with arcs of R = {radius:g} m keeps the implement centre in the search space "
+        f"(reversing up to {config.max_reverse_m:g} m at a work end)"
+    )
+
+
+def _chain(nodes: list[Pose2D],
+           hop: Callable[[Pose2D, Pose2D], tuple[Piece, ...] | None]) -> list[Piece] | None:
+    """Greedy: from each node to the farthest later node a free word reaches."""
+    pieces: list[Piece] = []
+    i = 0
+    while i < len(nodes) - 1:
+        for j in range(len(nodes) - 1, i, -1):
+            word = hop(nodes[i], nodes[j])
+            if word is not None:
+                pieces += word
+                i = j
+                break
+        else:
+            return None
+    return pieces
+
+
+def _free_word(rig: Rig, a: Pose2D, b: Pose2D, radius: float, *,
+               body: bool) -> tuple[Piece, ...] | None:
+    """The shortest Dubins word a -> b whose samples are all free, or None."""
+    for word in dubins_words(a, b, radius):
+        poses, _ = sample_pieces(a, word, radius)
+        end = poses[-1]
+        if math.hypot(end[0] - b.x, end[1] - b.y) > 1e-6 or abs(
+                math.remainder(end[2] - b.yaw, math.tau)) > 1e-6:
+            continue  # a word that does not close (rounding at a degenerate case)
+        if rig.free(poses, body=body):
+            return word
+    return None
+
+
+def _waypoints(path: Drive, config: EntryExitConfig, kind: SegmentKind) -> list[Waypoint]:
+    """Route waypoints of a drivable path: the implement centre at every arc sample and at
+    the ends of each straight, body yaw, reverse on `B`; turning speed on arcs, buffer
+    tracks and reverses, transit speed on the Dubins straights."""
+    owner = path.owner
+    letters = np.array([p.letter for p in path.pieces])[np.maximum(owner, 0)]
+    n = len(owner)
+    nxt = np.append(owner[1:], -2)
+    keep = (np.arange(n) == 0) | np.isin(letters, ["L", "R"]) | (nxt != owner)
+    keep[-1] = True
+    offset = config.implement.offset_m
+    waypoints = []
+    for (x, y, yaw), letter in zip(path.poses[keep], letters[keep], strict=True):
+        waypoints.append(Waypoint(
+            x=float(x - offset * math.cos(yaw)), y=float(y - offset * math.sin(yaw)),
+            heading=float(math.remainder(yaw, math.tau)), kind=kind,
+            speed_mps=config.speed_mps if letter == "S" else config.turn_speed_mps,
+            lbo_m=config.lbo_m, hitch=False, reverse=bool(letter == "B"),
+        ))
+    waypoints[0] = dataclasses.replace(waypoints[0], reverse=False)
+    return waypoints
+
+
+def _heading_error(path: Drive, implement: np.ndarray, yaw: float, length: float, *,
+                   arrival: bool) -> float:
+    """Angle between the implement's displacement over the last (`arrival`) or first
+    `length` of its motion, cut at the cusp of a reverse there, and the required direction
+    of travel: `yaw`, or `yaw + pi` when that stretch is driven in reverse."""
+    backwards = np.array([p.letter == "B" for p in path.pieces])[path.owner[1:]]
+    xy = implement[::-1] if arrival else implement
+    if arrival:
+        backwards = backwards[::-1]  # segment k joins xy[k] and xy[k + 1]
+    changed = np.flatnonzero(backwards != backwards[0])
+    run_xy = xy[:changed[0] + 1] if changed.size else xy
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(run_xy, axis=0).T))])
+    far = np.array([np.interp(min(length, s[-1]), s, run_xy[:, k]) for k in (0, 1)])
+    d = run_xy[0] - far if arrival else far - run_xy[0]
+    wanted = yaw + (math.pi if backwards[0] else 0.0)
+    return abs(math.remainder(math.atan2(d[1], d[0]) - wanted, math.tau))
+
+
+def check_entry_exit(field: Field, route: Route, config: EntryExitConfig) -> list[str]:
+    """Problems of the ENTRY and EXIT parts of `route` (empty when they pass), never raising.
+
+    Each part (the exit with the coverage waypoint it leaves from) is checked for what a
+    tractor can drive: the body yaw changes by at most `MAX_HEADING_STEP_RAD` between
+    consecutive waypoints; the rear axle (`offset_m` ahead of each implement centre along
+    the body yaw) moves along the yaw, forward or, on reverse segments, backward (within
+    1 deg); every circle through three consecutive rear-axle points of one travel
+    direction has a radius >= R - `RADIUS_TOL_M`; every implement centre lies in the search
+    space; the tractor and implement outlines stay inside the levee or the entrance gap
+    (`Rig`) at every waypoint and every densified step.
+    """
+    rig = Rig(field, search_space(field, config), config)
+    offset = config.implement.offset_m
+    kinds = [w.kind for w in route]
+    problems: list[str] = []
+    for kind in (SegmentKind.ENTRY, SegmentKind.EXIT):
+        rows = [i for i, k in enumerate(kinds) if k is kind]
+        if not rows:
+            continue
+        first = rows[0] - 1 if kind is SegmentKind.EXIT and rows[0] > 0 else rows[0]
+        part = Route(route.waypoints[first:rows[-1] + 1])
+        name = f"{kind.value} (waypoints {first}-{rows[-1]})"
+        heads = np.unwrap(part.headings)
+        jumps = np.flatnonzero(np.abs(np.diff(heads)) > MAX_HEADING_STEP_RAD)
+        problems += [f"{name}: body yaw jumps {math.degrees(abs(heads[i + 1] - heads[i])):.1f} "
+                     f"deg at waypoint {first + i + 1}" for i in jumps[:3]]
+        axle = part.xy + offset * np.column_stack([np.cos(heads), np.sin(heads)])
+        steps = np.diff(axle, axis=0)
+        backward = part.column("reverse")[1:].astype(bool)
+        moving = np.hypot(*steps.T) > 1e-6
+        motion = np.arctan2(steps[:, 1], steps[:, 0]) - np.where(backward, math.pi, 0.0)
+        slip = np.abs(np.remainder(motion - 0.5 * (heads[1:] + heads[:-1]) + math.pi, math.tau)
+                      - math.pi)
+        problems += [f"{name}: rear axle moves {math.degrees(slip[i]):.1f} deg off the body yaw "
+                     f"into waypoint {first + i + 1}"
+                     for i in np.flatnonzero(moving & (slip > math.radians(1.0)))[:3]]
+        cusps = np.flatnonzero(np.diff(backward.astype(int)) != 0) + 1
+        for a, b in zip(np.r_[0, cusps], np.r_[cusps, len(backward)], strict=True):
+            radii = arc_radii(axle[a:b + 1]) if b - a >= 2 else np.zeros(0)
+            tight = np.flatnonzero(radii < config.min_turn_radius_m - RADIUS_TOL_M)
+            problems += [f"{name}: rear-axle arc of radius {radii[i]:.3f} m < R = "
+                         f"{config.min_turn_radius_m:g} m at waypoint {first + a + i + 1}"
+                         for i in tight[:3]]
+        xy = part.xy
+        outside = np.flatnonzero(~shapely.contains_xy(rig.space, xy[:, 0], xy[:, 1]))
+        problems += [f"{name}: implement centre of waypoint {first + i} ({xy[i, 0]:.3f}, "
+                     f"{xy[i, 1]:.3f}) lies outside the search space" for i in outside[:3]]
+        poses, owner = densified_poses(part)
+        poses[:, :2] += offset * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+        crossing = np.flatnonzero(rig.outline_outside(poses))
+        problems += [f"{name}: tractor or implement outline crosses the levee (outside the "
+                     f"entrance gap) before waypoint {first + owner[p]} at rear-axle pose "
+                     f"{np.round(poses[p], 2).tolist()}" for p in crossing[:3]]
+    return problems
