@@ -7,9 +7,18 @@ and 10 m in, and ends 20 m along and 15 m in. For each start-goal direction diff
 vector at the goal) 0, 45, ..., 315 deg, the entry path (entrance -> start) and the exit
 path (end -> entrance) are planned with and without the U-shaped obstacles.
 
-A row is `ok` when the path lies in the search space, keeps 0.5 w off the levee and, with
-the U obstacles, arrives within 5 deg of the required heading with CNS keeping at most 20 %
-of the A* nodes. Any path outside the search space aborts the benchmark.
+Every figure is measured on the final drivable path (Dubins arcs of R for the rear axle
+through the smoothed A* polyline): `arrival_heading_err_deg` is the angle between the
+implement's motion over the last look-ahead length and the required heading,
+`min_clearance_m` the smallest distance of the tractor and implement outlines to the levee
+outside the entrance zone, `drive_ms` what turning the polyline into that path cost and
+`wp_final` the waypoints of the route. `check_problems` counts what `check_entry_exit`
+finds (rear-axle radius, yaw steps, outlines, search space).
+
+A row is `ok` when the path's implement centre lies in the search space, the outlines stay
+inside the levee (or the entrance gap), `check_entry_exit` finds nothing, it arrives
+within 5 deg of the required heading and, with the U obstacles, CNS keeps at most 20 % of
+the A* nodes. Any path outside the search space aborts the benchmark.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from paddy.field import reference_field
 from paddy.planning.entry_exit import (
     EntryExitConfig,
     Pose2D,
+    check_entry_exit,
     entrance_poses,
     entry_path,
     exit_path,
@@ -70,13 +80,14 @@ def run(args: argparse.Namespace) -> list[dict[str, Any]]:
                     )
                 stats = result.stats()
                 ratio = result.wp_cns / result.wp_astar
-                heading_ok = (stats["arrival_heading_err_deg"] <= MAX_ARRIVAL_ERROR_DEG
-                              and ratio <= MAX_CNS_RATIO)
-                clear = result.min_clearance_m >= 0.5 * config.implement_width_m - 1e-6
+                problems = check_entry_exit(field, result.route, config)
                 rows.append({
                     "field": field.name, "path": path, "sgdda_deg": float(sgdda),
                     "u_obstacles": u_obstacles, "grid_m": config.grid_m, **stats,
                     "cns_ratio": round(ratio, 3), "within_target_ms": result.ms <= TARGET_MS,
-                    "ok": bool(result.inside and clear and (heading_ok or not u_obstacles)),
+                    "check_problems": len(problems),
+                    "ok": bool(result.inside and result.body_inside and not problems
+                               and stats["arrival_heading_err_deg"] <= MAX_ARRIVAL_ERROR_DEG
+                               and (ratio <= MAX_CNS_RATIO or not u_obstacles)),
                 })
     return rows
