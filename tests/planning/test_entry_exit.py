@@ -17,18 +17,23 @@ from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
 from paddy.planning.entry_exit import (
+    SAMPLE_STEP_M,
     EntryExitConfig,
+    Piece,
     Pose2D,
     SearchGrid,
     TooNarrowError,
     astar,
+    check_entry_exit,
     cns,
     complete_route,
+    dubins_words,
     entrance_poses,
     entry_path,
     exit_path,
     lops,
     plan_path,
+    sample_pieces,
 )
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import PADDY_HARROW, Tractor
@@ -57,7 +62,7 @@ def _work_pose(field: Field, along_m: float, in_m: float, yaw_from_inward: float
 
 def _free_grid(blocked: np.ndarray) -> SearchGrid:
     """Unit cells with the origin at (0, 0): cell (i, j) is [j, j+1) x [i, i+1)."""
-    return SearchGrid(np.zeros(2), 1.0, blocked, Polygon(), Polygon())
+    return SearchGrid(np.zeros(2), 1.0, blocked, Polygon())
 
 
 def _dijkstra_cost(
@@ -191,17 +196,23 @@ def test_config_for_vehicle_takes_r_and_the_folded_width():
 
 # --- paths on the pentagon --------------------------------------------------------------
 
-def test_u_obstacles_force_the_arrival_heading(pentagon):
+def test_u_obstacles_make_the_guide_arrive_along_the_heading(pentagon):
     goal = _work_pose(pentagon, 15.0, 10.0, math.radians(90.0))  # SGDDA 90 deg
     with_u = entry_path(pentagon, goal, COARSE)
     without = entry_path(pentagon, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
-    assert with_u.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-9)
-    assert math.degrees(without.arrival_heading_error_rad) > 30.0
-    # the straight A* path turns in place at both ends; the U path bends round the 45 deg arc
-    # points (plus the cell staircase), never more than 60 deg at one waypoint
-    assert math.degrees(without.max_turn_rad) > 90.0
-    assert math.degrees(with_u.max_turn_rad) < 60.0
-    assert with_u.length_m > without.length_m
+
+    def guide_arrival_deg(result):
+        last = result.guide[-1] - result.guide[-2]
+        return abs(math.degrees(math.remainder(math.atan2(last[1], last[0]) - goal.yaw, math.tau)))
+
+    # the A* polyline: along the buffer track with the U, straight in (turn in place) without
+    assert guide_arrival_deg(with_u) == pytest.approx(0.0, abs=1e-9)
+    assert guide_arrival_deg(without) > 30.0
+    # the drivable paths made from either arrive along the heading, yaw steps of an arc sample
+    for result in (with_u, without):
+        assert result.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-6)
+        assert math.degrees(result.max_turn_rad) < 5.0
+        assert check_entry_exit(pentagon, result.route, COARSE) == []
 
 
 @pytest.mark.parametrize("kind", ["entry", "exit"])
@@ -216,9 +227,12 @@ def test_all_waypoints_lie_in_the_search_space(pentagon, kind, sgdda_deg):
     assert result.inside
     assert all(space.covers(Point(w.x, w.y)) for w in result.route)
     assert space.covers(LineString(result.route.xy))
-    assert result.min_clearance_m >= 0.5 * COARSE.implement_width_m
-    assert result.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-9)
+    assert result.body_inside and result.min_clearance_m > 0.0
+    assert check_entry_exit(pentagon, result.route, COARSE) == []
+    assert result.arrival_heading_error_rad == pytest.approx(0.0, abs=1e-6)
+    assert result.departure_heading_error_rad == pytest.approx(0.0, abs=1e-6)
     assert result.wp_cns <= 0.2 * result.wp_astar
+    assert result.min_radius_m == pytest.approx(COARSE.min_turn_radius_m)
 
 
 def test_entry_starts_at_the_entrance_facing_into_the_field(pentagon):
@@ -250,13 +264,22 @@ def test_exit_ends_at_the_entrance_heading_out(pentagon):
     assert {w.kind for w in route} == {SegmentKind.EXIT}
 
 
-def test_headings_are_the_direction_of_travel_and_turning_zones_are_slow(pentagon):
-    route = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, math.pi / 2), COARSE).route
-    steps = np.diff(route.xy, axis=0)
-    assert route.headings[1:] == pytest.approx(np.arctan2(steps[:, 1], steps[:, 0]))
+def test_the_rear_axle_drives_along_the_body_yaw_and_turns_are_slow(pentagon):
+    result = entry_path(pentagon, _work_pose(pentagon, 15.0, 10.0, math.pi / 2), COARSE)
+    route = result.route
+    heads = route.headings
+    axle = route.xy + 1.6 * np.column_stack([np.cos(heads), np.sin(heads)])  # offset_m ahead
+    steps = np.diff(axle, axis=0)
+    mean_yaw = heads[:-1] + 0.5 * np.remainder(np.diff(heads) + math.pi, math.tau) - 0.5 * math.pi
+    # a chord of a circular arc points along the mean of its end tangents
+    off = np.remainder(np.arctan2(steps[:, 1], steps[:, 0]) - mean_yaw + math.pi, math.tau)
+    assert off - math.pi == pytest.approx(np.zeros(len(steps)), abs=1e-9)
+    # arcs sampled every 0.25 m at R = 4 m: 0.25 / 4 rad = 3.58 deg per step
+    assert math.degrees(result.max_turn_rad) == pytest.approx(math.degrees(0.25 / 4.0), abs=0.05)
     speeds = route.column("speed_mps")
     assert set(np.round(speeds, 9)) == {round(1.0 * KMH, 9), round(4.0 * KMH, 9)}
     assert speeds[-1] == pytest.approx(COARSE.turn_speed_mps)  # the buffer track
+    assert speeds[1] == pytest.approx(COARSE.turn_speed_mps)  # leaving the gap
 
 
 def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
@@ -336,21 +359,22 @@ def test_a_goal_outside_the_search_space_is_refused():
 def test_a_field_too_narrow_for_the_u_obstacles_is_refused(goal, message):
     with pytest.raises(TooNarrowError, match="too narrow for the U-shaped obstacles.*" + message):
         entry_path(NARROW, goal, COARSE)
-    found = entry_path(NARROW, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
-    assert found.inside
+    # without them A* finds a polyline, but no tractor turns round in 7 m with R = 4 m
+    with pytest.raises(PlanningError, match=r"no drivable path from \(30.00, 0.00\) to "):
+        entry_path(NARROW, goal, EntryExitConfig(grid_m=0.2, u_obstacles=False))
 
 
-def test_complete_route_plans_without_u_only_when_asked_and_says_so():
+def test_complete_route_plans_without_u_only_when_asked_and_never_undrivable():
     coverage = Route((
         Waypoint(x=20.0, y=3.0, heading=0.0, kind=SegmentKind.INNER_TRACK, hitch=True),
         Waypoint(x=40.0, y=3.0, heading=0.0, kind=SegmentKind.INNER_TRACK, hitch=True),
     ))
     with pytest.raises(TooNarrowError, match="too narrow for the U-shaped obstacles"):
         complete_route(NARROW, coverage, COARSE)
-    route = complete_route(NARROW, coverage, COARSE, without_u_if_too_narrow=True)
-    for path in ("entry", "exit"):  # the entrance's U blocks the 7 m field too
-        assert (route.info[path]["u_at_start"], route.info[path]["u_at_goal"]) == (False, False)
-    assert route[0].kind is SegmentKind.ENTRY and route[-1].kind is SegmentKind.EXIT
+    # without the U (the entrance's blocks the 7 m field too) the polyline exists, but the
+    # entrance faces north and the track runs east: no R = 4 m turn fits in 7 m
+    with pytest.raises(PlanningError, match="no drivable path .* R = 4 m"):
+        complete_route(NARROW, coverage, COARSE, without_u_if_too_narrow=True)
 
 
 def test_complete_route_keeps_the_entrance_u_when_only_the_work_end_is_too_narrow(pentagon):
@@ -395,7 +419,9 @@ def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
     ({"grid_m": 1.0}, "grid_m 1.0 m is too coarse"),
     ({"turn_speed_mps": 2.0, "speed_mps": 1.0}, "turn_speed_mps 2.0 exceeds speed_mps 1.0"),
     ({"lbo_m": 3.0}, "lbo_m 3.0 must be below lookahead_m 3.0"),
-    ({"turning_zone_m": -1.0}, "turning_zone_m must be >= 0"),
+    ({"entrance_gap_m": 1.5}, "entrance_gap_m 1.5 is narrower than the tractor or the folded "
+                              "implement"),
+    ({"max_reverse_m": -1.0}, "max_reverse_m must be >= 0"),
 ])
 def test_impossible_configs_are_refused(options, message):
     with pytest.raises(ConfigError, match=message):
@@ -406,7 +432,7 @@ def test_impossible_configs_are_refused(options, message):
     (True, False),  # the dissertation's space: the straight runs along the levee from the gap
     (False, True),  # the gate only: 0.5 w off the entrance edge once out of the gate
 ])
-def test_a_gate_only_search_space_keeps_paths_off_the_entrance_edge(
+def test_a_gate_only_search_space_keeps_guides_off_the_entrance_edge(
     pentagon, keep_entrance_edge, off_by_half_width
 ):
     config = EntryExitConfig(grid_m=0.2, u_obstacles=False, keep_entrance_edge=keep_entrance_edge)
@@ -416,7 +442,7 @@ def test_a_gate_only_search_space_keeps_paths_off_the_entrance_edge(
     k = pentagon.entrance.edge
     edge = LineString(pentagon.vertices[k:k + 2])
     # the path once farther than one implement width (the gate's size) from the entrance
-    out_of_gate = LineString(result.route.xy).difference(
+    out_of_gate = LineString(result.guide).difference(
         Point(pentagon.entrance.x, pentagon.entrance.y).buffer(config.implement_width_m))
     half = 0.5 * config.implement_width_m
     assert (out_of_gate.distance(edge) >= half - 1e-6) is off_by_half_width
@@ -432,7 +458,9 @@ def test_the_bench_rows_carry_the_output_contract():
         ("exit", 180.0, False),
     ]
     contract = {"sgdda_deg", "u_obstacles", "ms", "wp_astar", "wp_lops", "wp_cns", "length_m",
-                "arrival_heading_err_deg", "min_clearance_m", "ok"}
+                "arrival_heading_err_deg", "min_clearance_m", "ok", "drive_ms", "wp_final"}
     assert all(contract <= set(r) for r in rows)
     assert all(r["ok"] for r in rows)
-    assert all(r["arrival_heading_err_deg"] <= 5.0 for r in rows if r["u_obstacles"])
+    assert all(r["arrival_heading_err_deg"] <= 5.0 for r in rows)
+    assert all(r["min_clearance_m"] > 0.0 and r["body_inside"] for r in rows)
+    assert all(0.0 < r["drive_ms"] <= r["ms"] and r["wp_final"] > r["wp_cns"] for r in rows)
