@@ -16,6 +16,7 @@ from shapely.geometry import LineString, Point, Polygon
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
+from paddy.planning.diagnostics import arc_radii
 from paddy.planning.entry_exit import (
     SAMPLE_STEP_M,
     EntryExitConfig,
@@ -35,6 +36,8 @@ from paddy.planning.entry_exit import (
     plan_path,
     sample_pieces,
 )
+from paddy.planning.request import PlanRequest
+from paddy.planning.tillage import plan_tillage
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import PADDY_HARROW, Tractor
 
@@ -373,7 +376,7 @@ def test_complete_route_plans_without_u_only_when_asked_and_never_undrivable():
         complete_route(NARROW, coverage, COARSE)
     # without the U (the entrance's blocks the 7 m field too) the polyline exists, but the
     # entrance faces north and the track runs east: no R = 4 m turn fits in 7 m
-    with pytest.raises(PlanningError, match="no drivable path .* R = 4 m"):
+    with pytest.raises(PlanningError, match=r"no drivable path .* R = 4 m"):
         complete_route(NARROW, coverage, COARSE, without_u_if_too_narrow=True)
 
 
@@ -464,3 +467,128 @@ def test_the_bench_rows_carry_the_output_contract():
     assert all(r["arrival_heading_err_deg"] <= 5.0 for r in rows)
     assert all(r["min_clearance_m"] > 0.0 and r["body_inside"] for r in rows)
     assert all(0.0 < r["drive_ms"] <= r["ms"] and r["wp_final"] > r["wp_cns"] for r in rows)
+
+
+# --- drivable geometry ---------------------------------------------------------------------
+
+ORIGIN = Pose2D(0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize(("goal", "shortest_m"), [
+    (Pose2D(10.0, 0.0, 0.0), 10.0),  # straight ahead: LSL / RSR with empty arcs
+    (Pose2D(4.0, 4.0, math.pi / 2), 2.0 * math.pi),  # a quarter circle left: pi R / 2
+    (Pose2D(0.0, -8.0, math.pi), 4.0 * math.pi),  # a U-turn right: pi R
+    # an S, LSR: arcs of 30 deg and a straight s with 2R(1 - cos) + s sin = 8,
+    # 2R sin + s cos = 16, so sin = 1/2 and s = 8 sqrt(3)
+    (Pose2D(16.0, 8.0, 0.0), 2.0 * 4.0 * math.pi / 6.0 + 8.0 * math.sqrt(3.0)),
+])
+def test_dubins_words_reach_the_goal_shortest_first(goal, shortest_m):
+    words = dubins_words(ORIGIN, goal, 4.0)
+    lengths = [sum(piece.length_m for piece in word) for word in words]
+    assert lengths == sorted(lengths)
+    for word in words:
+        poses, owner = sample_pieces(ORIGIN, word, 4.0)
+        assert poses[-1, :2] == pytest.approx([goal.x, goal.y], abs=1e-9)
+        assert math.remainder(poses[-1, 2] - goal.yaw, math.tau) == pytest.approx(0.0, abs=1e-9)
+        assert np.hypot(*np.diff(poses[:, :2], axis=0).T).max() <= SAMPLE_STEP_M + 1e-9
+        assert owner[0] == -1 and np.all(np.diff(owner) >= 0)
+    assert lengths[0] == pytest.approx(shortest_m, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_every_dubins_word_closes_and_keeps_its_arcs_at_radius_r(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        a = Pose2D(*rng.uniform(-15.0, 15.0, 2), rng.uniform(-math.pi, math.pi))
+        b = Pose2D(*rng.uniform(-15.0, 15.0, 2), rng.uniform(-math.pi, math.pi))
+        for word in dubins_words(a, b, 4.0):
+            poses, owner = sample_pieces(a, word, 4.0)
+            assert np.hypot(poses[-1, 0] - b.x, poses[-1, 1] - b.y) < 1e-6
+            letters = np.array([piece.letter for piece in word])[owner[1:]]
+            # on an arc, three consecutive samples lie on a circle of radius R
+            same = (letters[:-1] == letters[1:]) & np.isin(letters[1:], ["L", "R"])
+            radii = arc_radii(poses[:, :2])[same]
+            assert radii == pytest.approx(np.full(len(radii), 4.0), rel=1e-6)
+
+
+def test_reverse_pieces_drive_backward_along_the_yaw():
+    poses, _ = sample_pieces(ORIGIN, [Piece("B", 1.0), Piece("A", 0.5)], 4.0)
+    assert poses[:, 0] == pytest.approx([0.0, -0.25, -0.5, -0.75, -1.0, -0.75, -0.5])
+    assert poses[:, 2] == pytest.approx(np.zeros(7))
+
+
+# --- the complete route on the reference fields ----------------------------------------------
+
+TILLAGE_FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
+"""Reference fields with an entrance whose tillage plan succeeds: trapezoid's fails in
+plan_tillage (no corner turn fits its headland, n_h <= 8), ten_ha's takes seconds (the
+bench's). Puddling routes start on the outermost pass, 1.1 m off the levee: no forward
+turn onto that line keeps the tractor's front corner inside, so their entries are planned
+with `body_inside` False and `check_entry_exit` reports the crossing (not tested here)."""
+
+
+@pytest.fixture(scope="module", params=TILLAGE_FIELDS)
+def tilled(request) -> tuple[Field, Route, Route, EntryExitConfig]:
+    field = reference_field(request.param)
+    plan = PlanRequest()
+    coverage = plan_tillage(field, plan.tillage_config())
+    config = dataclasses.replace(plan.entry_exit_config(), grid_m=0.2)
+    return field, coverage, complete_route(field, coverage, config,
+                                           without_u_if_too_narrow=True), config
+
+
+def test_every_reference_field_gets_an_entry_and_exit_a_tractor_can_drive(tilled):
+    field, _, route, config = tilled
+    assert check_entry_exit(field, route, config) == []
+    _, outward = entrance_poses(field)
+    assert (route[0].x, route[0].y) == pytest.approx((field.entrance.x, field.entrance.y))
+    assert (route[-1].x, route[-1].y) == pytest.approx((field.entrance.x, field.entrance.y))
+    assert math.remainder(route[-1].heading - outward.yaw, math.tau) == pytest.approx(0.0)
+    for path in ("entry", "exit"):
+        info = route.info[path]
+        assert info["body_inside"] and info["inside"] and info["min_clearance_m"] >= 0.0
+        assert info["arrival_heading_err_deg"] <= 5.0
+        assert info["max_turn_deg"] <= 5.0
+
+
+def test_the_coverage_route_inside_the_complete_route_is_unchanged(tilled):
+    _, coverage, route, _ = tilled
+    n_entry = sum(w.kind is SegmentKind.ENTRY for w in route)
+    joint = route[n_entry - 1]  # the entry's last waypoint stands for the coverage's first
+    start = coverage[0]
+    assert (joint.x, joint.y, joint.heading) == pytest.approx((start.x, start.y, start.heading))
+    middle = route.waypoints[n_entry:n_entry + len(coverage) - 1]
+    assert middle == coverage.waypoints[1:]
+    assert all(w.kind is SegmentKind.EXIT for w in route.waypoints[n_entry + len(coverage) - 1:])
+
+
+def test_the_exit_reverses_out_of_a_headland_pass_that_ends_facing_the_levee(tilled):
+    _, coverage, route, _ = tilled
+    # the last pass ends with the tractor's front about 0.1 m short of the levee
+    assert route.info["exit"]["reverse_m"] > 0.0
+    first_exit = route.waypoints.index(coverage[-1]) + 1
+    assert route[first_exit].reverse and route[first_exit].kind is SegmentKind.EXIT
+
+
+# --- the check itself ------------------------------------------------------------------------
+
+def test_check_entry_exit_flags_a_polyline_corner_and_a_body_across_the_levee(pentagon):
+    entrance, along, into = _frame(pentagon)
+    corner, turned = entrance + 10.0 * into, entrance + 10.0 * into + 10.0 * along
+    yaw_in, yaw_along = math.atan2(into[1], into[0]), math.atan2(along[1], along[0])
+    entry = Route(tuple(Waypoint(x=x, y=y, heading=h, kind=SegmentKind.ENTRY) for (x, y), h in
+                        ((entrance, yaw_in), (corner, yaw_in), (turned, yaw_along))))
+    problems = check_entry_exit(pentagon, entry, COARSE)
+    assert any("body yaw jumps 90.0 deg at waypoint 2" in p for p in problems)
+    # the rear axle goes from corner + 1.6 in to turned + 1.6 along, i.e. 11.6 along and
+    # -1.6 in: 45 + atan(1.6 / 11.6) = 52.9 deg off the mean of the two yaws
+    assert any("rear axle moves 52.9 deg off the body yaw into waypoint 2" in p for p in problems)
+    # 2 m from edge 1 and heading at it: the tractor's front reaches 2.5 m beyond the levee
+    a, b = pentagon.vertices[1], pentagon.vertices[2]
+    inward = np.array([-(b - a)[1], (b - a)[0]]) / np.hypot(*(b - a))
+    yaw = math.atan2(-inward[1], -inward[0])
+    far, near = 0.5 * (a + b) + 8.0 * inward, 0.5 * (a + b) + 2.0 * inward
+    exit_route = Route(tuple(Waypoint(x=x, y=y, heading=yaw, kind=SegmentKind.EXIT)
+                             for x, y in (far, near)))
+    problems = check_entry_exit(pentagon, exit_route, COARSE)
+    assert problems and all("outline crosses the levee" in p for p in problems)

@@ -782,21 +782,27 @@ def dubins_words(start: Pose2D, goal: Pose2D, radius_m: float) -> list[tuple[Pie
     cab = math.cos(a - b)
     tau = math.tau
     words: list[tuple[str, float, float, float]] = []
+    # LSL and RSR: with a straight of length ~0 (both arcs on one circle) the tangent's
+    # direction is undefined; the goal yaw is then reached on the first arc alone
     p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)
-    if p2 >= 0.0:
-        th = math.atan2(cb - ca, d + sa - sb)
+    if p2 >= -1e-9:  # rounding at a tangent case
+        p2 = max(p2, 0.0)
+        th = math.atan2(cb - ca, d + sa - sb) if p2 > 1e-9 else b
         words.append(("LSL", (th - a) % tau, math.sqrt(p2), (b - th) % tau))
     p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)
-    if p2 >= 0.0:
-        th = math.atan2(ca - cb, d - sa + sb)
+    if p2 >= -1e-9:  # rounding at a tangent case
+        p2 = max(p2, 0.0)
+        th = math.atan2(ca - cb, d - sa + sb) if p2 > 1e-9 else b
         words.append(("RSR", (a - th) % tau, math.sqrt(p2), (th - b) % tau))
     p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)
-    if p2 >= 0.0:
+    if p2 >= -1e-9:  # rounding at a tangent case
+        p2 = max(p2, 0.0)
         p = math.sqrt(p2)
         th = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
         words.append(("LSR", (th - a) % tau, p, (th - b) % tau))
     p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb)
-    if p2 >= 0.0:
+    if p2 >= -1e-9:  # rounding at a tangent case
+        p2 = max(p2, 0.0)
         p = math.sqrt(p2)
         th = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
         words.append(("RSL", (a - th) % tau, p, (b - th) % tau))
