@@ -234,10 +234,25 @@ def test_minimum_headland_passes_hold_a_turn_at_a_square_border():
     assert min_headland_passes(TillageConfig()) == 4
 
 
-def test_a_field_too_small_for_the_corner_turns_is_refused():
-    # the 586.7 m2 trapezoid: 16.7 m edges leave no room to reverse onto the outer passes
-    with pytest.raises(PlanningError, match="headland is too narrow"):
-        plan_tillage(reference_field("trapezoid"), TillageConfig())
+@pytest.mark.parametrize("pattern", PATTERNS)
+def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern):
+    # the 586.7 m2 trapezoid (16 m wide): 4 rounds of 2.1 m from both long edges cover it,
+    # the fewest passes that hold a headland turn; worked with corner turns only (sec. 3.3)
+    field = reference_field("trapezoid")
+    route = _plan("trapezoid", pattern)
+    assert route.info["headland_only"] and "X and C give the same route" in route.info["note"]
+    assert (route.info["n_h"], route.info["n_i"]) == (4, 0)
+    assert {w.kind for w in route.waypoints} == {SegmentKind.HEADLAND_PASS, SegmentKind.CORNER_TURN}
+    assert check_route(field, route, TRACTOR, IMPLEMENT) == []
+    other = PATTERNS[1 - PATTERNS.index(pattern)]
+    assert route.xy.tolist() == _plan("trapezoid", other).xy.tolist()
+    raster = CoverageRaster(field)
+    raster.sweep_route(route, IMPLEMENT)
+    report = raster.report()
+    assert report.outside_m2 == 0.0
+    # below 99 %: each pass stops its implement ~4.8 m short of the levee ahead (tractor
+    # front) and the next starts its centre 0.5 w from it, so every corner keeps a notch
+    assert report.covered_pct == pytest.approx(95.08, abs=0.05)
 
 
 def test_bench_planner_prints_the_output_contract(capsys):

@@ -4,7 +4,10 @@ Per reference field and pattern (X, C), implement 2.2 m, R 4 m, with the default
 angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
 time and distance per segment kind and group, ideal-following coverage and skipped area.
 Every plan is checked first (diagnostics, swept area outside the levee, coverage >= 99 %);
-a wrong plan raises PaddyError before anything is printed.
+a wrong plan raises PaddyError before anything is printed. A plan of headland rounds only
+(a field too small for inner tracks, `headland_only`) is reported with its coverage and
+`meets_coverage_target` instead: its corner notches (forward work ends 4.8 m short of the
+levee ahead, reversing starts the implement centre 0.5 w from it) cannot all be reached.
 """
 
 from __future__ import annotations
@@ -93,7 +96,8 @@ def _row(name, field, route, plan_ms, implement, tractor, search) -> dict:
         raise PaddyError(
             f"{name} {route.info['pattern']}: {coverage.outside_m2:.2f} m2 swept outside the levee"
         )
-    if coverage.covered_pct < MIN_COVERAGE_PCT:
+    headland_only = bool(route.info.get("headland_only"))
+    if coverage.covered_pct < MIN_COVERAGE_PCT and not headland_only:
         raise PaddyError(
             f"{name} {route.info['pattern']}: coverage {coverage.covered_pct:.2f} % "
             f"< {MIN_COVERAGE_PCT} %"
@@ -110,6 +114,8 @@ def _row(name, field, route, plan_ms, implement, tractor, search) -> dict:
         "w_o_m": info["w_o_m"],
         "predicted_time_s": _groups(info["predicted_time_s"]),
         "predicted_distance_m": _groups(info["predicted_distance_m"]),
+        "headland_only": headland_only,
+        "meets_coverage_target": coverage.covered_pct >= MIN_COVERAGE_PCT,
         "coverage_pct": round(coverage.covered_pct, 3),
         "skipped_pct": round(coverage.skipped_pct, 3),
         "field_area_m2": info["field_area_m2"],

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from shapely import Polygon
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
@@ -52,6 +53,13 @@ from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 ANGLE_SWEEP_STEP_DEG = 15.0
 """Coarse sweep step of the driving-angle search, besides every edge direction."""
+
+
+HEADLAND_ONLY_NOTE = (
+    "field too small for inner tracks: outer work only (concentric headland rounds with "
+    "corner turns); X and C give the same route, they differ only in headland turns"
+)
+"""`route.info['note']` of a plan without inner tracks."""
 
 
 class TurnPattern(enum.Enum):
@@ -212,8 +220,10 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     """Complete-coverage tillage route for a convex field (see module docstring).
 
     `route.info`: operation, pattern, n_h, n_i, w_o_m, driving_angle_deg, rounding
-    (ccw/cw), plan_ms (planning alone), field_area_m2, predicted time/distance,
-    field efficiencies (eqs. 3.11-3.12).
+    (ccw/cw), headland_only (and a note when true: `_plan_rounds_only`), plan_ms
+    (planning alone), field_area_m2, predicted time/distance, field efficiencies
+    (eqs. 3.11-3.12). A field whose core the fewest passes holding a headland turn already
+    cover (or, without a fixed n_h, where no n_h plans) is worked in headland rounds only.
     Raises PlanningError for concave fields, an implement too wide for the field, or when
     no n_h up to `max_headland_passes` passes the diagnostics.
     """
@@ -240,7 +250,11 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
         ]
     best: _Plan | None = None
     failure: PlanningError | None = None
-    for angle in angles:
+    # a core the fewest passes that hold a headland turn already cover has no inner tracks
+    small = rounds_to_cover(field, config, limit=min_headland_passes(config) + 1) <= (
+        min_headland_passes(config)
+    )
+    for angle in [] if small else angles:
         for clockwise in (False, True):
             try:
                 plan = _plan_round(field, config, angle, clockwise=clockwise)
@@ -248,6 +262,18 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
                 failure = exc
                 continue
             if best is None or plan.time_s < best.time_s - 1e-9:
+                best = plan
+    if best is None and (small or config.headland_passes is None):
+        # too small for inner tracks with their headland turns: concentric rounds only
+        for clockwise in (False, True):
+            try:
+                plan = _plan_rounds_only(
+                    field, config, clockwise=clockwise, min_rounds=1 if best is None else best.n_h
+                )
+            except PlanningError as exc:
+                failure = exc
+                continue
+            if best is None or (plan.n_h, -plan.time_s) > (best.n_h, -best.time_s):
                 best = plan
     if best is None:
         assert failure is not None
@@ -273,6 +299,8 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
         pattern=config.pattern.value,
         n_h=best.n_h,
         n_i=len(best.layout.tracks),
+        headland_only=not best.layout.tracks,
+        **({"note": HEADLAND_ONLY_NOTE} if not best.layout.tracks else {}),
         w_o_m=round(best.layout.overlap_m, 4),
         driving_angle_deg=round(math.degrees(best.angle_rad) % 360.0, 3),
         rounding="cw" if best.clockwise else "ccw",
@@ -336,11 +364,7 @@ def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise:
             continue
         if clockwise:
             legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
-        time_s = sum(
-            leg.length_m / (config.work_speed_mps if leg.hitch else config.turn_speed_mps)
-            for leg in legs
-        )
-        return _Plan(legs, n_h, layout, angle, clockwise, time_s)
+        return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
     assert failure is not None
     raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
 
@@ -393,6 +417,69 @@ def _plan_with(
     if not legs:
         raise PlanningError(f"field {field.name!r} leaves no room for any pass")
     return legs, layout
+
+
+def rounds_to_cover(field: Field, config: TillageConfig, *, limit: int | None = None) -> int:
+    """Fewest headland rounds (eq. 3.4 offsets) whose swaths, out to L_c + w/2, leave no core.
+
+    With `limit` the count stops there (the answer is then "at least `limit`").
+    """
+    w, wo = config.implement.width_m, config.overlap_init_m
+    rounds = 1
+    while rounds != limit and not field.inset(
+        headland_offsets(rounds, w, wo, config.levee_clearance_m)[-1] + 0.5 * w
+    ).is_empty:
+        rounds += 1
+    return rounds
+
+
+def _plan_rounds_only(
+    field: Field, config: TillageConfig, *, clockwise: bool, min_rounds: int = 1
+) -> _Plan:
+    """Outer work alone (no inner tracks): concentric headland rounds with corner turns.
+
+    For a field too small for inner tracks and their headland turns (the dissertation's
+    586.7 m2 trapezoid, sec. 3.3, was worked this way). Rounds at the eq. 3.4 offsets are
+    added until their swaths leave no core; the most rounds (up to that) whose
+    corner turns all fit, from the first starting edge that allows them, are kept (the
+    corner-turn search is slow where it fails: edges are not all tried); fewer than
+    `min_rounds` are not tried. X and C plans are the same: they differ only in headland
+    turns, which this plan has none of. `config.headland_passes` does not apply here.
+    """
+    frame_field = _mirrored(field) if clockwise else field
+    w, wo, clearance = config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
+    limits = config.limits()
+    cf = ConvexField(frame_field.vertices)
+    n = len(frame_field.vertices)
+    failure: PlanningError | None = None
+    for n_h in range(rounds_to_cover(field, config), min_rounds - 1, -1):
+        offsets = headland_offsets(n_h, w, wo, clearance)
+        band = inner_border_distance_m(n_h, w, wo, clearance)
+        for first_edge in range(n):
+            try:
+                legs = headland_legs(
+                    cf, headland_passes(cf, offsets, first_edge, limits), limits, cover_band_m=band
+                )
+            except PlanningError as exc:
+                failure = exc
+                continue
+            if clockwise:
+                legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
+            layout = TrackLayout(tracks=(), overlap_m=0.0, inner_area=Polygon(), spacing_m=w - wo)
+            angle = field.longest_edge_angle()
+            return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
+    raise PlanningError(
+        f"field {field.name!r}: no headland round has corner turns inside the levee"
+        + (f" ({failure})" if failure is not None else "")
+    )
+
+
+def _duration(legs: list[Leg], config: TillageConfig) -> float:
+    """Predicted time (s) of legs: work speed with the hitch down, turn speed elsewhere."""
+    return sum(
+        leg.length_m / (config.work_speed_mps if leg.hitch else config.turn_speed_mps)
+        for leg in legs
+    )
 
 
 def _longest_edge(field: Field) -> int:
