@@ -1,6 +1,6 @@
 r"""Entry-exit planner: entrance -> start of the work route, end of it -> entrance (chapter 5).
 
-Three stages, as in Figure 49 of the dissertation:
+Three stages, as in Figure 49 of the dissertation, and a fourth that makes the path drivable:
 
 1. **Search space** (Figure 50, eq. 4.1): the levee moved in by half the implement width on
    every edge except the entrance edge (kept, so that the path can reach the entrance), laid
@@ -22,8 +22,6 @@ Three stages, as in Figure 49 of the dissertation:
      reaching M with heading u must have come round one of them, so A*'s shortest path hugs
      their arcs, a curve of about radius R.
 
-   The turning zone is the corridor plus the free cells within `turning_zone_m` of the
-   obstacles; waypoints there get the turning speed.
    Either end can go without its U (`u_at_start` / `u_at_goal`); a work route that starts
    or ends close to the levee often leaves no room for one (`TooNarrowError`).
 3. **A\*** (eq. 4.2, f = g + h + o) 8-connected with move costs 10 / 14, diagonal-distance
@@ -33,10 +31,24 @@ Three stages, as in Figure 49 of the dissertation:
    and **CNS** (drop collinear nodes). LOPS is applied to every node: because the U obstacles
    are blocked cells, a shortcut cannot cut their arcs (the dissertation kept turning-zone
    nodes out of LOPS instead). The buffer tracks are then written exactly: S -> M at the start
-   and M -> G at the goal, so the last look-ahead length is aligned with the arrival heading.
+   and M -> G at the goal. The result is the **guide polyline**.
+4. **Drivable path** (beyond the dissertation, whose polyline turns on the spot at its
+   nodes): the rear axle, `Implement.offset_m` ahead of the implement centre, drives Dubins
+   words (arcs of radius exactly R, straights) from the start to the goal through via
+   poses taken from the guide every 2 m (`drive`), leaving and reaching the ends along
+   their yaws for one look-ahead length, so the implement, a rigid point behind the axle
+   on the body yaw, moves along the required heading there. Every sample (<= 0.25 m) keeps
+   the implement centre in the search space and the tractor and implement outlines inside
+   the levee, or in the entrance gap near the entrance (`Rig`). A work end with no room to
+   drive forward (a last headland pass that ends with the tractor's front at the levee) is
+   left, or reached, with a straight reverse along its yaw. Body clearance is thus checked
+   on the real poses instead of growing the search space's inset: the guide only proposes
+   vias, and a word whose body crosses the levee is never taken while another exists.
 
 Waypoints are implement-centre positions with hitch up, kind ENTRY or EXIT, heading the
-direction of travel of the segment ending at each waypoint (body yaw, driven forward).
+body yaw (the rear axle's direction of travel; `reverse` on a reverse), one per 0.25 m on
+arcs and at the ends of each straight. Turning speed on arcs, buffer tracks and reverses,
+transit speed on the straights. `check_entry_exit` checks a route's entry and exit parts.
 """
 
 from __future__ import annotations
@@ -122,9 +134,10 @@ class EntryExitConfig:
     grid_m: float = 0.1
     """Grid size r of the search space (10 cm in the dissertation)."""
     speed_mps: float = 4.0 * KMH
-    """Transit speed outside the turning zones (4 km/h in the dissertation)."""
+    """Transit speed on the straights (4 km/h in the dissertation)."""
     turn_speed_mps: float = 1.0 * KMH
-    """Speed inside the turning zones (1 km/h in the dissertation)."""
+    """Speed on arcs, buffer tracks and reverses, the turning zones (1 km/h in the
+    dissertation)."""
     u_obstacles: bool = True
     """Place the U-shaped virtual obstacles; False gives the plain A* path for comparison."""
     lbo_m: float = 0.1
@@ -554,8 +567,11 @@ def complete_route(
     """Entrance -> entry path -> `coverage` -> exit path -> entrance, as one route.
 
     The entry arrives at the coverage route's first waypoint along its heading, the exit
-    leaves its last waypoint along its heading; the joint waypoints are shared
-    (`Route.then`), so the entry's last waypoint replaces the coverage route's first.
+    leaves its last waypoint along its heading (or reverses out of it first); the joint
+    waypoints are shared (`Route.then`), so the entry's last waypoint replaces the coverage
+    route's first (both stay when the entry arrives in reverse: the cusp). Both paths are
+    drivable (`drive`); `info["entry"]["body_inside"]` / `info["exit"]["body_inside"]`
+    say whether the outlines stayed inside the levee (see `check_entry_exit`).
     A coverage route often starts or ends near the levee, where the U obstacles cannot fit
     (`TooNarrowError`); with `without_u_if_too_narrow` such a path is planned with the U at
     the entrance only, then without any, and its `info["entry"]` / `info["exit"]` figures
