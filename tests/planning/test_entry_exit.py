@@ -16,7 +16,7 @@ from shapely.geometry import LineString, Point, Polygon
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
-from paddy.planning.diagnostics import arc_radii
+from paddy.planning.diagnostics import arc_radii, check_route
 from paddy.planning.entry_exit import (
     SAMPLE_STEP_M,
     EntryExitConfig,
@@ -34,6 +34,7 @@ from paddy.planning.entry_exit import (
     exit_path,
     lops,
     plan_path,
+    rig_length_m,
     sample_pieces,
 )
 from paddy.planning.request import PlanRequest
@@ -549,6 +550,20 @@ def test_every_reference_field_gets_an_entry_and_exit_a_tractor_can_drive(tilled
         assert info["body_inside"] and info["inside"] and info["min_clearance_m"] >= 0.0
         assert info["arrival_heading_err_deg"] <= 5.0
         assert info["max_turn_deg"] <= 5.0
+
+
+def test_the_shared_route_diagnostics_find_nothing_on_entry_and_exit_but_at_the_entrance(tilled):
+    field, _, route, config = tilled
+    zone = rig_length_m(config.tractor, config.implement)
+    entrance = np.array([field.entrance.x, field.entrance.y])
+    for problem in check_route(field, route, config.tractor, config.implement):
+        if route[problem.index].kind in (SegmentKind.ENTRY, SegmentKind.EXIT):
+            # on the levee at the gap, or an outline through it while driving a step there
+            assert problem.check in ("inside_operating_limit", "tractor_outline",
+                                     "implement_outline"), problem.message
+            near = [np.hypot(*(route.xy[i] - entrance)) for i in (problem.index - 1,
+                                                                   problem.index)]
+            assert min(near) < zone, problem.message
 
 
 def test_the_coverage_route_inside_the_complete_route_is_unchanged(tilled):

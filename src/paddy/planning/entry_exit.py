@@ -90,6 +90,8 @@ REVERSE_STEPS_M = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
 """Straight reverses tried, shortest first, where forward travel cannot leave or reach a
 work end (a headland pass that ends 4.5 m short of the levee, facing it; a first pass that
 starts in a corner beside the entrance)."""
+STRAIGHT_WAYPOINT_M = 10.0
+"""Largest spacing of waypoints along a straight (the diagnostics' continuity check)."""
 MAX_HEADING_STEP_RAD = math.radians(5.0)
 """Largest body-yaw change `check_entry_exit` accepts between consecutive waypoints."""
 RADIUS_TOL_M = 1e-3
@@ -1093,13 +1095,18 @@ def _free_word(rig: Rig, a: Pose2D, b: Pose2D, radius: float, *,
 
 def _waypoints(path: Drive, config: EntryExitConfig, kind: SegmentKind) -> list[Waypoint]:
     """Route waypoints of a drivable path: the implement centre at every arc sample and at
-    the ends of each straight, body yaw, reverse on `B`; turning speed on arcs, buffer
-    tracks and reverses, transit speed on the Dubins straights."""
+    the ends of each straight (and every `STRAIGHT_WAYPOINT_M` along it), body yaw, reverse
+    on `B`; turning speed on arcs, buffer tracks and reverses, transit speed on the Dubins
+    straights."""
     owner = path.owner
     letters = np.array([p.letter for p in path.pieces])[np.maximum(owner, 0)]
     n = len(owner)
     nxt = np.append(owner[1:], -2)
-    keep = (np.arange(n) == 0) | np.isin(letters, ["L", "R"]) | (nxt != owner)
+    run_starts = np.r_[0, np.flatnonzero(np.diff(owner) != 0) + 1]
+    in_run = np.arange(n) - run_starts[np.searchsorted(run_starts, np.arange(n), "right") - 1]
+    every = round(STRAIGHT_WAYPOINT_M / SAMPLE_STEP_M)
+    keep = ((np.arange(n) == 0) | np.isin(letters, ["L", "R"]) | (nxt != owner)
+            | (in_run % every == every - 1))
     keep[-1] = True
     offset = config.implement.offset_m
     waypoints = []
