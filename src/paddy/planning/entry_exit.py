@@ -533,7 +533,7 @@ def plan_path(
                                                    config.lookahead_m, arrival=False),
         max_turn_rad=float(steps.max(initial=0.0)),
         min_radius_m=config.min_turn_radius_m if arcs else math.inf,
-        reverse_m=sum(p.length_m for p in path.pieces if p.letter == "B"),
+        reverse_m=sum((p.length_m for p in path.pieces if p.letter == "B"), 0.0),
         inside=bool(shapely.contains_xy(rig.space, implement[:, 0], implement[:, 1]).all()),
         body_inside=not rig.outline_outside(path.poses).any(), expanded=found.expanded,
         u_at_start=start_u is not None, u_at_goal=goal_u is not None, grid=grid, guide=points,
