@@ -521,11 +521,10 @@ def test_reverse_pieces_drive_backward_along_the_yaw():
 # --- the complete route on the reference fields ----------------------------------------------
 
 TILLAGE_FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
-"""Reference fields with an entrance whose tillage plan succeeds: trapezoid's fails in
-plan_tillage (no corner turn fits its headland, n_h <= 8), ten_ha's takes seconds (the
-bench's). Puddling routes start on the outermost pass, 1.1 m off the levee: no forward
-turn onto that line keeps the tractor's front corner inside, so their entries are planned
-with `body_inside` False and `check_entry_exit` reports the crossing (not tested here)."""
+"""Reference fields with an entrance whose tillage route starts on an inner track. Left
+out: ten_ha (its A* takes seconds; the same checks pass there) and trapezoid, whose
+headland-only route starts on the outermost pass, as every puddling route does: see
+`test_an_entry_onto_the_outermost_pass_is_reported_not_hidden`."""
 
 
 @pytest.fixture(scope="module", params=TILLAGE_FIELDS)
@@ -606,4 +605,20 @@ def test_check_entry_exit_flags_a_polyline_corner_and_a_body_across_the_levee(pe
     exit_route = Route(tuple(Waypoint(x=x, y=y, heading=yaw, kind=SegmentKind.EXIT)
                              for x, y in (far, near)))
     problems = check_entry_exit(pentagon, exit_route, COARSE)
+    assert problems and all("outline crosses the levee" in p for p in problems)
+
+
+def test_an_entry_onto_the_outermost_pass_is_reported_not_hidden(pentagon):
+    # 0.5 w = 1.1 m off edge 1, heading along it: turning onto that line with R = 4 m swings
+    # the tractor's outer front corner (2.9 m ahead, 1.0 m out) about 0.78 m past the line,
+    # so 0.68 m across the levee; no word of the drivable stage avoids it
+    a, b = pentagon.vertices[1], pentagon.vertices[2]
+    along = (b - a) / np.hypot(*(b - a))
+    inward = np.array([-along[1], along[0]])
+    x, y = 0.5 * (a + b) + 1.1 * inward
+    result = entry_path(pentagon, Pose2D(x, y, math.atan2(along[1], along[0])), COARSE,
+                        u_at_work=False)  # no room for a U there either
+    assert result.inside and not result.body_inside
+    assert result.min_clearance_m < -0.3
+    problems = check_entry_exit(pentagon, result.route, COARSE)
     assert problems and all("outline crosses the levee" in p for p in problems)
