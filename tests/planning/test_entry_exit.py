@@ -426,6 +426,7 @@ def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
     ({"entrance_gap_m": 1.5}, "entrance_gap_m 1.5 is narrower than the tractor or the folded "
                               "implement"),
     ({"max_reverse_m": -1.0}, "max_reverse_m must be >= 0"),
+    ({"levee_margin_m": 1.1}, r"levee_margin_m 1.1 must lie in \[0, 0.5 w = 1.1\)"),
 ])
 def test_impossible_configs_are_refused(options, message):
     with pytest.raises(ConfigError, match=message):

@@ -158,6 +158,9 @@ class EntryExitConfig:
     only through it."""
     max_reverse_m: float = 20.0
     """Longest straight reverse tried at a work end where forward travel has no room."""
+    levee_margin_m: float = 0.05
+    """Gap the drivable stage keeps between the levee and every outline corner (as
+    `TillageConfig.levee_margin_m` does in the turns), outside the entrance gap."""
 
     def __post_init__(self) -> None:
         for name in ("implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
@@ -173,6 +176,11 @@ class EntryExitConfig:
             )
         if not (math.isfinite(self.max_reverse_m) and self.max_reverse_m >= 0.0):
             raise ConfigError(f"max_reverse_m must be >= 0, got {self.max_reverse_m!r}")
+        if not 0.0 <= self.levee_margin_m < 0.5 * self.implement_width_m:
+            raise ConfigError(
+                f"levee_margin_m {self.levee_margin_m!r} must lie in [0, 0.5 w = "
+                f"{0.5 * self.implement_width_m:g})"
+            )
         if self.grid_m > 0.25 * min(self.implement_width_m, self.lookahead_m):
             raise ConfigError(
                 f"grid_m {self.grid_m} m is too coarse for implement_width_m "
@@ -877,9 +885,9 @@ class Rig:
 
     The implement centre must stay in the search space (the levee moved in by 0.5 w but on
     the entrance edge); the tractor and implement outlines (`Tractor.outline`,
-    `Implement.outline`, wings folded) inside the levee, except that near the entrance they
-    may pass through the **entrance gap**: a strip `entrance_gap_m` wide centred on the
-    entrance, perpendicular to its edge, reaching one rig length out of the field. The
+    `Implement.outline`, wings folded) `levee_margin_m` inside the levee, except that near
+    the entrance they may pass through the **entrance gap**: a strip `entrance_gap_m` wide
+    centred on the entrance, perpendicular to its edge, reaching one rig length out. The
     **entrance zone** is the set of poses whose implement centre lies within one rig length
     of the entrance; the reported body clearance leaves it out. Poses are rear-axle poses.
     """
@@ -896,7 +904,10 @@ class Rig:
         gap = Polygon([self.entrance + sa * half * along + si * into
                        for sa, si in ((1, 0.5), (-1, 0.5), (-1, -self.zone_m),
                                       (1, -self.zone_m))])
-        self.allowed = shapely.union(field.boundary, gap).buffer(1e-6)
+        # 1 mm allowance: a coverage route may end with a corner exactly at its own margin
+        inner = field.boundary.buffer(-max(config.levee_margin_m - 1e-3, 0.0),
+                                      join_style="mitre")
+        self.allowed = shapely.union(inner, gap).buffer(1e-6)
         self.levee = field.boundary.exterior
         self.inside = field.boundary
         for geom in (self.space, self.allowed, self.levee, self.inside):
