@@ -271,6 +271,21 @@ def test_bench_planner_prints_the_output_contract(capsys):
         for key in ("predicted_time_s", "predicted_distance_m"):
             assert {"inner_work", "headland_turning", "outer_work", "total"} <= set(row[key])
         assert row["coverage_pct"] >= 99.0
+        assert not row["headland_only"] and row["meets_coverage_target"]
+
+
+def test_bench_planner_reports_a_headland_only_plan_below_the_coverage_target(capsys):
+    import json
+
+    from paddy.cli import main
+
+    code = main(
+        ["bench", "planner", "--json", "--fields", "trapezoid", "--no-search", "--repeat", "1"]
+    )
+    assert code == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [(r["n_h"], r["n_i"], r["headland_only"]) for r in rows] == [(4, 0, True)] * 2
+    assert all(not r["meets_coverage_target"] and r["coverage_pct"] > 95.0 for r in rows)
 
 
 def _random_fields(seed: int, count: int) -> list[Field]:

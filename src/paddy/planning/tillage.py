@@ -8,6 +8,14 @@ not fit, n_h grows by one and the field is replanned (reported as `n_h`). Both r
 directions of the outer work are planned (the clockwise one as the mirror image) and the
 quicker kept. Frames: `map` (ENU, metres); the route's x/y is the implement centre.
 
+A field whose core the fewest passes that hold a headland turn already cover (the 586.7 m2
+trapezoid) has no room for inner tracks: it is worked in concentric headland rounds with
+corner turns only (`_plan_rounds_only`, as in the dissertation's trapezoid test, sec. 3.3),
+and X and C give the same route. Forward work leaves a notch at every corner of the
+outermost round (the tractor's front stops the implement some 4.8 m short of the levee
+ahead; the next pass starts its implement centre 0.5 w from it), which on that small field
+costs about 5 % of coverage.
+
 Concave fields are refused: the half-plane clearance tests and the corner turns assume
 every interior angle is below 180 deg.
 
