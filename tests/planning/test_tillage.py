@@ -252,7 +252,7 @@ def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern
     assert report.outside_m2 == 0.0
     # below 99 %: each pass stops its implement ~4.8 m short of the levee ahead (tractor
     # front) and the next starts its centre 0.5 w from it, so every corner keeps a notch
-    assert report.covered_pct == pytest.approx(95.08, abs=0.05)
+    assert report.covered_pct == pytest.approx(95.03, abs=0.05)
 
 
 def test_bench_planner_prints_the_output_contract(capsys):

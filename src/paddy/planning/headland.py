@@ -76,6 +76,11 @@ from paddy.route import SegmentKind
 
 SEARCH_STEP_M = 0.25
 """Step by which a pass end is moved back while searching a feasible corner turn."""
+SHORTEST_WINDOW_M = 8.0
+"""How far before the latest feasible end the shortest corner turn is looked for (inner
+rounds, `corner_turn(shortest=True)`)."""
+SHORTEST_STEP_M = 2.0
+"""Step of that search."""
 EASING_RADII = (1.0, 2.0, 4.0, 8.0, 16.0)
 """Reversing easing-arc radii tried before a corner turn, in units of R (1 = no easing)."""
 APPROACH_RADII = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
@@ -240,23 +245,37 @@ def corner_turn(
     line: tuple[np.ndarray, np.ndarray, float, float],
     target: np.ndarray,
     kind: SegmentKind = SegmentKind.CORNER_TURN,
+    *,
+    shortest: bool = False,
 ) -> tuple[float, list[Leg]]:
     """Search where to leave a line and the turn that reverses into `target` (rear-axle pose).
 
     `line` = (origin, direction, t_lo, t_hi): the tractor drives forward on it and may end
-    anywhere in [t_lo, t_hi]; the latest feasible end is taken. Returns that t and the
-    legs (forward turn with alignment, then the reversing S and straight).
+    anywhere in [t_lo, t_hi]; the latest feasible end is taken, or with `shortest` the end
+    within `SHORTEST_WINDOW_M` of it that makes line plus turn shortest (ending a little
+    earlier often saves the easing arc or a long alignment; tried every `SHORTEST_STEP_M`).
+    Returns that t and the legs (forward
+    turn with alignment, then the reversing S and straight).
     Raises PlanningError when no end in the range allows a turn inside the levee.
     """
     origin, u, t_lo, t_hi = line
     heading = math.atan2(u[1], u[0])
     t = t_hi
+    latest: float | None = None
+    best: tuple[float, float, list[Leg]] | None = None  # (line + turn length, t, legs)
     while t >= t_lo - 1e-9:
+        if latest is not None and (not shortest or latest - t > SHORTEST_WINDOW_M):
+            break
         start = np.array([*(origin + t * u), heading])
         legs = _turn_from(cf, limits, start, target, kind)
         if legs is not None:
-            return t, legs
-        t -= SEARCH_STEP_M
+            latest = t if latest is None else latest
+            length = t + sum(leg.length_m for leg in legs)
+            if best is None or length < best[0] - 1e-9:
+                best = (length, t, legs)
+        t -= SEARCH_STEP_M if latest is None else SHORTEST_STEP_M
+    if best is not None:
+        return best[1], best[2]
     raise PlanningError(
         f"no corner turn into the pass at ({target[0]:.1f}, {target[1]:.1f}) keeps the tractor "
         f"inside the levee (R {limits.radius_m} m); the headland is too narrow"
@@ -378,7 +397,11 @@ def headland_legs(
         else:
             t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
             line = (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max)
-            passes[i + 1], (end, turn) = _reach(cf, limits, line, passes[i + 1])
+            # the outermost round ends deepest (nothing else tills its lane by the levee);
+            # inner lanes are tilled up to the levee ahead by its passes
+            passes[i + 1], (end, turn) = _reach(
+                cf, limits, line, passes[i + 1], shortest=p.loop > 0
+            )
         legs.append(
             Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
         )
@@ -392,6 +415,8 @@ def _reach(
     line: tuple[np.ndarray, np.ndarray, float, float],
     target: HeadlandPass,
     kind: SegmentKind = SegmentKind.CORNER_TURN,
+    *,
+    shortest: bool = False,
 ) -> tuple[HeadlandPass, tuple[float, list[Leg]]]:
     """Corner turn into `target`, moved inward by `EXTRA_CLEARANCE_M` steps if it must be.
 
@@ -405,7 +430,9 @@ def _reach(
         if moved is None:
             break
         try:
-            return moved, corner_turn(cf, limits, line, moved.pose(moved.t_start), kind)
+            return moved, corner_turn(
+                cf, limits, line, moved.pose(moved.t_start), kind, shortest=shortest
+            )
         except PlanningError as exc:
             failure = exc
     assert failure is not None
