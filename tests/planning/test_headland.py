@@ -10,6 +10,7 @@ from paddy.errors import PlanningError
 from paddy.field import Field
 from paddy.planning.diagnostics import ConvexField, arc_radii, pose_clearance
 from paddy.planning.headland import (
+    SHORTEST_WINDOW_M,
     ManoeuvreLimits,
     connection_start,
     corner_turn,
@@ -139,6 +140,27 @@ def test_corner_turn_reverses_into_the_corner_inside_the_levee(theta_deg, loop):
     expected = max(reversing_gap_m(W, theta, depth_m=0.9, margin_m=LIMITS.margin_m),
                    0.5 * W / math.sin(theta))
     assert gap == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize("theta_deg", [70, 90, 110])
+def test_shortest_corner_turn_ends_no_later_and_drives_no_farther(theta_deg):
+    theta = math.radians(theta_deg)
+    field = _corner_field(theta)
+    cf = ConvexField(field.vertices)
+    passes = [p for p in headland_passes(cf, headland_offsets(4, W, WO, 0.05), 3, LIMITS)
+              if p.loop == 2]
+    into, out = passes[0], passes[1]
+    target = out.pose(out.t_start)
+    line = (into.origin, into.direction, into.t_start + 1, into.t_max)
+    latest, latest_legs = corner_turn(cf, LIMITS, line, target)
+    t, legs = corner_turn(cf, LIMITS, line, target, shortest=True)
+    assert latest - SHORTEST_WINDOW_M - 1e-9 <= t <= latest
+    assert t + sum(leg.length_m for leg in legs) <= (
+        latest + sum(leg.length_m for leg in latest_legs) + 1e-9
+    )
+    poses = np.vstack([leg.poses for leg in legs])
+    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert legs[-1].end[:2] == pytest.approx(target[:2], abs=1e-9)
 
 
 def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
