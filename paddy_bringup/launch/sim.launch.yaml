@@ -25,6 +25,7 @@ launch:
     - {name: publish_clock, value: "$(var use_sim_time)"}
     - {name: soil, value: "$(var soil)"}
     - {name: seed, value: "$(var seed)"}
+    - {name: lockstep, value: "$(var use_sim_time)"}
     remap:
     - {from: cmd, to: cmd_safe}
 

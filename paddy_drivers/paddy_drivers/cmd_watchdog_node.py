@@ -58,15 +58,25 @@ class CommandWatchdogNode(Node):
         self._timer.timer_period_ns = int(1e9 / config.rate_hz)
 
     def _on_command(self, msg: VehicleCommand) -> None:
+        """Pass a new command on at once (no added latency); the timer repeats or replaces it."""
         self._watchdog.feed(msg, self._now_s())
+        self._out.publish(msg)
+        self._note(stale=False)
 
     def _tick(self) -> None:
         now = self._now_s()
         stale = self._watchdog.is_stale(now)
         last = self._watchdog.last
-        command = safe_command(last) if stale or last is None else last
-        command.header.stamp = self.get_clock().now().to_msg()
+        if stale or last is None:
+            command = safe_command(last)
+            command.header.stamp = self.get_clock().now().to_msg()
+        else:
+            command = last
         self._out.publish(command)
+        self._note(stale)
+
+    def _note(self, stale: bool) -> None:
+        """Log and publish diagnostics when the commands go stale or fresh again."""
         if stale != self._was_stale:
             log = self.get_logger().warning if stale else self.get_logger().info
             log("commands stale: safe state" if stale else "commands fresh: passing through")

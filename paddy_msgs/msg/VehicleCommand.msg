@@ -4,7 +4,7 @@ int8 FORWARD=1
 int8 NEUTRAL=0
 int8 REVERSE=-1
 
-std_msgs/Header header
+std_msgs/Header header         # stamp: time of the pose measurement this command answers
 float64 steering_angle         # front wheel angle, rad, positive turns left (REP 103); NaN = hold
 float64 speed                  # target speed magnitude, m/s; 0 = stop
 float64 throttle               # hand-throttle position 0..1 for the throttle servo

@@ -25,12 +25,13 @@ from __future__ import annotations
 import dataclasses
 import math
 import sys
+import time
 from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import command_from_msg, route_from_msg, yaw_to_quaternion
+from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
 from paddy_bridge.node import ConfigParameters, run
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
@@ -72,10 +73,17 @@ class SimulatorNodeConfig:
     """Initial body yaw, rad, ENU."""
     frame_id: str = "map"
     """Frame of the published poses."""
+    lockstep: bool = False
+    """Wait for the command answering each pose before simulating on (faster-than-real-time
+    runs that agree with the in-process simulation)."""
+    answer_timeout_s: float = 0.5
+    """In lockstep, wall-clock seconds to wait for that command before simulating on."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_factor) and 0.0 < self.rate_factor <= 1000.0):
             raise ConfigError(f"rate_factor must lie in (0, 1000], got {self.rate_factor!r}")
+        if not self.answer_timeout_s > 0.0:
+            raise ConfigError(f"answer_timeout_s must be positive, got {self.answer_timeout_s!r}")
 
 
 class SimulatorNode(Node):
@@ -97,7 +105,18 @@ class SimulatorNode(Node):
         self._vehicle = Vehicle(self._config.vehicle, state, rng=rng)
         self._sensor = GnssIns(self._config.sensors, rng=rng)
         self._georef: Georeference | None = None
+        self._covariance = {fixed: self._covariances(fixed) for fixed in (True, False)}
         self._steps_per_tick = round(self._config.sensors.period_s / self._config.vehicle.step_s)
+        self._latency_steps = min(
+            round(self._config.sensors.latency_s / self._config.vehicle.step_s),
+            self._steps_per_tick - 1,
+        )
+        self._lockstep, self._answer_timeout_s = p.lockstep, p.answer_timeout_s
+        self._awaiting: tuple[float, float] | None = None
+        """(stamp of the sample awaiting its command, wall time it was sent)."""
+        self._answered = False
+        self._wall_period_s = self._config.sensors.period_s / p.rate_factor
+        self._next_tick_wall = 0.0
 
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
@@ -111,8 +130,7 @@ class SimulatorNode(Node):
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
-        period = self._config.sensors.period_s / p.rate_factor
-        self.create_timer(period, self._tick)
+        self.create_timer(self._wall_period_s, self._tick)
         self.get_logger().info(
             f"simulating a {soil.name} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
@@ -125,6 +143,9 @@ class SimulatorNode(Node):
         if math.isnan(command.steering_rad):  # "hold": keep the wheels where they are
             command = dataclasses.replace(command, steering_rad=self._vehicle.state.steer)
         self._vehicle.apply(command)
+        if self._awaiting is not None and stamp_to_s(msg.header.stamp) >= self._awaiting[0] - 1e-6:
+            self._answered = True
+            self._tick()  # the answer is in: go on now rather than at the next timer tick
 
     def _on_route(self, msg: RouteMsg) -> None:
         self._georef = (
@@ -167,19 +188,54 @@ class SimulatorNode(Node):
         return Header(stamp=stamp.to_msg(), frame_id=self._frame)
 
     def _tick(self) -> None:
+        """One sensor period, in the order of `paddy.sim.scenario.simulate`.
+
+        Measure at t, let the latency pass under the old command, deliver the sample; the
+        tracker's answer is applied on arrival, then the rest of the period is integrated.
+        In lockstep the rest waits (up to `answer_timeout_s` of wall time) for the command
+        that answers this sample, so a graph slower than `rate_factor` slows the simulated
+        time instead of falling behind it.
+        """
+        now = time.monotonic()
+        if now < self._next_tick_wall:  # never faster than rate_factor
+            return
+        if self._awaiting is not None:
+            waited = now - self._awaiting[1]
+            if not self._answered and waited < self._answer_timeout_s:
+                return
+            if not self._answered:
+                self.get_logger().warning(
+                    f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
+                    f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
+                )
+            self._awaiting = None
+            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
         s = self._vehicle.state
         sample = self._sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
-        truth = PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t)
-        self._vehicle.advance(self._steps_per_tick)
-        if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
-        self._truth.publish(self._odometry_msg(truth, self._stamp(truth.stamp_s)))
+        truth_header = self._stamp(s.t)
+        self._truth.publish(self._odometry_msg(
+            PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t), truth_header,
+            truth=True,
+        ))
         self._joints.publish(JointState(
-            header=self._stamp(s.t), name=["front_wheel_steer", "hitch", "wings"],
+            header=truth_header, name=["front_wheel_steer", "hitch", "wings"],
             position=[s.steer, float(s.hitch), float(s.wings)],
         ))
-        if sample is None:
-            return
+        self._vehicle.advance(self._latency_steps)
+        if self._clock_pub is not None:
+            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
+        if sample is not None:
+            self._publish_sample(sample)
+        # Pace at rate_factor on average; a late tick may catch up by one period.
+        self._next_tick_wall = max(self._next_tick_wall + self._wall_period_s,
+                                   now - self._wall_period_s)
+        if self._lockstep and sample is not None:
+            self._awaiting, self._answered = (sample.stamp_s, now), False
+        else:
+            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
+
+    def _publish_sample(self, sample: PoseSample) -> None:
+        s = self._vehicle.state
         header = self._stamp(sample.stamp_s)
         self._odometry.publish(self._odometry_msg(sample, header))
         self._fix.publish(self._fix_msg(sample, header))
@@ -190,21 +246,23 @@ class SimulatorNode(Node):
             linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
         ))
 
-    def _odometry_msg(self, pose: PoseSample, header: Header) -> Odometry:
+    def _odometry_msg(self, pose: PoseSample, header: Header, *, truth: bool = False) -> Odometry:
         msg = Odometry(header=header, child_frame_id="base_link")
         msg.pose.pose.position = Point(x=pose.x, y=pose.y)
         msg.pose.pose.orientation = yaw_to_quaternion(pose.yaw)
-        sigma = self._position_sigma(pose)
-        heading_var = self._sensor.config.heading_noise_rad ** 2
-        covariance = np.diag([sigma**2, sigma**2, (2 * sigma) ** 2, 1e-4, 1e-4, heading_var])
-        msg.pose.covariance = covariance.ravel().tolist()
+        if not truth:
+            msg.pose.covariance = self._covariance[pose.rtk_fixed][0]
         msg.twist.twist.linear = Vector3(x=pose.speed)
         msg.twist.twist.angular = Vector3(z=self._vehicle.state.yaw_rate)
         return msg
 
-    def _position_sigma(self, pose: PoseSample) -> float:
+    def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""
         config = self._sensor.config
-        return config.position_noise_m if pose.rtk_fixed else config.float_noise_m
+        variance = (config.position_noise_m if rtk_fixed else config.float_noise_m) ** 2
+        heading = config.heading_noise_rad**2
+        pose = np.diag([variance, variance, 4.0 * variance, 1e-4, 1e-4, heading]).ravel()
+        return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
 
     def _fix_msg(self, pose: PoseSample, header: Header) -> NavSatFix:
         status = NavSatStatus(
@@ -217,8 +275,7 @@ class SimulatorNode(Node):
             msg.latitude, msg.longitude = float(lat[0]), float(lon[0])
         else:
             msg.latitude = msg.longitude = math.nan
-        variance = self._position_sigma(pose) ** 2
-        msg.position_covariance = np.diag([variance, variance, 4.0 * variance]).ravel().tolist()
+        msg.position_covariance = self._covariance[pose.rtk_fixed][1]
         msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
         return msg
 

@@ -28,6 +28,7 @@ from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.time import Time
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
@@ -140,8 +141,10 @@ class TrackerNode(Node):
         command, status = self._tracker.step(self._pose, now)
         if status.state != before:
             self.get_logger().info(f"{before.name} -> {status.state.name} {status.reason}")
+        # The command answers this pose: stamped with the pose's time (VehicleCommand.msg).
+        stamp = Time(nanoseconds=round(self._pose.stamp_s * 1e9)).to_msg()
+        self._cmd.publish(command_to_msg(command, header=Header(stamp=stamp, frame_id="map")))
         header = Header(stamp=self.get_clock().now().to_msg(), frame_id="map")
-        self._cmd.publish(command_to_msg(command, header=header))
         self._status.publish(status_to_msg(status, header=header))
         self._last_status = status
 
