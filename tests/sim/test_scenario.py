@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
+import math
 
 import numpy as np
 import pytest
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.route import Route, SegmentKind
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
     SimConfig,
@@ -18,7 +21,10 @@ from paddy.sim.scenario import (
     write_trajectory_csv,
 )
 from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.records import TrackerState
+from paddy.tracking.tracker import TrackerConfig
+from paddy.vehicle import ROTARY_CULTIVATOR
 
 ROUTE = c_turn_route(work_kmh=4.0, turn_kmh=2.0)
 
@@ -103,3 +109,59 @@ def test_paddy_simulate_writes_the_output_contract(tmp_path):
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:10] == ["t", "x", "y", "heading", "impl_x", "impl_y", "hitch", "wings",
                            "speed", "steer"]
+
+
+def corner_exit_route() -> Route:
+    """The end of a corner turn and the headland pass after it: backing up 8 m (implement
+    travelling west, hitch up) to a cusp at x = -8, then the pass east, hitch down, 30 m."""
+    back = straight_route(8.0, heading=math.pi, reverse=True, speed_kmh=2.0)
+    work = straight_route(30.0, speed_kmh=4.0, spacing_m=10.0)
+    return Route(
+        tuple(dataclasses.replace(w, kind=SegmentKind.CORNER_TURN, hitch=False)
+              for w in back.waypoints)
+        + tuple(dataclasses.replace(w, x=w.x - 8.0, kind=SegmentKind.HEADLAND_PASS)
+                for w in work.waypoints[1:])
+    )
+
+
+LEVEE_8CM = Field.from_vertices(
+    [(-20, -10), (40, -10), (40, 0.5 * ROTARY_CULTIVATOR.width_m + 0.08),
+     (-20, 0.5 * ROTARY_CULTIVATOR.width_m + 0.08)]
+)
+"""A levee 8 cm beyond the pass's left implement edge (north of the line y = 0)."""
+
+
+@pytest.mark.parametrize(
+    ("lookahead_m", "soil", "seed", "inside"),
+    [
+        (None, Soil.WET, 0, True),
+        (None, Soil.WET, 1, True),
+        (None, Soil.DRY, 0, True),
+        # the former 3 m look-ahead: underdamped after the cusp, leaves the levee on wet soil
+        (3.0, Soil.WET, 0, False),
+    ],
+)
+def test_after_a_corner_cusp_the_outline_stays_inside_a_levee_8_cm_beyond_the_pass_edge(
+    lookahead_m, soil, seed, inside
+):
+    tracker = TrackerConfig() if lookahead_m is None else TrackerConfig(lookahead_m=lookahead_m)
+    config = SimConfig(vehicle=VehicleConfig(soil=SOILS[soil]), start_lateral_m=0.05,
+                       start_heading_rad=math.radians(-1.0))
+    result = simulate(corner_exit_route(), tracker_config=tracker, sim_config=config, seed=seed,
+                      field=LEVEE_8CM)
+    assert result.final_state == TrackerState.FINISHED
+    assert (result.boundary_violations() == 0) is inside
+
+
+def test_driving_off_a_cusp_onto_work_the_steering_feedback_is_limited_for_two_metres():
+    config = SimConfig(start_lateral_m=0.3, sensors=GnssInsConfig().noiseless())
+    result = simulate(corner_exit_route(), sim_config=config, seed=0)
+    assert result.final_state == TrackerState.FINISHED
+    forward = result.speed > 0.0
+    # the cusp is at x = -8 (implement), the pass straight: no feed-forward, 4 deg at most
+    settling = forward & (result.impl_x < -8.0 + TrackerConfig().cusp_settle_m)
+    assert settling.any()
+    assert np.max(np.abs(result.steer[settling])) <= math.radians(4.0) + 1e-9
+    # the reverse leg ends about 8 cm off; the pass still converges onto its line
+    assert 0.05 < np.max(np.abs(result.lateral_error[settling])) < 0.1
+    assert np.max(np.abs(result.lateral_error[forward][-100:])) < 0.02

@@ -32,6 +32,15 @@ def test_fixed_lookahead_is_constant_and_positive():
         FixedLookahead(0.0)
 
 
+def test_fixed_lookahead_takes_its_reverse_distance_on_reversed_segments():
+    policy = FixedLookahead(5.0, 3.0)
+    assert policy.lookahead_m(state_on(straight_route(), 3)) == 5.0
+    assert policy.lookahead_m(state_on(straight_route(reverse=True), 3)) == 3.0
+    assert FixedLookahead(5.0).lookahead_m(state_on(straight_route(reverse=True), 3)) == 5.0
+    with pytest.raises(ConfigError, match=r"must be positive, got -1\.0"):
+        FixedLookahead(5.0, -1.0)
+
+
 def test_driving_status_is_two_arrays_of_151_normalised_errors():
     status = driving_status(state_on(straight_route(30.0), 3, dy=0.3))
     assert status.shape == (2 * STATUS_POINTS,)

@@ -11,7 +11,12 @@ from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
-from paddy.tracking.sideslip import model_rates, sideslip_estimate, sideslip_jacobian
+from paddy.tracking.sideslip import (
+    SideslipObserver,
+    model_rates,
+    sideslip_estimate,
+    sideslip_jacobian,
+)
 
 KW = {"steer": 0.3, "speed": 0.9, "wheelbase_m": 2.2}
 
@@ -62,3 +67,18 @@ def test_the_observer_converges_to_the_simulated_sideslip_on_a_steady_turn(soil)
     assert result.est_sideslip_rear[steady].mean() == pytest.approx(true_r, abs=2e-3)
     # compensated, the implement stays on its circle
     assert abs(result.lateral_error[steady].mean()) < 0.01
+
+
+def test_below_its_minimum_speed_the_observer_holds_its_estimate_until_reset():
+    observer = SideslipObserver(wheelbase_m=2.2, hurwitz=-np.eye(2), filter_s=0.5,
+                                max_sideslip_rad=0.2, min_speed_mps=0.3)
+    # the rear axle drifting left at 1 deg while the body stays on the line
+    drift = math.radians(1.0)
+    for k in range(40):
+        held = observer.update(1.0 * math.sin(drift) * 0.05 * k, 0.0, 0.05 * k,
+                               steer=0.0, speed=1.0).copy()
+    assert held[1] == pytest.approx(drift, rel=0.05)
+    slow = observer.update(0.1, 0.0, 2.05, steer=0.0, speed=0.1)
+    assert slow == pytest.approx(held)
+    observer.reset()
+    assert observer.sideslip == pytest.approx(np.zeros(2))

@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="work speed (hitch down; default: the route's, 4 km/h planned)")
     parser.add_argument("--turn-speed-kmh", type=float, default=2.0, metavar="KMH",
                         help="turn speed when planning a field")
-    parser.add_argument("--lookahead", type=float, default=3.0, metavar="M",
+    parser.add_argument("--lookahead", type=float, default=TrackerConfig.lookahead_m, metavar="M",
                         help="fixed look-ahead distance from the implement")
     parser.add_argument("--noiseless", action="store_true", help="perfect GNSS/INS")
     parser.add_argument("--seed", type=int, default=0)

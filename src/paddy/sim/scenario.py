@@ -132,7 +132,13 @@ class SimResult:
         )
 
     def metrics(self) -> dict[str, Any]:
-        """Figures of the run: tracking RMSE/max (eqs. 3.9-3.10), time, efficiency, coverage."""
+        """Figures of the run: tracking RMSE/max (eqs. 3.9-3.10), time, efficiency, coverage.
+
+        Tracker step times come on two clocks: `step_p99_ms` = `step_wall_p99_ms` and
+        `step_mean_ms` are wall-clock (they include the process being preempted on a busy
+        machine), `step_cpu_p99_ms` and `step_cpu_mean_ms` the CPU time of the tracker's
+        thread (the tracker's own cost).
+        """
         c = self.columns
         lateral, heading = self.work_errors()
         t = c["t"]
@@ -160,8 +166,11 @@ class SimResult:
             "reason": self.reason,
             "realtime_factor": duration / self.wall_s if self.wall_s > 0 else math.inf,
             "step_p99_ms": _p99_ms(self.step_s),
+            "step_wall_p99_ms": _p99_ms(self.step_s),
             "step_mean_ms": float(self.step_s.mean() * 1e3) if self.step_s.size else 0.0,
             "step_cpu_p99_ms": _p99_ms(self.step_cpu_s),
+            "step_cpu_mean_ms": float(self.step_cpu_s.mean() * 1e3) if self.step_cpu_s.size
+            else 0.0,
         }
         if self.field is not None:
             out.update(self._field_metrics())

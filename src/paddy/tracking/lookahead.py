@@ -52,15 +52,26 @@ class LookaheadPolicy(Protocol):
 
 @dataclass(frozen=True, slots=True)
 class FixedLookahead:
-    """The constant look-ahead of the chapter's baseline controller."""
+    """The constant look-ahead of the chapter's baseline controller, one per driving direction.
 
-    distance_m: float = 3.0
+    `reverse_m` (None: `distance_m`) applies on segments driven in reverse. There the
+    observer is frozen, so an uncompensated sideslip beta (wet soil: about 1 deg) leaves the
+    implement about (D + K_D/K_P) beta off its line in steady state (eq. 5.2 holds the body,
+    not the course, on the line D ahead): about 9 cm at D = 5 m, 6 cm at D = 3 m. Reversing,
+    the look-ahead point leads the rear axle by D + a, so a short D stays damped.
+    """
+
+    distance_m: float = 5.0
+    reverse_m: float | None = None
 
     def __post_init__(self) -> None:
-        if not self.distance_m > 0.0:
-            raise ConfigError(f"look-ahead distance must be positive, got {self.distance_m!r} m")
+        for distance in (self.distance_m, self.reverse_m):
+            if distance is not None and not distance > 0.0:
+                raise ConfigError(f"look-ahead distance must be positive, got {distance!r} m")
 
     def lookahead_m(self, state: LookaheadInput) -> float:
+        if self.reverse_m is not None and state.geometry.reverse[state.segment]:
+            return self.reverse_m
         return self.distance_m
 
 

@@ -14,7 +14,8 @@ the wheelbase. Reading of the chapter:
   That is what `sideslip_estimate` computes; H = diag(-1, -1) by default.
 - X_dot is the finite difference of consecutive measurements; u is then low-pass filtered
   and clamped (the linearisation of eq. 5.3 holds for "a few degrees" only). The observer is
-  frozen (estimate zero) while reversing or below a minimum speed, where B is near singular.
+  frozen while reversing or below a minimum speed, where B is near singular: it holds its
+  last estimate there (`restart`), and only `reset` zeroes it.
 """
 
 from __future__ import annotations
@@ -114,7 +115,9 @@ class SideslipObserver:
         """
         measured = np.array([y, theta])
         if speed < self.min_speed_mps:
-            self.reset()
+            # B is near singular: hold the last estimate (slowing into a cusp the sideslip
+            # is still there; zeroing it let the implement drift 5 cm on the approach)
+            self.restart()
             return self.sideslip
         last, self._last = self._last, (measured, stamp_s, steer, speed)
         if last is None or self._estimate is None:

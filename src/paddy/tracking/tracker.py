@@ -25,7 +25,16 @@ Per step while following:
   where the route says.
 Reversing uses the same law on the mirrored bicycle: with the direction of travel opposite
 the body, the rear axle moves as a forward bicycle's rear axle steered by -delta; the
-observer is frozen (zero) in reverse.
+observer is frozen in reverse (eq. 5.2 gets zero sideslip there) and below its minimum
+speed, holding its last forward estimate; across cusps it holds it too, so the forward block
+after a corner turn starts compensated instead of drifting (D + K_D/K_P) beta while a 10 s
+filter refills; `load` and `resume` zero it.
+Driving off from a cusp onto work (hitch down: a headland pass after a corner turn), the
+feedback part of the steering (all but the route curvature's
+feed-forward atan(L c)) is limited to `cusp_feedback_limit_rad` for `cusp_settle_m` of the
+new block: the implement sits a behind the rear axle, so a large standstill steering angle
+first swings it the wrong way (about a tan(delta) / L per metre: 14 deg moved a 7 cm cusp
+error to 13.7 cm, beyond a 10 cm levee clearance).
 """
 
 from __future__ import annotations
@@ -65,8 +74,18 @@ class TrackerConfig:
     """K_P of eq. 5.2 (1/m^2 in the travelled distance)."""
     gain_d: float = 0.3
     """K_D of eq. 5.2 (1/m)."""
-    lookahead_m: float = 3.0
-    """Look-ahead distance D of the default fixed policy, from the implement centre."""
+    lookahead_m: float = 5.0
+    """Look-ahead distance D of the default fixed policy, from the implement centre. The
+    lead D - a adds damping to eq. 5.2 (module docstring): with the wet soil's sideslip noise
+    and RTK noise, D = 3 m leaves the loop underdamped (straight 300 m, 4 km/h, 3 seeds:
+    lateral RMSE 3.2 cm, worst excursion 12.6 cm), D = 5 m settles it (2.5 cm, 8.6 cm;
+    beyond 5.5 m nothing more is gained), which is what keeps the outermost headland pass
+    inside a levee 0.10 m beyond its implement edge."""
+    reverse_lookahead_m: float = 3.0
+    """D of the default fixed policy on segments driven in reverse (`FixedLookahead`): the
+    observer is frozen there, and a shorter D leaves less of the sideslip as an offset
+    (simulated corner turns, wet soil: D = 5 m ends the reverse legs 8-9 cm off, into the
+    next headland pass; 1.5-2 m swings the body more and grazes the levee margin; 3 m)."""
     curvature_feedforward: bool = True
     """Use the route's curvature (Lenain's law before eq. 5.2's c = 0 simplification); False
     is eq. 5.2 exactly."""
@@ -98,11 +117,16 @@ class TrackerConfig:
     max_sideslip_rad: float = math.radians(10.0)
     """Clamp of the estimated sideslip angles (eq. 5.3 linearises around 0)."""
     observer_min_speed_mps: float = 0.3
-    """Below this forward speed the observer is frozen at zero."""
+    """Below this forward speed the observer is frozen (it holds its estimate)."""
     stopped_speed_mps: float = 0.05
     """At a cusp, the tractor counts as stopped below this speed."""
     cusp_dwell_s: float = 1.0
     """Standstill at a cusp after stopping, steering already for the new direction."""
+    cusp_settle_m: float = 2.0
+    """Distance (m, implement travel) after a cusp onto a work segment over which the steering
+    feedback is limited (manoeuvres keep it all: their reverse S needs full lock at once)."""
+    cusp_feedback_limit_rad: float = math.radians(4.0)
+    """Limit of the feedback part of the steering over `cusp_settle_m` after a cusp."""
     creep_speed_mps: float = 0.15
     """Slowest speed commanded on the approach to a cusp or the route end."""
     approach_gain_per_s: float = 0.5
@@ -115,6 +139,7 @@ class TrackerConfig:
             "gain_p",
             "gain_d",
             "lookahead_m",
+            "reverse_lookahead_m",
             "pose_timeout_s",
             "max_lateral_error_m",
             "observer_gain",
@@ -122,6 +147,7 @@ class TrackerConfig:
             "max_sideslip_rad",
             "stopped_speed_mps",
             "creep_speed_mps",
+            "cusp_feedback_limit_rad",
             "approach_gain_per_s",
             "full_throttle_speed_mps",
         )
@@ -135,6 +161,7 @@ class TrackerConfig:
             "observer_min_speed_mps",
             "curvature_lead_s",
             "cusp_dwell_s",
+            "cusp_settle_m",
         ):
             if not getattr(self, name) >= 0.0:
                 raise ConfigError(f"tracker {name} must be >= 0, got {getattr(self, name)!r}")
@@ -157,7 +184,9 @@ class Tracker:
         self, config: TrackerConfig | None = None, *, lookahead: LookaheadPolicy | None = None
     ):
         self.config = config or TrackerConfig()
-        self.lookahead: LookaheadPolicy = lookahead or FixedLookahead(self.config.lookahead_m)
+        self.lookahead: LookaheadPolicy = lookahead or FixedLookahead(
+            self.config.lookahead_m, self.config.reverse_lookahead_m
+        )
         self._observer = SideslipObserver(
             wheelbase_m=self.config.tractor.wheelbase_m,
             hurwitz=-self.config.observer_gain * np.eye(2),
@@ -172,6 +201,7 @@ class Tracker:
         self._target = 1
         self._at_cusp = False
         self._dwell_until = -math.inf
+        self._settle_until_arc = -math.inf
         self._starting = False
         self._observer_segment = 0
         self._command = VehicleCommand(hitch=self.config.initial_hitch)
@@ -202,6 +232,7 @@ class Tracker:
         self._target = 1
         self._at_cusp = False
         self._dwell_until = -math.inf
+        self._settle_until_arc = -math.inf
         self._observer.reset()
         self._set(TrackerState.READY, "waiting for start")
 
@@ -298,9 +329,13 @@ class Tracker:
             curvature_per_m=curvature,
             max_steer_rad=cfg.tractor.max_steer_rad,
         )
+        arc = g.arc_of(i, ix, iy)
+        if arc < self._settle_until_arc:
+            feedforward = math.atan(cfg.tractor.wheelbase_m * curvature)
+            limit = cfg.cusp_feedback_limit_rad
+            steer = feedforward + min(max(steer - feedforward, -limit), limit)
         if reverse:
             steer = -steer
-        arc = g.arc_of(i, ix, iy)
         target_speed = self._route[i].speed_mps
         remaining = g.arc_m[g.block_end[i]] - arc
         target_speed = min(
@@ -333,8 +368,12 @@ class Tracker:
     def _sideslip(
         self, pose: PoseSample, start: np.ndarray, end: np.ndarray, yaw: float, reverse: bool
     ) -> tuple[float, float]:
-        if not self.config.observer or reverse:
-            self._observer.reset()
+        if not self.config.observer:
+            return 0.0, 0.0
+        if reverse:
+            # frozen, holding the forward estimate for the next forward block (not used in
+            # reverse: after a curved forward leg it holds cornering slip of either sign)
+            self._observer.restart()
             return 0.0, 0.0
         if self._observer_segment != self._target:
             self._observer.restart()
@@ -357,8 +396,13 @@ class Tracker:
         if abs(pose.speed) < self.config.stopped_speed_mps:
             self._target += 1
             self._at_cusp = False
-            self._observer.reset()
+            self._observer.restart()
             self._dwell_until = now_s + self.config.cusp_dwell_s
+            assert self._geometry is not None and self._route is not None
+            if self._route[self._target].hitch:
+                self._settle_until_arc = (
+                    float(self._geometry.arc_m[self._target - 1]) + self.config.cusp_settle_m
+                )
             return self.step(pose, now_s)
         self._command = replace(self._command, speed_mps=0.0, throttle=0.0)
         self._status = self._report(lateral, heading, self._status.lookahead_m, (0.0, 0.0))
