@@ -63,6 +63,13 @@ class PlanRequest:
     """Speed in turns."""
     lbo_m: float = 0.1
     """Limit of boundary offset of every waypoint."""
+    levee_clearance_m: float = 0.10
+    """Gap between the outermost headland pass's implement edge and the levee
+    (`TillageConfig.levee_clearance_m`): what the path tracker needs on that pass (closed loop,
+    wet and dry soil, RTK noise: 0.10 m keeps the outline inside, 0.05 m does not)."""
+    levee_margin_m: float = 0.05
+    """Gap kept between the levee and any corner of tractor or implement in the manoeuvres
+    (`TillageConfig.levee_margin_m`); at most `levee_clearance_m`."""
     entry_exit: bool = False
     """Add the entry path from and the exit path back to the field's entrance."""
     seed: int = 0
@@ -132,6 +139,7 @@ class PlanRequest:
             overlap_min_m=self.overlap_min_m, driving_angle_rad=self.driving_angle_rad,
             search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
             turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
+            levee_clearance_m=self.levee_clearance_m, levee_margin_m=self.levee_margin_m,
         )
 
     def puddling_config(self) -> PuddlingConfig:
