@@ -267,6 +267,9 @@ def corner_turn(
         if latest is not None and (not shortest or latest - t > SHORTEST_WINDOW_M):
             break
         start = np.array([*(origin + t * u), heading])
+        if best is not None and t + _turn_length_bound(limits, start, target) >= best[0]:
+            t -= SHORTEST_STEP_M
+            continue
         legs = _turn_from(cf, limits, start, target, kind)
         if legs is not None:
             latest = t if latest is None else latest
@@ -280,6 +283,17 @@ def corner_turn(
         f"no corner turn into the pass at ({target[0]:.1f}, {target[1]:.1f}) keeps the tractor "
         f"inside the levee (R {limits.radius_m} m); the headland is too narrow"
     )
+
+
+def _turn_length_bound(limits: ManoeuvreLimits, start: np.ndarray, target: np.ndarray) -> float:
+    """Lower bound (m) of any `_turn_from` length: arc R through delta, the look-ahead
+    alignment, and the straight distance from there back to `target`."""
+    p0 = to_frame(start[None, :], target)[0]
+    delta = math.remainder(-p0[2], 2.0 * math.pi)
+    x, y, h = p0 if delta >= 0.0 else mirror(p0[None, :])[0]
+    r = limits.radius_m
+    x1, y1 = x - r * math.sin(h), y + r * math.cos(h) - r  # the arc's end, heading 0
+    return r * abs(delta) + limits.lookahead_m + math.hypot(max(0.0, x1 + limits.lookahead_m), y1)
 
 
 def _turn_from(
