@@ -123,6 +123,11 @@ class DemoClient(Node):
             raise PaddyError(f"no answer from {client.srv_name} within {timeout_s:.0f} s")
         return future.result()
 
+    def publishing(self, node: str) -> list[str]:
+        """Topics `node` publishes, as discovered so far (ROS internals left out)."""
+        return sorted(t for t, _ in self.get_publisher_names_and_types_by_node(node, "/")
+                      if t not in ("/rosout", "/parameter_events"))
+
     def node_names(self) -> set[str]:
         return {name for name, _namespace in self.get_node_names_and_namespaces()}
 
@@ -136,9 +141,8 @@ class DemoClient(Node):
             raise PaddyError(f"nodes missing: {sorted(set(NODES) - self.node_names())}")
         say(f"nodes see each other: {', '.join(sorted(self.node_names()))}")
         for node in NODES:
-            topics = sorted(t for t, _ in self.get_publisher_names_and_types_by_node(node, "/")
-                            if t not in ("/rosout", "/parameter_events"))
-            say(f"  {node:12s} publishes {', '.join(topics)}")
+            self.spin_until(lambda node=node: bool(self.publishing(node)), 10.0)
+            say(f"  {node:12s} publishes {', '.join(self.publishing(node))}")
         talking = self.spin_until(lambda: all(self.seen.values()), 30.0)
         if not talking or not self.planner.wait_for_service(timeout_sec=30.0):
             raise PaddyError(f"the graph is not talking: messages seen {self.seen}")
@@ -229,8 +233,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--operation", default="tillage", choices=("tillage", "puddling"))
     parser.add_argument("--pattern", default="C", choices=("X", "C"))
     parser.add_argument("--no-entry-exit", action="store_true", help="coverage route only")
-    parser.add_argument("--rate-factor", type=float, default=20.0,
-                        help="simulated seconds per wall-clock second")
+    parser.add_argument("--rate-factor", type=float, default=50.0,
+                        help="most simulated seconds per wall-clock second (the graph runs in "
+                             "lockstep, so a slower machine slows the simulated time instead)")
     parser.add_argument("--soil", default=Soil.WET.value, choices=[s.value for s in Soil])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timeout-s", type=float, default=1200.0, help="wall-clock limit")
