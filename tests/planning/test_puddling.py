@@ -158,8 +158,10 @@ def test_plan_cli_writes_the_traffic_maps_and_their_figures(tmp_path):
     from paddy.field import __file__ as field_module
 
     path = f"{field_module.rsplit('/', 1)[0]}/data/field_test.txt"
+    # the planner's own levee gaps, as in the other tests here (the CLI default keeps the
+    # wider clearance the closed loop needs)
     code = main(["plan", path, "--operation", "puddling", "--sequence", "gathering",
-                 "--out", str(tmp_path)])
+                 "--levee-clearance", "0.05", "--levee-margin", "0.01", "--out", str(tmp_path)])
     assert code == 0
     for name in ("route.csv", "summary.json", "traffic_puddling.png", "traffic_leveling.png"):
         assert (tmp_path / name).stat().st_size > 0

@@ -52,6 +52,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init"
     )
+    parser.add_argument(
+        "--levee-clearance", type=float, default=PlanRequest.levee_clearance_m, metavar="M",
+        help="gap between the outermost pass's implement edge and the levee (default: what the "
+             "tracker needs in the closed loop)",
+    )
+    parser.add_argument(
+        "--levee-margin", type=float, default=PlanRequest.levee_margin_m, metavar="M",
+        help="gap between the levee and tractor/implement in manoeuvres",
+    )
     parser.add_argument("--work-speed", type=float, default=4.0, metavar="KMH")
     parser.add_argument("--turn-speed", type=float, default=2.0, metavar="KMH")
     parser.add_argument(
@@ -135,6 +144,8 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         overlap_min_m=min(0.07, args.overlap),
         work_speed_mps=args.work_speed * KMH,
         turn_speed_mps=args.turn_speed * KMH,
+        levee_clearance_m=args.levee_clearance,
+        levee_margin_m=args.levee_margin,
         entry_exit=args.entry_exit,
         sequence=args.sequence,
         seed=args.seed,

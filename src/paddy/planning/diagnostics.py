@@ -25,7 +25,7 @@ import numpy as np
 import shapely
 
 from paddy.field import Field
-from paddy.route import Route
+from paddy.route import Route, SegmentKind
 from paddy.vehicle import Implement, Tractor
 
 INSIDE_TOL_M = 1e-6
@@ -147,9 +147,10 @@ def check_route(
     problems: list[Problem] = []
     width = np.array([implement.working_width(w.wings) for w in route.waypoints])
     xy = route.xy
+    gate = entrance_zone(field, route, tractor, implement)
     for half in np.unique(0.5 * width):
         limit = field.boundary.buffer(-half + INSIDE_TOL_M, join_style="mitre", mitre_limit=50.0)
-        rows = np.flatnonzero(np.isclose(0.5 * width, half))
+        rows = np.flatnonzero(np.isclose(0.5 * width, half) & ~gate)
         bad = rows[~shapely.contains_xy(limit, xy[rows, 0], xy[rows, 1])]
         problems += [
             Problem(
@@ -187,6 +188,7 @@ def check_route(
     poses, owner = densified_poses(route)
     # a step is driven with the wings of the waypoint that ends it
     wings = route.column("wings").astype(bool)[owner]
+    through_gate = gate[owner] | gate[np.maximum(owner - 1, 0)]
     levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
     shapely.prepare(levee)
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
@@ -201,7 +203,7 @@ def check_route(
     }
     for name, corners in outlines.items():
         inside = shapely.contains_xy(levee, corners[..., 0].ravel(), corners[..., 1].ravel())
-        bad_pose = np.flatnonzero(~inside.reshape(corners.shape[:2]).all(axis=1))
+        bad_pose = np.flatnonzero(~inside.reshape(corners.shape[:2]).all(axis=1) & ~through_gate)
         for p in bad_pose[:3]:
             problems.append(
                 Problem(
@@ -212,6 +214,19 @@ def check_route(
                 )
             )
     return problems
+
+
+def entrance_zone(field: Field, route: Route, tractor: Tractor, implement: Implement) -> np.ndarray:
+    """Entry/exit waypoints within one rig length of the entrance, where the tractor and
+    implement drive through the gap in the levee: exempt from the levee checks (bool per
+    waypoint). The rig reaches from the implement's rear edge to the tractor's front."""
+    if field.entrance is None:
+        return np.zeros(len(route), dtype=bool)
+    reach = (tractor.length_m - tractor.rear_overhang_m + implement.offset_m
+             + 0.5 * implement.depth_m)
+    kinds = np.array([w.kind in (SegmentKind.ENTRY, SegmentKind.EXIT) for w in route.waypoints])
+    near = np.hypot(*(route.xy - field.entrance.xy).T) < reach
+    return kinds & near
 
 
 def _place(

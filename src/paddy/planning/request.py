@@ -153,12 +153,12 @@ class PlanRequest:
         )
 
     def entry_exit_config(self) -> EntryExitConfig:
-        """The chapter 5 planner's settings for this request (transit at the work speed)."""
-        return EntryExitConfig(
-            implement_width_m=self.implement_width_m, min_turn_radius_m=self.min_turn_radius_m,
-            speed_mps=self.work_speed_mps, turn_speed_mps=min(self.turn_speed_mps,
-                                                              self.work_speed_mps),
-            lbo_m=self.lbo_m,
+        """The chapter 5 planner's settings: this tractor, the implement whose centre the
+        coverage route follows (the rotary for both operations; the harrow drives folded),
+        transit at the work speed and arcs at the turn speed."""
+        return EntryExitConfig.for_vehicle(
+            self.tractor, self.tillage_config().implement, speed_mps=self.work_speed_mps,
+            turn_speed_mps=min(self.turn_speed_mps, self.work_speed_mps), lbo_m=self.lbo_m,
         )
 
 
