@@ -623,3 +623,27 @@ def test_an_entry_onto_the_outermost_pass_is_reported_not_hidden(pentagon):
     assert result.min_clearance_m < -0.3
     problems = check_entry_exit(pentagon, result.route, COARSE)
     assert problems and all("outline crosses the levee" in p for p in problems)
+
+
+# --- the complete route of issue 5 judged by the tillage diagnostics ----------------------
+
+@pytest.mark.parametrize(
+    "name", ["triangle", "quadrilateral", "pentagon", "rectangle", "field_test"]
+)
+def test_a_complete_tillage_route_passes_the_tillage_diagnostics_and_coverage(name):
+    from paddy.planning.diagnostics import check_route
+    from paddy.planning.request import PlanRequest, plan
+    from paddy.sim.coverage import CoverageRaster
+
+    field = reference_field(name)
+    request = PlanRequest(entry_exit=True)
+    route = plan(field, request)
+    kinds = [w.kind for w in route.waypoints]
+    assert kinds[0] is SegmentKind.ENTRY and kinds[-1] is SegmentKind.EXIT
+    implement = request.tillage_config().implement
+    assert check_route(field, route, request.tractor, implement) == []
+    raster = CoverageRaster(field)
+    raster.sweep_route(route, implement)
+    report = raster.report()
+    assert report.outside_m2 == 0.0
+    assert report.covered_pct >= 98.5  # the closed loop's levee clearance (PlanRequest)
