@@ -63,7 +63,11 @@ def _settable(leaf: Any) -> bool:
     return is_enum or leaf in (float, int, bool, str)
 
 
-def _flatten(cls: type, config: Any, prefix: str = "") -> dict[str, tuple[Any, str, type, bool]]:
+ParameterSpec = dict[str, tuple[Any, str, type, bool]]
+"""Parameter name -> (ROS value, description, scalar type, optional)."""
+
+
+def parameter_spec(cls: type, config: Any, prefix: str = "") -> ParameterSpec:
     """name -> (ROS value, description, scalar type, optional), nested dataclasses flattened."""
     hints = typing.get_type_hints(cls)
     docs = field_docs(cls)
@@ -75,7 +79,7 @@ def _flatten(cls: type, config: Any, prefix: str = "") -> dict[str, tuple[Any, s
         leaf, optional = _leaf_type(hints[f.name])
         name = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(leaf):
-            out.update(_flatten(leaf, value, f"{name}."))
+            out.update(parameter_spec(leaf, value, f"{name}."))
         elif _settable(leaf):
                 out[name] = (_to_ros(value, leaf), docs.get(f.name, ""), leaf, optional)
     return out
@@ -135,7 +139,7 @@ class ConfigParameters:
     def __init__(self, node: Node, cls: type, *, prefix: str = "", default: Any = None) -> None:
         self._node, self._cls, self._prefix = node, cls, prefix
         self._default = default if default is not None else cls()
-        self._spec = _flatten(cls, self._default)
+        self._spec = parameter_spec(cls, self._default)
         for name, (value, doc, _leaf, optional) in self._spec.items():
             # Dynamic typing: a YAML `1` for a float must not kill the node at start-up; the
             # config build below converts, and refuses what does not fit, with a message.

@@ -4,7 +4,8 @@ tracker:
   ros__parameters:
     gain_p: 0.8             # K_P of eq. 5.2
     gain_d: 0.3             # K_D of eq. 5.2
-    lookahead_m: 3.0        # fixed look-ahead from the implement centre
+    lookahead_m: 5.0        # fixed look-ahead from the implement centre, forward
+    reverse_lookahead_m: 3.0  # the same when reversing
     pose_timeout_s: 0.3     # older pose -> SAFE_STOP
     require_rtk: true       # no RTK fix -> SAFE_STOP
     max_lateral_error_m: 2.5
