@@ -90,6 +90,13 @@ REVERSE_STEPS_M = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0)
 """Straight reverses tried, shortest first, where forward travel cannot leave or reach a
 work end (a headland pass that ends 4.5 m short of the levee, facing it; a first pass that
 starts in a corner beside the entrance)."""
+SWING_RADIUS_FACTORS = (6.0, 8.0, 10.0, 16.0)
+"""Radii, in units of R, of the wide arc onto the pass line of an overshoot arrival: a
+final arc of radius R onto a line 1.25 m off the levee (the outermost headland pass)
+swings the tractor's front corner (2.9 m ahead, 1.0 m out) about 0.8 m outward of its
+final track, a wide arc of radius R' only about 2.9^2 / (2 (R' + 1)) m."""
+SWING_ANGLES_RAD = tuple(math.radians(a) for a in (10.0, 15.0, 20.0, 30.0))
+"""Turning angles of that wide arc."""
 STRAIGHT_WAYPOINT_M = 10.0
 """Largest spacing of waypoints along a straight (the diagnostics' continuity check)."""
 MAX_HEADING_STEP_RAD = math.radians(5.0)
@@ -794,6 +801,8 @@ class Piece(NamedTuple):
 
     letter: str
     length_m: float
+    radius_m: float | None = None
+    """Radius of an arc (m); None: the path's R (the Dubins words)."""
 
 
 def dubins_words(start: Pose2D, goal: Pose2D, radius_m: float) -> list[tuple[Piece, Piece, Piece]]:
@@ -850,12 +859,13 @@ def dubins_words(start: Pose2D, goal: Pose2D, radius_m: float) -> list[tuple[Pie
 def sample_pieces(start: Pose2D, pieces: Sequence[Piece], radius_m: float,
                   step_m: float = SAMPLE_STEP_M) -> tuple[np.ndarray, np.ndarray]:
     """Rear-axle poses (n, 3) = (x, y, yaw) from `start` along `pieces`, at most `step_m`
-    apart (arcs and straights alike), the start first; and for each pose the index of the
+    apart (arcs of radius `radius_m`, or a piece's own `radius_m`, and straights alike),
+    the start first; and for each pose the index of the
     piece that ends there (-1 for the start). Body yaw follows the rear axle's direction of
     travel (reversed on `B`), so the poses are those of the kinematic model of sec. 5.2."""
     x, y, yaw = start
     poses, owner = [np.array([[x, y, yaw]])], [np.array([-1])]
-    for k, (letter, length) in enumerate(pieces):
+    for k, (letter, length, own_radius) in enumerate(pieces):
         if length <= 1e-9:
             continue
         s = length * np.arange(1, math.ceil(length / step_m) + 1) / math.ceil(length / step_m)
@@ -865,9 +875,10 @@ def sample_pieces(start: Pose2D, pieces: Sequence[Piece], radius_m: float,
             yaws = np.full_like(s, yaw)
         else:
             turn = 1.0 if letter == "L" else -1.0
-            cx, cy = x - turn * radius_m * math.sin(yaw), y + turn * radius_m * math.cos(yaw)
-            yaws = yaw + turn * s / radius_m
-            xs, ys = cx + turn * radius_m * np.sin(yaws), cy - turn * radius_m * np.cos(yaws)
+            rho = radius_m if own_radius is None else own_radius
+            cx, cy = x - turn * rho * math.sin(yaw), y + turn * rho * math.cos(yaw)
+            yaws = yaw + turn * s / rho
+            xs, ys = cx + turn * rho * np.sin(yaws), cy - turn * rho * np.cos(yaws)
         poses.append(np.column_stack([xs, ys, yaws]))
         owner.append(np.full(len(s), k))
         x, y, yaw = float(xs[-1]), float(ys[-1]), float(yaws[-1])
@@ -986,10 +997,22 @@ def _advance(pose: Pose2D, distance_m: float) -> Pose2D:
                   pose.y + distance_m * math.sin(pose.yaw), pose.yaw)
 
 
+def _swing_start(end: Pose2D, turn: float, radius_m: float, angle_rad: float) -> Pose2D:
+    """The pose from which a forward arc (left `turn` = 1, right -1) of `radius_m` and
+    `angle_rad` ends at `end`."""
+    cx = end.x - turn * radius_m * math.sin(end.yaw)
+    cy = end.y + turn * radius_m * math.cos(end.yaw)
+    yaw = end.yaw - turn * angle_rad
+    return Pose2D(cx + turn * radius_m * math.sin(yaw), cy - turn * radius_m * math.cos(yaw), yaw)
+
+
 def _ends(axle: Pose2D, config: EntryExitConfig, *, arrive: bool, reverse: bool) -> list[_End]:
     """Ways to leave (or reach) the rear-axle pose `axle`: along its yaw for one look-ahead
     length; where `reverse`, first a straight reverse along it of each `REVERSE_STEPS_M`
-    (at the goal: overshoot by that much, then reverse onto the pose)."""
+    (at the goal: overshoot by that much, then reverse onto the pose). An overshooting
+    arrival may also reach its overshoot pose on a wide arc (`SWING_RADIUS_FACTORS`,
+    `SWING_ANGLES_RAD`, either side) instead of the look-ahead straight, so that a goal on
+    a line close to the levee is reached without the swing of a radius-R turn onto it."""
     look = config.lookahead_m
     steps = [0.0, *[b for b in REVERSE_STEPS_M if b <= config.max_reverse_m]] if reverse else [0.0]
     ends = []
@@ -998,6 +1021,14 @@ def _ends(axle: Pose2D, config: EntryExitConfig, *, arrive: bool, reverse: bool)
             ahead = _advance(axle, back)
             pieces = (Piece("A", look), *([Piece("B", back)] if back else []))
             ends.append(_End(pieces, _advance(ahead, -look), back))
+            if not back:
+                continue
+            for factor, angle, turn in itertools.product(
+                    SWING_RADIUS_FACTORS, SWING_ANGLES_RAD, (1.0, -1.0)):
+                wide = factor * config.min_turn_radius_m
+                arc = Piece("L" if turn > 0 else "R", wide * angle, wide)
+                ends.append(_End((arc, Piece("B", back)),
+                                 _swing_start(ahead, turn, wide, angle), back))
         elif back:
             ends.append(_End((Piece("B", back),), _advance(axle, -back), back))
         else:
