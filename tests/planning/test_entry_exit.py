@@ -37,7 +37,7 @@ from paddy.planning.entry_exit import (
     rig_length_m,
     sample_pieces,
 )
-from paddy.planning.request import PlanRequest
+from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import PADDY_HARROW, Tractor
@@ -513,6 +513,14 @@ def test_every_dubins_word_closes_and_keeps_its_arcs_at_radius_r(seed):
             assert radii == pytest.approx(np.full(len(radii), 4.0), rel=1e-6)
 
 
+def test_an_arc_with_its_own_radius_is_sampled_on_that_radius():
+    poses, owner = sample_pieces(ORIGIN, [Piece("L", 8.0, 40.0), Piece("R", 2.0)], 4.0)
+    arc = poses[owner == 0]
+    assert arc[-1] == pytest.approx([40.0 * math.sin(0.2), 40.0 * (1.0 - math.cos(0.2)), 0.2])
+    assert np.hypot(arc[:, 0], arc[:, 1] - 40.0) == pytest.approx(np.full(len(arc), 40.0))
+    assert poses[-1, 2] == pytest.approx(0.2 - 0.5)  # the next arc on the path's R = 4 m
+
+
 def test_reverse_pieces_drive_backward_along_the_yaw():
     poses, _ = sample_pieces(ORIGIN, [Piece("B", 1.0), Piece("A", 0.5)], 4.0)
     assert poses[:, 0] == pytest.approx([0.0, -0.25, -0.5, -0.75, -1.0, -0.75, -0.5])
@@ -525,7 +533,7 @@ TILLAGE_FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_t
 """Reference fields with an entrance whose tillage route starts on an inner track. Left
 out: ten_ha (its A* takes seconds; the same checks pass there) and trapezoid, whose
 headland-only route starts on the outermost pass, as every puddling route does: see
-`test_an_entry_onto_the_outermost_pass_is_reported_not_hidden`."""
+`test_a_complete_route_that_starts_on_the_outermost_pass_keeps_the_body_inside`."""
 
 
 @pytest.fixture(scope="module", params=TILLAGE_FIELDS)
@@ -609,10 +617,11 @@ def test_check_entry_exit_flags_a_polyline_corner_and_a_body_across_the_levee(pe
     assert problems and all("outline crosses the levee" in p for p in problems)
 
 
-def test_an_entry_onto_the_outermost_pass_is_reported_not_hidden(pentagon):
+def test_an_entry_onto_a_line_at_half_the_implement_width_is_reported_not_hidden(pentagon):
     # 0.5 w = 1.1 m off edge 1, heading along it: turning onto that line with R = 4 m swings
     # the tractor's outer front corner (2.9 m ahead, 1.0 m out) about 0.78 m past the line,
-    # so 0.68 m across the levee; no word of the drivable stage avoids it
+    # so 0.68 m across the levee; even the widest overshoot arc (16 R) swings it 0.065 m,
+    # more than the 0.05 m left between the tractor's side and the levee margin there
     a, b = pentagon.vertices[1], pentagon.vertices[2]
     along = (b - a) / np.hypot(*(b - a))
     inward = np.array([-along[1], along[0]])
@@ -647,3 +656,25 @@ def test_a_complete_tillage_route_passes_the_tillage_diagnostics_and_coverage(na
     report = raster.report()
     assert report.outside_m2 == 0.0
     assert report.covered_pct >= 98.5  # the closed loop's levee clearance (PlanRequest)
+
+
+@pytest.mark.parametrize("name, operation", [
+    ("pentagon", "puddling"), ("quadrilateral", "puddling"), ("rectangle", "puddling"),
+    ("field_test", "puddling"), ("triangle", "puddling"), ("trapezoid", "tillage"),
+])
+def test_a_complete_route_that_starts_on_the_outermost_pass_keeps_the_body_inside(
+        name, operation):
+    # the start is 1.2-1.25 m off the levee: the entry overshoots along the pass on a wide
+    # arc and reverses straight back onto the start
+    field = reference_field(name)
+    request = PlanRequest(operation=operation, entry_exit=True)
+    route = plan(field, request)
+    assert check_route(field, route, request.tractor, request.tillage_config().implement) == []
+    assert check_entry_exit(field, route, request.entry_exit_config()) == []
+    entry = route.info["entry"]
+    assert entry["body_inside"] and entry["min_clearance_m"] >= 0.0 and entry["reverse_m"] > 0.0
+    n_entry = sum(w.kind is SegmentKind.ENTRY for w in route)
+    arrival, start = route[n_entry - 1], route[n_entry]
+    assert arrival.reverse and not start.reverse
+    assert (arrival.x, arrival.y, arrival.heading) == pytest.approx((start.x, start.y,
+                                                                     start.heading))

@@ -41,7 +41,11 @@ Three stages, as in Figure 49 of the dissertation, and a fourth that makes the p
    the implement centre in the search space and the tractor and implement outlines inside
    the levee, or in the entrance gap near the entrance (`Rig`). A work end with no room to
    drive forward (a last headland pass that ends with the tractor's front at the levee) is
-   left, or reached, with a straight reverse along its yaw. Body clearance is thus checked
+   left, or reached, with a straight reverse along its yaw. A work start on a line close to
+   the levee (the outermost headland pass, 1.2-1.25 m off it) is reached by overshooting:
+   a wide arc (6-16 R) onto the line ahead of the start, whose front-corner swing is a few
+   centimetres where a radius-R turn onto the line swings 0.8 m, then the straight reverse
+   back onto the start. Body clearance is thus checked
    on the real poses instead of growing the search space's inset: the guide only proposes
    vias, and a word whose body crosses the levee is never taken while another exists.
 
@@ -547,7 +551,8 @@ def plan_path(
         departure_heading_error_rad=_heading_error(path, implement, start.yaw,
                                                    config.lookahead_m, arrival=False),
         max_turn_rad=float(steps.max(initial=0.0)),
-        min_radius_m=config.min_turn_radius_m if arcs else math.inf,
+        min_radius_m=min((config.min_turn_radius_m if p.radius_m is None else p.radius_m
+                          for p in arcs), default=math.inf),
         reverse_m=sum((p.length_m for p in path.pieces if p.letter == "B"), 0.0),
         inside=bool(shapely.contains_xy(rig.space, implement[:, 0], implement[:, 1]).all()),
         body_inside=not rig.outline_outside(path.poses).any(), expanded=found.expanded,
@@ -796,8 +801,9 @@ def _between_corridors(nodes: np.ndarray, start_u: _UObstacle | None,
 # --- drivable geometry: a rear-axle path of arcs of radius R and straights -----------------
 
 class Piece(NamedTuple):
-    """One piece of a rear-axle path: `L` / `R` an arc of radius R to the left / right,
-    `S` a straight, `A` a look-ahead (buffer) straight, `B` a straight driven in reverse."""
+    """One piece of a rear-axle path: `L` / `R` an arc to the left / right (radius R unless
+    `radius_m` says otherwise), `S` a straight, `A` a look-ahead (buffer) straight, `B` a
+    straight driven in reverse."""
 
     letter: str
     length_m: float
@@ -1066,7 +1072,8 @@ def drive(rig: Rig, guide: np.ndarray, start: Pose2D, goal: Pose2D, config: Entr
     shortest first. Collision-free: at every sample (<= 0.25 m) the implement centre lies in
     the search space and the outlines inside the levee or the entrance gap (`Rig`). Where
     forward travel cannot leave (reach) a work end, a straight reverse of
-    `REVERSE_STEPS_M` is tried there. When no path keeps the outlines in, the implement
+    `REVERSE_STEPS_M` is tried there; the overshoot of a goal may be reached on a wide arc
+    (`_ends`). When no path keeps the outlines in, the implement
     centre alone is held in the search space and `body_inside` is False. Raises
     `PlanningError` when not even that is possible.
     """
