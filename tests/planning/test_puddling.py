@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 from paddy.cli import main
 from paddy.errors import ConfigError, PlanningError
@@ -19,6 +20,7 @@ from paddy.planning.puddling import (
     route_traffic,
     sequence_problem,
     traffic_rasters,
+    winged_rotary,
 )
 from paddy.planning.sequence import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
@@ -66,11 +68,24 @@ def test_odd_tracks_are_worked_folded_and_even_tracks_unfolded(route):
     assert tracks == [False] * n_odd + [True] * (len(order) - n_odd)
 
 
-def test_route_ends_with_the_remaining_rounds_wings_unfolded(route):
+def test_route_ends_with_the_remaining_rounds_wings_unfolded(field_test, route):
     kinds_wings = runs(route)
     last_track = max(i for i, (k, _) in enumerate(kinds_wings) if k is SegmentKind.INNER_TRACK)
     tail = kinds_wings[last_track + 1:]
-    assert all(wings for _, wings in tail)
+    # the remaining rounds are worked with the wings out ...
+    assert all(wings for kind, wings in tail if kind is SegmentKind.HEADLAND_PASS)
+    # ... which fold in the hitch-up manoeuvres and never open within half their span
+    # (2.82 m) of the levee, where they would reach over it
+    waypoints = route.waypoints
+    after = [k for k, w in enumerate(waypoints) if w.kind is SegmentKind.INNER_TRACK][-1]
+    manoeuvre = [
+        w for k, w in enumerate(waypoints[after + 1:-1], start=after + 1)
+        if not w.hitch and not waypoints[k + 1].hitch
+    ]
+    assert manoeuvre and not any(w.wings for w in manoeuvre)
+    room = field_test.inset(0.5 * PuddlingConfig().harrow.working_width(True) - 1e-6)
+    opened = np.array([(w.x, w.y) for w in waypoints if w.wings])
+    assert shapely.contains_xy(room, opened[:, 0], opened[:, 1]).all()
     # n_h - 1 rounds of four passes after connection path 2
     passes = sum(k is SegmentKind.HEADLAND_PASS for k, _ in tail)
     assert passes == 4 * (route.info["n_h"] - 1)
@@ -85,7 +100,8 @@ def test_every_headland_turn_is_a_forward_c_turn_between_distant_tracks(route):
 
 def test_route_passes_the_tillage_diagnostics(field_test, route):
     config = PuddlingConfig()
-    assert check_route(field_test, route, config.geometry.tractor, config.geometry.implement) == []
+    # judged with the wings' span wherever the route has them out
+    assert check_route(field_test, route, config.geometry.tractor, winged_rotary(config)) == []
 
 
 def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
@@ -94,8 +110,14 @@ def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route)
     assert traffic["leveling"].covered_pct >= 99.3
     assert traffic["puddling"].outside_m2 == 0.0
     assert traffic["leveling"].outside_m2 == 0.0
-    # one puddling pass; the leveling passes overlap by design (odd swaths twice)
-    assert traffic["leveling"].max_intensity > traffic["puddling"].max_intensity >= 1
+    # one puddling pass; the leveling passes overlap by design (odd swaths twice): most of
+    # the field is leveled at least twice, little of it puddled twice
+    def twice_pct(report) -> float:
+        twice = sum(area for level, area in report.histogram.items() if level >= 2)
+        return 100.0 * twice / report.field_area_m2
+
+    assert twice_pct(traffic["leveling"]) > 50.0 > 10.0 > twice_pct(traffic["puddling"])
+    assert traffic["puddling"].max_intensity >= 1
 
 
 def test_outermost_offset_keeps_the_wider_folded_harrow_inside():

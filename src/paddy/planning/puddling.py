@@ -8,10 +8,15 @@ in four stages:
    entrance (the tractor is "placed in a corner" and collects soil from the levee inward);
 2. connection path 1 into the first odd-numbered inner track, then the odd-numbered tracks
    (1, 3, 5, ... counted across the field), wings folded: churning and pre-leveling;
-3. the wings unfold on the turn into the first even-numbered track; the even-numbered
-   tracks, which level the softened odd swaths a second time;
+3. the even-numbered tracks with the wings unfolded, leveling the softened odd swaths a
+   second time;
 4. connection path 2 from the last track (Fig. 14) and the remaining headland rounds with
    the wings unfolded, re-leveling the headland the turns have crossed.
+
+In stages 3 and 4 the wings are out where the harrow works and folded in the hitch-up
+manoeuvres between passes, and they never open within half their span (2.82 m) of the
+levee, where they would reach over it; `winged_rotary` gives the implement the diagnostics
+judge that with.
 
 Consecutive tracks are never adjacent, so every headland turn is a C turn (`CTurn`); the
 track order comes from `paddy.planning.sequence` (GA, gathering or exact), costed with the
@@ -33,10 +38,17 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import shapely
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, body_points, check_route, pose_clearance
+from paddy.planning.diagnostics import (
+    INSIDE_TOL_M,
+    ConvexField,
+    body_points,
+    check_route,
+    pose_clearance,
+)
 from paddy.planning.headland import (
     MIN_PASS_M,
     ManoeuvreLimits,
@@ -140,11 +152,11 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
     for n_h in counts:
         try:
             stages = _plan_with(field, config, n_h)
-            route = _route_of(stages, config)
+            route = _route_of(field, stages, config)
         except PlanningError as exc:
             failure = exc
             continue
-        problems = check_route(field, route, geometry.tractor, geometry.implement)
+        problems = check_route(field, route, geometry.tractor, winged_rotary(config))
         if problems:
             failure = PlanningError(f"n_h = {n_h}: {problems[0].message}")
             continue
@@ -201,6 +213,13 @@ def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> Sequence
         odd_then_even=True, entrance_xy=entrance, start_weight=config.start_weight,
         end_weight=config.end_weight, exit_limits=_unfolded_limits(config),
     )
+
+
+def winged_rotary(config: PuddlingConfig) -> Implement:
+    """The implement whose centre the route follows (the rotary), with the harrow's unfolded
+    span as its wings: what `check_route` judges a puddling route with."""
+    geometry = _geometry(config)
+    return replace(geometry.implement, wings_width_m=config.harrow.working_width(True))
 
 
 def _unfolded_limits(config: PuddlingConfig) -> ManoeuvreLimits:
@@ -301,7 +320,7 @@ def _leg_index_of_track(legs: list[Leg], count: int) -> int:
     raise PlanningError(f"the inner work has {seen} tracks, not {count}")
 
 
-def _route_of(stages: _Stages, config: PuddlingConfig) -> Route:
+def _route_of(field: Field, stages: _Stages, config: PuddlingConfig) -> Route:
     geometry = config.geometry
 
     def waypoints(legs: list[Leg]) -> list[Waypoint]:
@@ -312,7 +331,17 @@ def _route_of(stages: _Stages, config: PuddlingConfig) -> Route:
 
     every = waypoints(stages.folded + stages.unfolded)
     folded = len(waypoints(stages.folded))
-    return Route(tuple(every[:folded]) + tuple(replace(w, wings=True) for w in every[folded:]))
+    # From stage 3 on the wings are out while the harrow works (from the waypoint a worked
+    # segment starts at) and folded in the hitch-up manoeuvres between passes, where 5.64 m
+    # of harrow would reach over the levee; they never open closer to the levee than half
+    # their span.
+    working = [w.hitch for w in every] + [False]
+    room = field.inset(0.5 * config.harrow.working_width(True) - INSIDE_TOL_M)
+    clear = shapely.contains_xy(room, *np.array([(w.x, w.y) for w in every]).T)
+    return Route(tuple(every[:folded]) + tuple(
+        replace(w, wings=bool(clear[k] and (working[k] or working[k + 1])))
+        for k, w in enumerate(every[folded:], start=folded)
+    ))
 
 
 def _with_info(
