@@ -18,15 +18,17 @@ from pathlib import Path
 
 from paddy.errors import ConfigError
 from paddy.field import Field, default_field, read_field
+from paddy.planning.puddling import PuddlingConfig, winged_rotary
 from paddy.route import KMH, Route, read_csv, write_csv
 from paddy.sim.scenario import SimConfig, simulate, write_trajectory_csv
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
-from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR
+from paddy.vehicle import ROTARY_CULTIVATOR
 
-IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": PADDY_HARROW}
-"""--implement choices: the tillage rotary cultivator, the puddling harrow with wings."""
+IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": winged_rotary(PuddlingConfig())}
+"""--implement choices: the tillage rotary cultivator; for puddling, the point the puddling
+route follows (the rotary's centre) with the harrow's unfolded wings as its span."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
