@@ -16,6 +16,7 @@ dissertation's machine (TX853, rotary 2.2 m, harrow 2.4/5.64 m, R 4 m, 4/2 km/h)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -39,7 +40,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Header
 
 from paddy.errors import PaddyError
-from paddy.planning.entry_exit import EntryExitConfig, Pose2D, plan_path
+from paddy.planning.entry_exit import Pose2D, plan_path
 from paddy.planning.request import PlanRequest, plan
 from paddy.route import Route, SegmentKind
 
@@ -128,22 +129,24 @@ class PlannerNode(Node):
             kind = SegmentKind.from_code(request.segment)
             if kind not in (SegmentKind.ENTRY, SegmentKind.EXIT):
                 raise PaddyError(f"segment must be ENTRY or EXIT, got {kind.value}")
-            config = EntryExitConfig(
-                implement_width_m=request.implement_width if _given(request.implement_width)
-                else defaults.implement_width_m,
-                min_turn_radius_m=request.min_turn_radius if _given(request.min_turn_radius)
-                else defaults.min_turn_radius_m,
-                lookahead_m=request.lookahead if _given(request.lookahead) else 3.0,
-                grid_m=request.grid_resolution if _given(request.grid_resolution) else 0.1,
-                speed_mps=request.speed if _given(request.speed) else defaults.work_speed_mps,
-                turn_speed_mps=request.turn_speed if _given(request.turn_speed)
-                else defaults.turn_speed_mps,
-                u_obstacles=not request.disable_u_obstacles,
-                lbo_m=defaults.lbo_m,
+            machine = defaults.replace(**{
+                attribute: value for attribute, value in (
+                    ("implement_width_m", request.implement_width),
+                    ("min_turn_radius_m", request.min_turn_radius),
+                    ("work_speed_mps", request.speed), ("turn_speed_mps", request.turn_speed),
+                ) if _given(value)
+            })
+            config = dataclasses.replace(
+                machine.entry_exit_config(), u_obstacles=not request.disable_u_obstacles,
+                **{attribute: value for attribute, value in (
+                    ("lookahead_m", request.lookahead), ("grid_m", request.grid_resolution),
+                ) if _given(value)},
             )
             start = Pose2D(*pose_to_xy_yaw(request.start))
             goal = Pose2D(*pose_to_xy_yaw(request.goal))
-            result = plan_path(field, start, goal, config, kind=kind)
+            # leaving a work line may need a short reverse first, as the exit path does
+            result = plan_path(field, start, goal, config, kind=kind,
+                               reverse_at_start=kind is SegmentKind.EXIT)
         except PaddyError as exc:
             response.success, response.message = False, str(exc)
             self.get_logger().warning(f"entry-exit request refused: {exc}")

@@ -72,3 +72,42 @@ def test_service_round_trip_returns_the_route_the_core_plans(client, planner):
     assert spin_until(client, lambda: bool(received))
     assert len(received[-1].waypoints) == len(local)
 
+
+
+def _pose(x: float, y: float, yaw: float):
+    from geometry_msgs.msg import Pose
+    from paddy_bridge.convert import yaw_to_quaternion
+
+    pose = Pose()
+    pose.position.x, pose.position.y = x, y
+    pose.orientation = yaw_to_quaternion(yaw)
+    return pose
+
+
+def test_entry_exit_service_replans_from_a_pose_to_the_entrance_and_refuses_nonsense(
+    client, planner
+):
+    from paddy_msgs.msg import RouteWaypoint
+    from paddy_msgs.srv import PlanEntryExit
+
+    from paddy.planning.entry_exit import entrance_poses
+
+    service = client.create_client(PlanEntryExit, "plan_entry_exit")
+    assert spin_until(client, service.service_is_ready)
+    field = default_field()
+    _, out = entrance_poses(field)
+    request = PlanEntryExit.Request(
+        field=field_to_msg(field), start=_pose(45.0, 40.0, 0.0), goal=_pose(out.x, out.y, out.yaw),
+        segment=RouteWaypoint.EXIT,
+    )
+    response = call(client, service, request)
+    assert response.success, response.message
+    route = route_from_msg(response.route)
+    assert route[0].x == pytest.approx(45.0, abs=0.15)
+    assert route[-1].x == pytest.approx(out.x, abs=0.15)
+    assert route[-1].y == pytest.approx(out.y, abs=0.15)
+    assert {w.kind.value for w in route} == {"exit"}
+    # a segment kind that is not entry or exit is refused with the reason
+    request.segment = RouteWaypoint.INNER_TRACK
+    refused = call(client, service, request)
+    assert not refused.success and "ENTRY or EXIT" in refused.message
