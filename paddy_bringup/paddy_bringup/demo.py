@@ -154,8 +154,9 @@ class DemoClient(Node):
             raise PaddyError(f"planner refused the field: {response.message}")
         say(f"planner: {response.message}")
         route = route_from_msg(response.route)
-        taken = lambda: (self.in_state(TrackerState.READY)  # noqa: E731
-                         and self.status.waypoint_count == len(route))
+        def taken() -> bool:
+            return self.in_state(TrackerState.READY) and self.status.waypoint_count == len(route)
+
         if not self.spin_until(taken, 30.0):
             raise PaddyError("the tracker did not take the route")
         return route
@@ -168,7 +169,10 @@ class DemoClient(Node):
         if not started.success:
             raise PaddyError(f"the tracker did not start: {started.message}")
         began, reported = time.monotonic(), -1.0
-        ended = lambda: self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)  # noqa: E731
+
+        def ended() -> bool:
+            return self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)
+
         while not ended() and time.monotonic() - began < timeout_s:
             self.spin_until(ended, 2.0)
             progress = self.status.waypoint_index / max(len(route) - 1, 1)
