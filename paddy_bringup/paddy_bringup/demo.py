@@ -189,7 +189,7 @@ def graph_run(args: argparse.Namespace, field: Field, soil: Soil) -> SimResult:
     description = load(resolve("paddy_bringup", "sim.launch.yaml"), {
         "rate_factor": f"{args.rate_factor:g}", "soil": soil.value, "seed": str(args.seed),
     })
-    domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 100))
+    domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
     logs = args.out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     say(f"starting {', '.join(NODES)} (ROS_DOMAIN_ID {domain}, {args.rate_factor:g}x real time)")

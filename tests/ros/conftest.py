@@ -25,7 +25,7 @@ pytestmark = pytest.mark.ros
 def domain_id() -> Iterator[int]:
     """A ROS domain of our own for this module's processes and client."""
     previous = os.environ.get("ROS_DOMAIN_ID")
-    domain = 1 + (os.getpid() * 7 + int(time.time() * 1000)) % 100
+    domain = 50 + (os.getpid() * 7 + int(time.time() * 1000)) % 50  # demo runs use 1..49
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     yield domain
     if previous is None:

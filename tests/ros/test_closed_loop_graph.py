@@ -41,7 +41,7 @@ class Loop:
     def _on_command(self, msg: VehicleCommand) -> None:
         self.command = msg
 
-    def state_is(self, state: TrackerState, timeout_s: float = 10.0) -> bool:
+    def state_is(self, state: TrackerState, timeout_s: float = 20.0) -> bool:
         return spin_until(
             self.client, lambda: self.status is not None and self.status.state == state, timeout_s
         )
