@@ -78,8 +78,11 @@ class CommandWatchdogNode(Node):
     def _note(self, stale: bool) -> None:
         """Log and publish diagnostics when the commands go stale or fresh again."""
         if stale != self._was_stale:
-            log = self.get_logger().warning if stale else self.get_logger().info
-            log("commands stale: safe state" if stale else "commands fresh: passing through")
+            # one call site per severity: rclpy refuses a call site whose severity changes
+            if stale:
+                self.get_logger().warning("commands stale: safe state")
+            else:
+                self.get_logger().info("commands fresh: passing through")
             self._was_stale = stale
             self._publish_diagnostics()
 

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.ros
 def test_watchdog_passes_fresh_commands_and_stops_the_tractor_when_they_go_stale(
     client, start_graph
 ):
-    start_graph(node_action("paddy_drivers", "cmd_watchdog", params={"timeout_s": 0.3}))
+    graph = start_graph(node_action("paddy_drivers", "cmd_watchdog", params={"timeout_s": 0.3}))
     received: list[VehicleCommand] = []
     client.create_subscription(VehicleCommand, "cmd_safe", received.append, 10)
     publisher = client.create_publisher(VehicleCommand, "cmd", 10)
@@ -42,3 +42,11 @@ def test_watchdog_passes_fresh_commands_and_stops_the_tractor_when_they_go_stale
     assert safe.speed == 0.0 and safe.direction == VehicleCommand.NEUTRAL
     assert safe.steering_angle == pytest.approx(0.2)
     assert safe.hitch_down and safe.wings_unfolded
+
+    # And again: fresh, then stale; the node lives through every transition.
+    assert spin_until(client, fresh_seen)
+    received.clear()
+    assert spin_until(client, lambda: bool(received) and received[-1].safe_stop, timeout_s=5.0)
+    received.clear()
+    assert spin_until(client, lambda: len(received) >= 5)  # still publishing
+    assert not graph.failed()
