@@ -202,6 +202,11 @@ def run(node_class: Callable[[], Node], args: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGINT shuts the context down at once; a callback still running then fails to
+        # publish. That is the shutdown, not a fault: only a live context re-raises.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.get_logger().info("shutting down")
