@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
 import random
@@ -38,13 +37,12 @@ from std_srvs.srv import Trigger
 
 from paddy.errors import PaddyError
 from paddy.field import Field, default_field, read_field
-from paddy.route import Route, write_csv
+from paddy.route import Route
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
     SimConfig,
     SimResult,
     simulate,
-    write_trajectory_csv,
 )
 from paddy.sim.vehicle import SOILS, Soil
 from paddy.tracking.records import TrackerState
@@ -272,15 +270,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def write_outputs(out: Path, result: SimResult, metrics: dict, *, title: str) -> None:
-    from paddy.sim.plots import plot_run  # matplotlib only when drawing
+    from paddy.sim.plots import write_run  # matplotlib only when drawing
 
     out.mkdir(parents=True, exist_ok=True)
     georef = result.field.georef if result.field is not None else None
-    write_csv(result.route, out / "route.csv", implement=result.vehicle_config.implement,
-              georef=georef)
-    write_trajectory_csv(result, out / "trajectory.csv")
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
-    plot_run(result, out / "report.png", title=title)
+    write_run(result, out, metrics, title=title, georef=georef)
 
 
 if __name__ == "__main__":

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 from pathlib import Path
 
 from paddy.errors import ConfigError
 from paddy.field import Field, default_field, read_field
 from paddy.planning.puddling import PuddlingConfig, winged_rotary
-from paddy.route import KMH, Route, read_csv, write_csv
-from paddy.sim.scenario import SimConfig, simulate, write_trajectory_csv
+from paddy.route import KMH, Route, read_csv
+from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
@@ -71,12 +70,9 @@ def run(args: argparse.Namespace) -> int:
                       seed=args.seed, field=field)
     metrics = {"source": args.source, "soil": args.soil, "seed": args.seed,
                "lookahead_m": args.lookahead, **result.metrics()}
-    write_csv(route, out / "route.csv", implement=tracker_config.implement)
-    write_trajectory_csv(result, out / "trajectory.csv")
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
-    from paddy.sim.plots import plot_run  # matplotlib only when a run is drawn
+    from paddy.sim.plots import write_run  # matplotlib only when a run is drawn
 
-    plot_run(result, out / "report.png", title=f"{Path(args.source).name}, {args.soil} soil")
+    write_run(result, out, metrics, title=f"{Path(args.source).name}, {args.soil} soil")
     covered = "" if metrics["skipped_pct"] is None else f", skipped {metrics['skipped_pct']:.2f} %"
     print(
         f"simulated {len(route)} waypoints in {metrics['time_s']:.0f} s "

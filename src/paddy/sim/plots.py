@@ -1,4 +1,5 @@
-"""Figure of a simulated run: trajectory over the route, and errors against time (report.png).
+"""Figure and files of a simulated run: trajectory over the route and errors against time
+(report.png), with route.csv, trajectory.csv and metrics.json (`write_run`).
 
 Drawn with matplotlib's object API on an Agg canvas, like `paddy.report`, in the local `map`
 frame (metres, ENU).
@@ -6,13 +7,16 @@ frame (metres, ENU).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from paddy.sim.scenario import SimResult
+from paddy.geo import Georeference
+from paddy.route import write_csv
+from paddy.sim.scenario import SimResult, write_trajectory_csv
 
 
 def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
@@ -60,3 +64,15 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
         fontsize=10,
     )
     figure.savefig(path, dpi=110)
+
+
+def write_run(
+    result: SimResult, out: Path, metrics: dict, *, title: str, georef: Georeference | None = None
+) -> None:
+    """The files of a run in `out`: route.csv (the route followed; projected x/y with
+    `georef`), trajectory.csv, metrics.json and report.png."""
+    write_csv(result.route, out / "route.csv", implement=result.vehicle_config.implement,
+              georef=georef)
+    write_trajectory_csv(result, out / "trajectory.csv")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    plot_run(result, out / "report.png", title=title)
