@@ -53,6 +53,16 @@ class Loop:
             and self.command.speed > 0.5,
         )
 
+    def __repr__(self) -> str:
+        """What the client last saw, for a failed assertion's message."""
+        status = "no status" if self.status is None else (
+            f"state {TrackerState(self.status.state).name} reason {self.status.reason!r}"
+        )
+        command = "no command" if self.command is None else (
+            f"command speed {self.command.speed:.2f} safe_stop {self.command.safe_stop}"
+        )
+        return f"Loop({status}; {command})"
+
     def stopped(self) -> bool:
         """The actuators get the safe state: speed 0, neutral, safe_stop set."""
         return spin_until(
@@ -67,50 +77,52 @@ def loop(client, start_graph) -> Loop:
     start_graph(
         node_action("paddy_sim", "simulator", params={"soil": "dry"}, remaps={"cmd": "cmd_safe"}),
         node_action("paddy_drivers", "cmd_watchdog"),
-        node_action("paddy_tracker", "tracker"),
+        # A pose timeout well above DDS delays on a loaded 2-core CI machine: this graph tests
+        # the transitions; the 0.3 s default is tested against the core tracker.
+        node_action("paddy_tracker", "tracker", params={"pose_timeout_s": 1.0}),
     )
     view = Loop(client)
     for service in (view.start, view.resume, view.dropout, view.rtk):
         assert spin_until(client, service.service_is_ready, timeout_s=20.0), service.srv_name
     view.route.publish(route_to_msg(straight_route(60.0), header=Header(frame_id="map")))
-    assert view.state_is(TrackerState.READY)
+    assert view.state_is(TrackerState.READY), view
     assert call(client, view.start, Trigger.Request()).success
-    assert view.state_is(TrackerState.FOLLOWING)
-    assert view.driving()
+    assert view.state_is(TrackerState.FOLLOWING), view
+    assert view.driving(), view
     return view
 
 
 def test_a_gnss_dropout_stops_the_tractor_and_only_resume_restarts_it(client, loop):
     assert call(client, loop.dropout, SetBool.Request(data=True)).success
-    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0)
+    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0), loop
     assert "pose stale" in loop.status.reason
-    assert loop.stopped()
+    assert loop.stopped(), loop
     hitch_before = loop.command.hitch_down
     # Poses come back: the tractor stays stopped until resume is asked for.
     assert call(client, loop.dropout, SetBool.Request(data=False)).success
     assert not spin_until(client, lambda: loop.status.state != TrackerState.SAFE_STOP, 2.0)
     assert loop.command.hitch_down == hitch_before  # nothing raised or lowered
     assert call(client, loop.resume, Trigger.Request()).success
-    assert loop.state_is(TrackerState.FOLLOWING)
-    assert loop.driving()
+    assert loop.state_is(TrackerState.FOLLOWING), loop
+    assert loop.driving(), loop
 
 
 def test_losing_the_rtk_fix_stops_the_tractor(client, loop):
     assert call(client, loop.rtk, SetBool.Request(data=False)).success
-    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0)
+    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0), loop
     assert "RTK" in loop.status.reason
-    assert loop.stopped()
+    assert loop.stopped(), loop
     # With RTK still lost, a resume is tried and stops again at once.
     call(client, loop.resume, Trigger.Request())
-    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0)
+    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0), loop
 
 
 def test_the_estop_topic_stops_the_tractor_and_blocks_resume_while_engaged(client, loop):
     loop.estop.publish(Bool(data=True))
-    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0)
+    assert loop.state_is(TrackerState.SAFE_STOP, timeout_s=5.0), loop
     assert loop.status.reason == "e-stop"
-    assert loop.stopped()
+    assert loop.stopped(), loop
     assert not call(client, loop.resume, Trigger.Request()).success
     loop.estop.publish(Bool(data=False))
     assert spin_until(client, lambda: call(client, loop.resume, Trigger.Request()).success, 5.0)
-    assert loop.driving()
+    assert loop.driving(), loop
