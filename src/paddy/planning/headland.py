@@ -455,12 +455,17 @@ def _reach(
 
 def _cover_limit(cf: ConvexField, p: HeadlandPass, offset_m: float, band_m: float) -> float:
     """Smallest rear-axle t with the implement within `band_m` of the edge the pass runs into."""
-    along = cf.normals @ p.direction
-    base = cf.distances(p.origin)
+    wall = edge_ahead(cf, p.origin, p.direction)
+    along = float(cf.normals[wall] @ p.direction)
+    return offset_m + (band_m - float(cf.distances(p.origin)[wall])) / along
+
+
+def edge_ahead(cf: ConvexField, point: np.ndarray, direction: np.ndarray) -> int:
+    """The edge a ray from `point` along `direction` (unit, `map`) meets first."""
+    along = cf.normals @ direction
+    base = cf.distances(point)
     ahead = np.flatnonzero(along < -1e-9)
-    # the edge ahead: the one the pass line meets first
-    wall = ahead[np.argmin(base[ahead] / -along[ahead])]
-    return offset_m + (band_m - base[wall]) / along[wall]
+    return int(ahead[np.argmin(base[ahead] / -along[ahead])])
 
 
 def connection_start(
@@ -472,10 +477,7 @@ def connection_start(
     the line the tractor then drives on, for `headland_legs(approach=...)`.
     """
     u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
-    along = cf.normals @ u
-    base = cf.distances(exit_pose[:2])
-    ahead = np.flatnonzero(along < -1e-9)
-    wall = int(ahead[np.argmin(base[ahead] / -along[ahead])])
+    wall = edge_ahead(cf, exit_pose[:2], u)
     edge = cf.vertices[(wall + 1) % len(cf.vertices)] - cf.vertices[wall]
     edge_heading = math.atan2(edge[1], edge[0])
     delta = math.remainder(edge_heading - exit_pose[2], 2.0 * math.pi)

@@ -4,9 +4,11 @@
 inner tracks (eq. 3.1, Fig. 9) -> track order (one-way for X, gathering for C) -> headland
 turns (`XTurn` / `CTurn`) -> connection path (Fig. 14) -> headland passes with corner turns
 (eqs. 3.4-3.8). Diagnostics (sec. 3.2) run on every manoeuvre as it is built; when one does
-not fit, n_h grows by one and the field is replanned (reported as `n_h`). Both rounding
-directions of the outer work are planned (the clockwise one as the mirror image) and the
-quicker kept. Frames: `map` (ENU, metres); the route's x/y is the implement centre.
+not fit, n_h grows by one and the field is replanned (reported as `n_h`). The outer work
+goes round the way the last inner track points to (Fig. 14: the connection path turns
+towards the nearer end of the edge ahead; the clockwise round is planned as the mirror
+image), the other way where that one does not plan; the angle search plans both and keeps the
+quicker. Frames: `map` (ENU, metres); the route's x/y is the implement centre.
 
 A field whose core the fewest passes that hold a headland turn already cover (the 586.7 m2
 trapezoid) has no room for inner tracks: it is worked in concentric headland rounds with
@@ -41,6 +43,7 @@ from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.headland import (
     ManoeuvreLimits,
     connection_start,
+    edge_ahead,
     fits,
     headland_legs,
     headland_offsets,
@@ -93,7 +96,8 @@ class TillageConfig:
     driving_angle_rad: float | None = None
     """Track direction (ENU); None: along the longest edge."""
     search_driving_angle: bool = False
-    """Try every edge direction and a coarse sweep; keep the quickest plan."""
+    """Try every edge direction and a coarse sweep, both roundings at each; keep the
+    quickest plan."""
     work_speed_mps: float = 4.0 * KMH
     turn_speed_mps: float = 2.0 * KMH
     lbo_m: float = 0.1
@@ -263,14 +267,13 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
         min_headland_passes(config)
     )
     for angle in [] if small else angles:
-        for clockwise in (False, True):
-            try:
-                plan = _plan_round(field, config, angle, clockwise=clockwise)
-            except PlanningError as exc:
-                failure = exc
-                continue
-            if best is None or plan.time_s < best.time_s - 1e-9:
-                best = plan
+        try:
+            plan = _plan_angle(field, config, angle)
+        except PlanningError as exc:
+            failure = exc
+            continue
+        if best is None or plan.time_s < best.time_s - 1e-9:
+            best = plan
     if best is None and (small or config.headland_passes is None):
         # too small for inner tracks with their headland turns: concentric rounds only
         for clockwise in (False, True):
@@ -354,10 +357,13 @@ def min_headland_passes(config: TillageConfig) -> int:
     return max(1, min(passes, config.max_headland_passes))
 
 
-def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise: bool) -> _Plan:
-    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored)."""
-    frame_field = _mirrored(field) if clockwise else field
-    frame_angle = math.pi - angle if clockwise else angle
+def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
+    """The fewest headland passes that plan at this driving angle.
+
+    At each n_h the rounding the last inner track points to is tried first (Fig. 14), the
+    other only when that one does not plan; with `search_driving_angle` both are planned
+    and the quicker kept.
+    """
     counts = (
         [config.headland_passes]
         if config.headland_passes is not None
@@ -365,24 +371,59 @@ def _plan_round(field: Field, config: TillageConfig, angle: float, *, clockwise:
     )
     failure: PlanningError | None = None
     for n_h in counts:
-        try:
-            legs, layout = _plan_with(frame_field, config, frame_angle, n_h)
-        except PlanningError as exc:
-            failure = exc
-            continue
-        if clockwise:
-            legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
-        return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
+        best: _Plan | None = None
+        for clockwise in _roundings(field, config, angle, n_h):
+            try:
+                plan = _plan_round(field, config, angle, n_h, clockwise=clockwise)
+            except PlanningError as exc:
+                failure = exc
+                continue
+            if not config.search_driving_angle:
+                return plan
+            if best is None or plan.time_s < best.time_s - 1e-9:
+                best = plan
+        if best is not None:
+            return best
     assert failure is not None
     raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
 
 
-def _plan_with(
+def _roundings(field: Field, config: TillageConfig, angle: float, n_h: int) -> tuple[bool, bool]:
+    """Rounding directions (clockwise?) in the order to try them (sec. 3.2, Fig. 14).
+
+    From the last inner track the connection path turns along the edge the track runs
+    into: counter-clockwise towards that edge's end vertex, clockwise towards its start.
+    The nearer one comes first.
+    """
+    legs, _ = _inner_legs(field, config, angle, n_h)
+    if not legs:
+        return (False, True)
+    exit_pose = legs[-1].end
+    cf = ConvexField(field.vertices)
+    u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
+    wall = edge_ahead(cf, exit_pose[:2], u)
+    start, end = cf.vertices[wall], cf.vertices[(wall + 1) % len(cf.vertices)]
+    to_end, to_start = np.hypot(*(end - exit_pose[:2])), np.hypot(*(start - exit_pose[:2]))
+    return (False, True) if to_end <= to_start else (True, False)
+
+
+def _plan_round(
+    field: Field, config: TillageConfig, angle: float, n_h: int, *, clockwise: bool
+) -> _Plan:
+    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored)."""
+    frame_field = _mirrored(field) if clockwise else field
+    frame_angle = math.pi - angle if clockwise else angle
+    legs, layout = _plan_with(frame_field, config, frame_angle, n_h)
+    if clockwise:
+        legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
+    return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
+
+
+def _inner_legs(
     field: Field, config: TillageConfig, angle: float, n_h: int
 ) -> tuple[list[Leg], TrackLayout]:
+    """Inner tracks (eq. 3.1, Fig. 9) in the pattern's order, joined by headland turns."""
     w, wo = config.implement.width_m, config.overlap_init_m
-    limits = config.limits()
-    cf = ConvexField(field.vertices)
     d_hl = inner_border_distance_m(n_h, w, wo, config.levee_clearance_m)
     layout = inner_tracks(
         field,
@@ -392,27 +433,39 @@ def _plan_with(
         overlap_min_m=config.overlap_min_m,
         angle_rad=angle,
     )
-    offsets = headland_offsets(n_h, w, wo, config.levee_clearance_m)
-    legs: list[Leg] = []
+    if not layout.tracks:
+        return [], layout
+    radius = config.tractor.min_turn_radius_m
+    if config.pattern is TurnPattern.X:
+        order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
+    else:
+        order, turn, fallback = gathering_order(len(layout.tracks)), CTurn(radius), XTurn(radius)
+    legs = connect_tracks(
+        layout.tracks,
+        order,
+        first_forward=True,
+        turn=turn,
+        offset_m=config.implement.offset_m,
+        fallback=fallback,
+    )
+    return legs, layout
+
+
+def _plan_with(
+    field: Field, config: TillageConfig, angle: float, n_h: int
+) -> tuple[list[Leg], TrackLayout]:
+    """Inner work, connection path and headland rounds, rounding counter-clockwise."""
+    limits = config.limits()
+    cf = ConvexField(field.vertices)
+    d_hl = inner_border_distance_m(
+        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
+    )
+    offsets = headland_offsets(
+        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
+    )
+    legs, layout = _inner_legs(field, config, angle, n_h)
     approach = None
-    if layout.tracks:
-        radius = config.tractor.min_turn_radius_m
-        if config.pattern is TurnPattern.X:
-            order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
-        else:
-            order, turn, fallback = (
-                gathering_order(len(layout.tracks)),
-                CTurn(radius),
-                XTurn(radius),
-            )
-        legs = connect_tracks(
-            layout.tracks,
-            order,
-            first_forward=True,
-            turn=turn,
-            offset_m=config.implement.offset_m,
-            fallback=fallback,
-        )
+    if legs:
         for leg in legs:
             if leg.kind is SegmentKind.HEADLAND_TURN and not fits(cf, leg.poses, limits):
                 raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
