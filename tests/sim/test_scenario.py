@@ -59,6 +59,27 @@ def test_leaving_the_field_is_counted_as_boundary_violations():
     assert result.metrics()["boundary_max_depth_m"] > 3.0
 
 
+def entering_route(kind: SegmentKind) -> Route:
+    """The implement starting 3 m outside the west levee, driving east into the field."""
+    line = straight_route(20.0, speed_kmh=2.0)
+    return Route(tuple(dataclasses.replace(w, x=w.x - 3.0, y=10.0, kind=kind, hitch=False)
+                       for w in line.waypoints))
+
+
+@pytest.mark.parametrize(("kind", "through_gap"),
+                         [(SegmentKind.ENTRY, True), (SegmentKind.HEADLAND_PASS, False)])
+def test_driving_through_the_entrance_on_the_entry_path_is_not_a_boundary_violation(
+    kind, through_gap
+):
+    gated = Field.from_vertices([(0, 0), (40, 0), (40, 20), (0, 20)], entrance=(0.0, 10.0))
+    result = simulate(entering_route(kind), seed=0, field=gated)
+    assert result.final_state == TrackerState.FINISHED
+    assert (result.boundary_violations() == 0) is through_gap
+    # without an entrance the same path crosses the levee whatever its kind
+    walled = dataclasses.replace(gated, entrance=None)
+    assert simulate(entering_route(kind), seed=0, field=walled).boundary_violations() > 0
+
+
 def test_a_gnss_dropout_stops_the_tractor_for_a_stale_pose():
     config = SimConfig(sensors=GnssInsConfig(dropouts=((5.0, 30.0),)))
     result = simulate(straight_route(20.0), sim_config=config, seed=1)

@@ -222,11 +222,14 @@ def entrance_zone(field: Field, route: Route, tractor: Tractor, implement: Imple
     waypoint). The rig reaches from the implement's rear edge to the tractor's front."""
     if field.entrance is None:
         return np.zeros(len(route), dtype=bool)
-    reach = (tractor.length_m - tractor.rear_overhang_m + implement.offset_m
-             + 0.5 * implement.depth_m)
     kinds = np.array([w.kind in (SegmentKind.ENTRY, SegmentKind.EXIT) for w in route.waypoints])
-    near = np.hypot(*(route.xy - field.entrance.xy).T) < reach
+    near = np.hypot(*(route.xy - field.entrance.xy).T) < rig_reach_m(tractor, implement)
     return kinds & near
+
+
+def rig_reach_m(tractor: Tractor, implement: Implement) -> float:
+    """Length (m) of the rig from the implement's rear edge to the tractor's front."""
+    return tractor.length_m - tractor.rear_overhang_m + implement.offset_m + 0.5 * implement.depth_m
 
 
 def _place(

@@ -22,6 +22,7 @@ import shapely
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.planning.diagnostics import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.sensors import GnssIns, GnssInsConfig
 from paddy.sim.vehicle import Vehicle, VehicleConfig, VehicleState
@@ -203,12 +204,15 @@ class SimResult:
         }
 
     def boundary_violations(self) -> int:
-        """Recorded poses at which a corner of the tractor or implement outline is off the field."""
+        """Recorded poses at which a corner of the tractor or implement outline is off the field
+        (driving through the entrance gap on the entry or exit path does not count)."""
         return int(np.count_nonzero(self.outline_depth() > 0.0))
 
     def outline_depth(self) -> np.ndarray:
         """Per recorded pose, how far (m) the outline's farthest corner is beyond the levee
-        (0 inside); zeros without a field."""
+        (0 inside); zeros without a field. On the entry and exit paths the corners within
+        one rig length of the entrance are in the gap in the levee and count as inside
+        (the planner's `entrance_zone` rule)."""
         c, cfg = self.columns, self.vehicle_config
         if self.field is None:
             return np.zeros(len(c["t"]))
@@ -223,11 +227,25 @@ class SimResult:
         xs = (c["x"][:, None] + local[..., 0] * cos - local[..., 1] * sin).ravel()
         ys = (c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos).ravel()
         outside = ~shapely.contains_xy(self.field.boundary, xs, ys)
+        entrance = self.field.entrance
+        if entrance is not None:
+            passing = np.repeat(self._on_entry_exit(), 8)
+            in_gap = np.hypot(xs - entrance.x, ys - entrance.y) < rig_reach_m(
+                cfg.tractor, cfg.implement
+            )
+            outside &= ~(passing & in_gap)
         depth = np.zeros(len(xs))
         if outside.any():
             points = shapely.points(xs[outside], ys[outside])
             depth[outside] = shapely.distance(self.field.boundary.exterior, points)
         return depth.reshape(-1, 8).max(axis=1)
+
+    def _on_entry_exit(self) -> np.ndarray:
+        """Per recorded pose, whether the tracker was on the entry or the exit path."""
+        kinds = np.array(
+            [w.kind in (SegmentKind.ENTRY, SegmentKind.EXIT) for w in self.route.waypoints]
+        )
+        return kinds[self.columns["waypoint"].astype(int)]
 
 
 def _p99_ms(seconds: np.ndarray) -> float:
