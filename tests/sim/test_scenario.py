@@ -132,6 +132,31 @@ def test_paddy_simulate_writes_the_output_contract(tmp_path):
                            "speed", "steer"]
 
 
+def test_paddy_simulate_takes_a_route_csv_in_its_fields_projected_frame(tmp_path):
+    import json
+
+    from paddy.cli import main
+    from paddy.field import read_field
+    from paddy.route import read_csv, write_csv
+
+    (tmp_path / "field.txt").write_text(
+        "crs EPSG:5186\n212900 410200\n212940 410200\n212940 410220\n212900 410220\n"
+    )
+    field = read_field(tmp_path / "field.txt")
+    line = straight_route(20.0, speed_kmh=4.0)
+    inside = Route(tuple(dataclasses.replace(w, x=w.x + 8.0, y=10.0) for w in line.waypoints))
+    write_csv(inside, tmp_path / "in.csv", implement=ROTARY_CULTIVATOR, georef=field.georef)
+    out = tmp_path / "run"
+    assert main(["simulate", str(tmp_path / "in.csv"), "--field", str(tmp_path / "field.txt"),
+                 "--soil", "dry", "--noiseless", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["boundary_violations"] == 0
+    # one 20 m x 2.2 m swath of the 40 x 20 m field
+    assert metrics["covered_pct"] == pytest.approx(100 * 20 * 2.2 / 800, rel=0.1)
+    written = read_csv(out / "route.csv", georef=field.georef)
+    assert np.allclose(written.xy, inside.xy, atol=1e-3)  # projected, as read
+
+
 def corner_exit_route() -> Route:
     """The end of a corner turn and the headland pass after it: backing up 8 m (implement
     travelling west, hitch up) to a cusp at x = -8, then the pass east, hitch down, 30 m."""

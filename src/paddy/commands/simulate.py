@@ -1,7 +1,8 @@
 """`paddy simulate ROUTE_OR_FIELD [--soil wet] [--speed-kmh 4] [--seed 0] --out DIR`.
 
 Drives a route with the tracker against the simulated tractor (`paddy.sim.scenario.simulate`)
-and writes DIR/route.csv (the route followed), DIR/trajectory.csv (true state at 20 Hz,
+and writes DIR/route.csv (the route followed; x/y projected like `paddy plan` writes them
+when the field is known), DIR/trajectory.csv (true state at 20 Hz,
 `TRAJECTORY_COLUMNS`), DIR/metrics.json (coverage and boundary figures null without a
 field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
@@ -52,10 +53,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     tracker_config = TrackerConfig(lookahead_m=args.lookahead,
                                    implement=IMPLEMENTS[args.implement])
-    field, route = load_route(args.source, work_kmh=args.speed_kmh,
-                              turn_kmh=args.turn_speed_kmh, config=tracker_config)
+    route_field = None
     if args.field is not None:
-        field = default_field() if args.field == "default" else read_field(args.field)
+        route_field = default_field() if args.field == "default" else read_field(args.field)
+    field, route = load_route(args.source, work_kmh=args.speed_kmh, turn_kmh=args.turn_speed_kmh,
+                              config=tracker_config, field=route_field)
     sensors = GnssInsConfig()
     sim_config = SimConfig(
         vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], implement=tracker_config.implement),
@@ -72,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
                "lookahead_m": args.lookahead, **result.metrics()}
     from paddy.sim.plots import write_run  # matplotlib only when a run is drawn
 
-    write_run(result, out, metrics, title=f"{Path(args.source).name}, {args.soil} soil")
+    write_run(result, out, metrics, title=f"{Path(args.source).name}, {args.soil} soil",
+              georef=None if field is None else field.georef)
     covered = "" if metrics["skipped_pct"] is None else f", skipped {metrics['skipped_pct']:.2f} %"
     print(
         f"simulated {len(route)} waypoints in {metrics['time_s']:.0f} s "
@@ -85,13 +88,22 @@ def run(args: argparse.Namespace) -> int:
 
 
 def load_route(
-    source: str, *, work_kmh: float | None, turn_kmh: float, config: TrackerConfig
+    source: str,
+    *,
+    work_kmh: float | None,
+    turn_kmh: float,
+    config: TrackerConfig,
+    field: Field | None = None,
 ) -> tuple[Field | None, Route]:
     """(field or None, route) for a route.csv, or a field planned for the implement: C-pattern
-    tillage for the rotary cultivator, puddling for an implement with wings."""
+    tillage for the rotary cultivator, puddling for an implement with wings.
+
+    A route.csv's x/y are taken in `field`'s projected frame when a field is given (as
+    `paddy plan` writes them), else as the local frame.
+    """
     if source.endswith(".csv"):
-        route = read_csv(Path(source))
-        return None, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
+        route = read_csv(Path(source), georef=None if field is None else field.georef)
+        return field, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
     from paddy.planning.request import Operation, PlanRequest, plan
 
     field = default_field() if source == "default" else read_field(source)
