@@ -75,3 +75,26 @@ def test_with_the_planners_own_levee_gaps_ideal_coverage_reaches_99_percent(tmp_
                  "--levee-margin", "0.01", "--out", str(tmp_path)])
     assert code == 0
     assert json.loads((tmp_path / "summary.json").read_text())["coverage_pct"] >= 99.0
+
+
+def test_a_reference_field_is_named_like_default_and_takes_a_projected_entrance(tmp_path):
+    from paddy.field import reference_field
+
+    rectangle = reference_field("rectangle")
+    gap = 0.5 * (rectangle.vertices[0] + rectangle.vertices[1])  # mid first edge, map frame
+    east, north = rectangle.georef.to_projected(gap[None, :])[0]
+    out = tmp_path / "out"
+    code = main(["plan", "rectangle", "--entrance", str(east), str(north), "--entry-exit",
+                 "--out", str(out)])
+    assert code == 0
+    route = read_csv(out / "route.csv", georef=rectangle.georef)
+    assert route.xy[0] == pytest.approx(gap, abs=0.01)  # the entry path starts in the gap
+    assert route.xy[-1] == pytest.approx(gap, abs=0.01)  # and the exit path ends there
+    assert json.loads((out / "summary.json").read_text())["field_area_m2"] == pytest.approx(
+        3167.3, abs=0.1
+    )
+
+
+def test_an_unknown_field_name_says_which_file_it_looked_for(tmp_path, capsys):
+    assert main(["plan", "hexagon", "--out", str(tmp_path)]) == 2
+    assert "cannot read field file hexagon" in capsys.readouterr().err

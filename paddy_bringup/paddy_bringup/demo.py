@@ -36,7 +36,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from paddy.errors import PaddyError
-from paddy.field import Field, default_field, read_field
+from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.route import Route
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
@@ -231,7 +231,7 @@ def entry_exit(args: argparse.Namespace, field: Field) -> bool:
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--field", default="default", help="field file, or 'default' (pentagon)")
+    parser.add_argument("--field", default="default", help=FIELD_SPEC_HELP)
     parser.add_argument("--operation", default="tillage", choices=("tillage", "puddling"))
     parser.add_argument("--pattern", default="C", choices=("X", "C"))
     parser.add_argument("--no-entry-exit", action="store_true", help="coverage route only")
@@ -249,7 +249,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     soil = Soil(args.soil)
     try:
-        field = default_field() if args.field == "default" else read_field(Path(args.field))
+        field = load_field(args.field)
         graph = graph_run(args, field, soil)
         say("driving the same route in process, same seed, for comparison")
         in_process = simulate(

@@ -372,6 +372,32 @@ def default_field() -> Field:
     return reference_field(DEFAULT_FIELD)
 
 
+FIELD_SPEC_HELP = (
+    f"field file (GeoJSON or projected text), 'default' ({DEFAULT_FIELD}) or a reference "
+    f"field: {', '.join(REFERENCE_FIELDS)}"
+)
+"""Command-line help of a field argument (`load_field`)."""
+
+
+def load_field(
+    spec: str | Path, *, crs: str | None = None, entrance: Sequence[float] | None = None
+) -> Field:
+    """A field named on the command line: a file (`read_field`), 'default' or a reference
+    field's name (an existing file of that name wins). `entrance` is in the file's
+    coordinates (projected metres, or lon/lat for GeoJSON); a reference field's are
+    projected (EPSG:5186)."""
+    name = str(spec)
+    if name == "default" or (name in REFERENCE_FIELDS and not Path(name).exists()):
+        field = default_field() if name == "default" else reference_field(name)
+        if entrance is None:
+            return field
+        point = np.asarray(entrance, dtype=float)[None, :]
+        return field.with_entrance(
+            field.georef.to_local(point)[0] if field.georef is not None else point[0]
+        )
+    return read_field(spec, crs=crs, entrance=None if entrance is None else tuple(entrance))
+
+
 _HEADER_WORDS = frozenset({"easting", "northing", "e", "n", "x", "y"})
 
 

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from paddy.errors import ConfigError
-from paddy.field import Field, default_field, read_field
+from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.route import KMH, Route, write_csv, write_geojson
 from paddy.vehicle import Implement
@@ -24,7 +24,7 @@ from paddy.vehicle import Implement
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "field", metavar="FIELD", help="field file (GeoJSON or projected text) or 'default'"
+        "field", metavar="FIELD", help=FIELD_SPEC_HELP
     )
     parser.add_argument("--operation", choices=[op.value for op in Operation], default="tillage")
     parser.add_argument("--pattern", choices=("X", "C"), default="C", help="headland-turn pattern")
@@ -118,17 +118,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _field(args: argparse.Namespace) -> Field:
-    if args.field == "default":
-        field = default_field()
-        return (
-            field
-            if args.entrance is None
-            else field.with_entrance(
-                field.georef.to_local(args.entrance) if field.georef is not None else args.entrance
-            )
-        )
-    entrance = None if args.entrance is None else tuple(args.entrance)
-    return read_field(args.field, crs=args.crs, entrance=entrance)
+    return load_field(args.field, crs=args.crs, entrance=args.entrance)
 
 
 def _request(args: argparse.Namespace) -> PlanRequest:

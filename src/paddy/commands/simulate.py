@@ -17,7 +17,7 @@ import dataclasses
 from pathlib import Path
 
 from paddy.errors import ConfigError
-from paddy.field import Field, default_field, read_field
+from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.planning.puddling import PuddlingConfig, winged_rotary
 from paddy.route import KMH, Route, read_csv
 from paddy.sim.scenario import SimConfig, simulate
@@ -33,7 +33,7 @@ route follows (the rotary's centre) with the harrow's unfolded wings as its span
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="ROUTE_OR_FIELD",
-                        help="route.csv, a field file (GeoJSON or projected text) or 'default'")
+                        help=f"route.csv or a {FIELD_SPEC_HELP}")
     parser.add_argument("--field", default=None, metavar="FILE",
                         help="the field of a route.csv (for coverage and boundary figures)")
     parser.add_argument("--implement", choices=sorted(IMPLEMENTS), default="rotary",
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
                                    implement=IMPLEMENTS[args.implement])
     route_field = None
     if args.field is not None:
-        route_field = default_field() if args.field == "default" else read_field(args.field)
+        route_field = load_field(args.field)
     field, route = load_route(args.source, work_kmh=args.speed_kmh, turn_kmh=args.turn_speed_kmh,
                               config=tracker_config, field=route_field)
     sensors = GnssInsConfig()
@@ -106,7 +106,7 @@ def load_route(
         return field, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
     from paddy.planning.request import Operation, PlanRequest, plan
 
-    field = default_field() if source == "default" else read_field(source)
+    field = load_field(source)
     wings = config.implement.wings_width_m is not None
     request = PlanRequest(
         operation=Operation.PUDDLING if wings else Operation.TILLAGE, pattern="C",
