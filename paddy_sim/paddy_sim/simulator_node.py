@@ -43,7 +43,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 from std_srvs.srv import SetBool
 
-from paddy.errors import ConfigError, PaddyError
+from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.sim.scenario import SimConfig, start_state
 from paddy.sim.sensors import GnssIns, GnssInsConfig
@@ -82,8 +82,7 @@ class SimulatorNodeConfig:
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_factor) and 0.0 < self.rate_factor <= 1000.0):
             raise ConfigError(f"rate_factor must lie in (0, 1000], got {self.rate_factor!r}")
-        if not self.answer_timeout_s > 0.0:
-            raise ConfigError(f"answer_timeout_s must be positive, got {self.answer_timeout_s!r}")
+        require_numbers(self, "", positive=("answer_timeout_s",))
 
 
 class SimulatorNode(Node):

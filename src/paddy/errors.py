@@ -4,6 +4,11 @@ Each message names the offending value, so that a user reading a one-line CLI er
 service response knows what to fix.
 """
 
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
 
 class PaddyError(Exception):
     """Base of every error the core raises on purpose."""
@@ -43,3 +48,24 @@ class ChecksumError(FrameError):
 
 class BagError(PaddyError):
     """A bag cannot be read or written."""
+
+
+def require_numbers(
+    owner: object,
+    what: str,
+    *,
+    positive: Iterable[str] = (),
+    non_negative: Iterable[str] = (),
+) -> None:
+    """Raise ConfigError for the first named attribute of `owner` that is not a finite
+    number > 0 (`positive`) or >= 0 (`non_negative`); `what` prefixes the message."""
+    prefix = f"{what} " if what else ""
+    for names, rule, holds in (
+        (positive, "a positive number", lambda v: v > 0.0),
+        (non_negative, ">= 0", lambda v: v >= 0.0),
+    ):
+        for name in names:
+            value = getattr(owner, name)
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and holds(value)):
+                raise ConfigError(f"{prefix}{name} must be {rule}, got {value!r}")

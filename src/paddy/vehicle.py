@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -36,9 +36,9 @@ class Tractor:
     """Operating mass (used by the simulator's slip model)."""
 
     def __post_init__(self) -> None:
-        for name in ("wheelbase_m", "min_turn_radius_m", "length_m", "width_m", "mass_kg"):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(f"tractor {name} must be positive, got {getattr(self, name)!r}")
+        require_numbers(self, "tractor", positive=(
+            "wheelbase_m", "min_turn_radius_m", "length_m", "width_m", "mass_kg"
+        ))
         if not 0.0 < self.max_steer_rad < math.pi / 2:
             raise ConfigError(f"max_steer_rad must lie in (0, pi/2), got {self.max_steer_rad!r}")
         if not 0.0 <= self.rear_overhang_m < self.length_m:

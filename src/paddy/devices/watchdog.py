@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 
 Command = TypeVar("Command")
 
@@ -26,10 +26,7 @@ class WatchdogConfig:
     """How often the checked command is sent on to the actuators."""
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.timeout_s) and self.timeout_s > 0.0):
-            raise ConfigError(f"timeout_s must be positive, got {self.timeout_s!r}")
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0.0):
-            raise ConfigError(f"rate_hz must be positive, got {self.rate_hz!r}")
+        require_numbers(self, "", positive=("timeout_s", "rate_hz"))
         if 1.0 / self.rate_hz > self.timeout_s:
             raise ConfigError(
                 f"rate_hz {self.rate_hz} checks less often than the timeout {self.timeout_s} s"

@@ -70,7 +70,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
-from paddy.errors import ConfigError, FieldError, PlanningError
+from paddy.errors import ConfigError, FieldError, PlanningError, require_numbers
 from paddy.field import ENTRANCE_TOL_M, Entrance, Field
 from paddy.planning.diagnostics import arc_radii, densified_poses
 from paddy.route import KMH, Route, SegmentKind, Waypoint
@@ -174,19 +174,16 @@ class EntryExitConfig:
     `TillageConfig.levee_margin_m` does in the turns), outside the entrance gap."""
 
     def __post_init__(self) -> None:
-        for name in ("implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
-                     "speed_mps", "turn_speed_mps", "lbo_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ConfigError(f"entry-exit {name} must be a positive number, got {value!r}")
+        require_numbers(self, "entry-exit", positive=(
+            "implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
+            "speed_mps", "turn_speed_mps", "lbo_m",
+        ), non_negative=("max_reverse_m",))
         narrowest = max(self.tractor.width_m, self.implement.width_m)
         if not self.entrance_gap_m >= narrowest:
             raise ConfigError(
                 f"entrance_gap_m {self.entrance_gap_m!r} is narrower than the tractor or the "
                 f"folded implement ({narrowest:g} m)"
             )
-        if not (math.isfinite(self.max_reverse_m) and self.max_reverse_m >= 0.0):
-            raise ConfigError(f"max_reverse_m must be >= 0, got {self.max_reverse_m!r}")
         if not 0.0 <= self.levee_margin_m < 0.5 * self.implement_width_m:
             raise ConfigError(
                 f"levee_margin_m {self.levee_margin_m!r} must lie in [0, 0.5 w = "

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 from paddy.field import Field
 from paddy.planning.entry_exit import EntryExitConfig, complete_route
 from paddy.planning.puddling import PuddlingConfig, plan_puddling
@@ -102,11 +102,10 @@ class PlanRequest:
             raise ConfigError(
                 f"unknown sequence {self.sequence!r}; use one_way, gathering, ga or exact"
             )
-        for name in ("implement_width_m", "wings_width_m", "min_turn_radius_m",
-                     "work_speed_mps", "turn_speed_mps", "lbo_m"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ConfigError(f"{name} must be a positive number, got {value!r}")
+        require_numbers(self, "", positive=(
+            "implement_width_m", "wings_width_m", "min_turn_radius_m",
+            "work_speed_mps", "turn_speed_mps", "lbo_m",
+        ))
         if not 0.0 <= self.overlap_min_m <= self.overlap_init_m < self.implement_width_m:
             raise ConfigError(
                 f"overlaps must satisfy 0 <= overlap_min_m ({self.overlap_min_m}) <= "

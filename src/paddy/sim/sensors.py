@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 from paddy.tracking.records import PoseSample
 
 Interval = tuple[float, float]
@@ -49,7 +49,7 @@ class GnssInsConfig:
     def __post_init__(self) -> None:
         if not 0.0 < self.rate_hz <= 200.0:
             raise ConfigError(f"GNSS/INS rate_hz must lie in (0, 200], got {self.rate_hz!r}")
-        for name in (
+        require_numbers(self, "GNSS/INS", non_negative=(
             "position_noise_m",
             "position_noise_tau_s",
             "heading_noise_rad",
@@ -57,9 +57,7 @@ class GnssInsConfig:
             "speed_noise_mps",
             "float_noise_m",
             "latency_s",
-        ):
-            if not getattr(self, name) >= 0.0:
-                raise ConfigError(f"GNSS/INS {name} must be >= 0, got {getattr(self, name)!r}")
+        ))
         for start, end in (*self.dropouts, *self.rtk_outages):
             if not end > start:
                 raise ConfigError(f"fault interval ({start}, {end}) must end after it starts")

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 from paddy.tracking.records import VehicleCommand
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
@@ -116,7 +116,7 @@ class VehicleConfig:
     step_s: float = 0.01
 
     def __post_init__(self) -> None:
-        for name in (
+        require_numbers(self, "vehicle", positive=(
             "cornering_front_n_per_rad",
             "cornering_rear_n_per_rad",
             "tyre_relaxation_s",
@@ -125,18 +125,11 @@ class VehicleConfig:
             "speed_lag_s",
             "max_accel_mps2",
             "step_s",
-        ):
-            if not getattr(self, name) > 0.0:
-                raise ConfigError(f"vehicle {name} must be positive, got {getattr(self, name)!r}")
+        ), non_negative=("hitch_delay_s", "wings_delay_s"))
         if not 0.0 < self.rear_to_mass_centre_m < self.tractor.wheelbase_m:
             raise ConfigError(
                 f"rear_to_mass_centre_m {self.rear_to_mass_centre_m!r} must lie inside the "
                 f"wheelbase (0, {self.tractor.wheelbase_m})"
-            )
-        if self.hitch_delay_s < 0.0 or self.wings_delay_s < 0.0:
-            raise ConfigError(
-                f"hitch_delay_s {self.hitch_delay_s!r} and wings_delay_s {self.wings_delay_s!r} "
-                "must be >= 0"
             )
         if self.step_s > 0.05:
             raise ConfigError(f"integration step {self.step_s} s is too coarse; use <= 0.05 s")

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from paddy.errors import ConfigError
+from paddy.errors import ConfigError, require_numbers
 from paddy.route import KMH, Route
 from paddy.tracking import safety
 from paddy.tracking.geometry import RouteGeometry, point_ahead, segment_errors, wrap_angle
@@ -151,20 +151,15 @@ class TrackerConfig:
             "approach_gain_per_s",
             "full_throttle_speed_mps",
         )
-        for name in positive:
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0.0):
-                raise ConfigError(f"tracker {name} must be a positive number, got {value!r}")
-        for name in (
+        non_negative = (
             "hitch_delay_s",
             "wings_delay_s",
             "observer_min_speed_mps",
             "curvature_lead_s",
             "cusp_dwell_s",
             "cusp_settle_m",
-        ):
-            if not getattr(self, name) >= 0.0:
-                raise ConfigError(f"tracker {name} must be >= 0, got {getattr(self, name)!r}")
+        )
+        require_numbers(self, "tracker", positive=positive, non_negative=non_negative)
         if self.max_sideslip_rad >= math.pi / 4:
             raise ConfigError(
                 f"max_sideslip_rad {self.max_sideslip_rad!r} is beyond the observer's "
