@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -54,9 +55,11 @@ def runs(route) -> list[tuple[SegmentKind, bool]]:
 def test_route_starts_with_the_outermost_round_wings_folded(route):
     first = runs(route)[:8]
     assert first[0] == (SegmentKind.HEADLAND_PASS, False)
-    # a rectangle: four outermost passes joined by corner turns, then connection path 1
+    # a rectangle: four outermost passes joined by corner turns, a clean-up pass in each
+    # corner the planner cleans up, then connection path 1
     kinds = [k for k, _ in runs(route)]
-    assert kinds[: kinds.index(SegmentKind.INNER_TRACK)].count(SegmentKind.HEADLAND_PASS) == 4
+    outermost = kinds[: kinds.index(SegmentKind.INNER_TRACK)].count(SegmentKind.HEADLAND_PASS)
+    assert outermost == 4 + route.info["corner_cleanups"]
     assert kinds[kinds.index(SegmentKind.INNER_TRACK) - 1] is SegmentKind.CONNECTION
 
 
@@ -107,7 +110,7 @@ def test_route_passes_the_tillage_diagnostics(field_test, route):
 def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
     traffic = {k: r.report() for k, r in route_traffic(field_test, route, PuddlingConfig()).items()}
     assert traffic["puddling"].covered_pct >= 98.5
-    assert traffic["leveling"].covered_pct >= 99.3
+    assert traffic["leveling"].covered_pct >= 99.5
     assert traffic["puddling"].outside_m2 == 0.0
     assert traffic["leveling"].outside_m2 == 0.0
     # one puddling pass; the leveling passes overlap by design (odd swaths twice): most of
@@ -118,6 +121,83 @@ def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route)
 
     assert twice_pct(traffic["leveling"]) > 50.0 > 10.0 > twice_pct(traffic["puddling"])
     assert traffic["puddling"].max_intensity >= 1
+
+
+@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle", "field_test"])
+def test_every_reference_field_is_puddled_and_leveled_to_target_inside_the_levee(name):
+    field = reference_field(name)
+    config = PuddlingConfig()
+    routed = plan_puddling(field, config)
+    traffic = {k: r.report() for k, r in route_traffic(field, routed, config).items()}
+    assert traffic["leveling"].covered_pct >= config.leveling_target_pct == 99.5
+    assert traffic["puddling"].covered_pct >= 98.5
+    assert traffic["leveling"].outside_m2 == traffic["puddling"].outside_m2 == 0.0
+    assert check_route(field, routed, config.geometry.tractor, winged_rotary(config)) == []
+    assert routed.info["infeasible_transitions"] == 0
+
+
+def outermost_pass_runs(route) -> list[tuple[int, int]]:
+    """(first, last) waypoint indices of each run of headland-pass waypoints before the
+    first inner track."""
+    kinds = [w.kind for w in route.waypoints]
+    stage1 = kinds[: kinds.index(SegmentKind.INNER_TRACK)]
+    worked = [k for k, kind in enumerate(stage1) if kind is SegmentKind.HEADLAND_PASS]
+    firsts = [k for k in worked if k - 1 not in worked]
+    lasts = [k for k in worked if k + 1 not in worked]
+    return list(zip(firsts, lasts, strict=True))
+
+
+def test_corner_cleanup_reverses_into_the_corner_and_works_back_over_the_notch(
+    field_test, route
+):
+    config = PuddlingConfig()
+    points = route.waypoints
+
+    def xy(k: int) -> np.ndarray:
+        return np.array([points[k].x, points[k].y])
+
+    # a clean-up pass runs back along the pass before it
+    pairs = [
+        (done, cleanup) for done, cleanup in itertools.pairwise(outermost_pass_runs(route))
+        if math.cos(points[cleanup[0]].heading - points[done[0]].heading) < -0.99
+    ]
+    assert len(pairs) == route.info["corner_cleanups"] == 1
+    (first, last), (start, end) = pairs[0]
+    heading = points[first].heading
+    u, normal = np.array([math.cos(heading), math.sin(heading)]), np.array(
+        [-math.sin(heading), math.cos(heading)])
+    assert abs((xy(start) - xy(first)) @ normal) < 1e-6
+    # it reverses into the corner (waypoint start - 1), its implement centre to 0.5 w of
+    # the levee ahead ...
+    assert points[start - 1].reverse and not points[start].reverse
+    gap = shapely.distance(shapely.Point(*xy(start - 1)), field_test.boundary.exterior)
+    half = 0.5 * config.geometry.implement.width_m
+    assert half - 1e-6 <= gap < half + 0.05
+    # ... and works back out of it past where that pass stopped: the harrow, 0.1 m behind
+    # the rotary, ends its clean-up swath on the pass's swath
+    behind = config.harrow.offset_m - config.geometry.implement.offset_m
+    assert (xy(last) - xy(end)) @ u >= 2.0 * behind - 1e-6
+
+
+def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target(field_test):
+    plans = {
+        target: plan_puddling(field_test, PuddlingConfig(leveling_target_pct=target))
+        for target in (None, 99.5, 100.0)
+    }
+    leveling = {
+        target: route_traffic(field_test, routed, PuddlingConfig())["leveling"].report()
+        for target, routed in plans.items()
+    }
+    cleanups = {target: routed.info["corner_cleanups"] for target, routed in plans.items()}
+    # without clean-ups the four corner notches leave it short of 99.5 %
+    assert cleanups[None] == 0 and leveling[None].covered_pct < 99.5
+    # one clean-up is enough here; an unreachable target cleans every corner the outermost
+    # round passes (three: the fourth is where connection path 1 leaves it)
+    assert cleanups[99.5] == 1 and leveling[99.5].covered_pct >= 99.5
+    assert cleanups[100.0] == 3 and leveling[100.0].covered_pct > leveling[99.5].covered_pct
+    # every clean-up costs travel
+    travel = {t: r.info["predicted_distance_m"]["total"] for t, r in plans.items()}
+    assert travel[None] < travel[99.5] < travel[100.0]
 
 
 def test_outermost_offset_keeps_the_wider_folded_harrow_inside():
@@ -160,6 +240,7 @@ def test_traffic_rasters_sweep_the_rotary_and_the_harrow_by_its_wings():
         ({"geometry": TillageConfig(pattern=TurnPattern.X)}, "C turns"),
         ({"harrow": Implement(name="plank", width_m=2.4)}, "'plank' has no wings"),
         ({"start_weight": -1.0}, "w1 -1.0"),
+        ({"leveling_target_pct": 0.0}, "leveling_target_pct 0.0"),
     ],
 )
 def test_impossible_configs_are_refused(options, message):

@@ -7,7 +7,8 @@ multi-start local search), the GA's run time and gap, the reduction against gath
 dissertation's Table 14: 28.5 / 33.9 / 45.0 %), the plain GA (the dissertation's operators
 only, no seeding or local search) for comparison, the predicted distance and time of the
 complete route with each order, and the ideal-following traffic rasters of the GA route
-(puddling with the rotary, leveling with the harrow folded or unfolded per waypoint).
+(puddling with the rotary, leveling with the harrow folded or unfolded per waypoint) and
+how many corner clean-ups the planner added to reach its leveling target.
 
 Checked before anything is reported (PlanningError, exit 2): the exact order is no worse
 than the GA's, and every optimised order avoids infeasible turns when the exact one does.
@@ -89,6 +90,7 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
         "ga_order": [t + 1 for t in ga.tracks],
         "puddling_coverage_pct": round(traffic["puddling"].covered_pct, 3),
         "leveling_coverage_pct": round(traffic["leveling"].covered_pct, 3),
+        "corner_cleanups": route.info["corner_cleanups"],
         "max_intensity": traffic["puddling"].max_intensity,
         "leveling_max_intensity": traffic["leveling"].max_intensity,
         "puddling_outside_m2": round(traffic["puddling"].outside_m2, 3),

@@ -34,6 +34,8 @@ passes until every diagnostic passes, like the tillage planner.
 
 from __future__ import annotations
 
+import itertools
+import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -51,12 +53,14 @@ from paddy.planning.diagnostics import (
 )
 from paddy.planning.headland import (
     MIN_PASS_M,
+    SHORTEST_WINDOW_M,
     ManoeuvreLimits,
     connection_start,
     corner_turn,
     headland_legs,
     headland_offsets,
     headland_passes,
+    line_extent,
 )
 from paddy.planning.sequence import (
     GeneticOrder,
@@ -95,6 +99,10 @@ class PuddlingConfig:
     """w1 of eq. 4.6."""
     end_weight: float = 1.0
     """w2 of eq. 4.6."""
+    leveling_target_pct: float | None = 99.5
+    """Ideal-following leveling coverage (%) the planner adds corner clean-ups to the
+    outermost round for (`corner_cleanup`: some 4 m2 leveled for some 80 m of travel each),
+    cheapest first and no more than reach it; None: none."""
 
     def __post_init__(self) -> None:
         if self.geometry.pattern is not TurnPattern.C:
@@ -110,6 +118,9 @@ class PuddlingConfig:
                 f"puddling needs headland_passes >= {MIN_HEADLAND_PASSES} (stage 1 and stage 4), "
                 f"got {n_h}"
             )
+        target = self.leveling_target_pct
+        if target is not None and not 0.0 < target <= 100.0:
+            raise ConfigError(f"leveling_target_pct {target} must lie in (0, 100]")
         if self.start_weight < 0.0 or self.end_weight < 0.0:
             raise ConfigError(
                 f"entrance weights w1 {self.start_weight}, w2 {self.end_weight} must be >= 0"
@@ -118,13 +129,18 @@ class PuddlingConfig:
 
 @dataclass(frozen=True)
 class _Stages:
+    outermost: list[Leg]
+    """Stage 1's round (wings folded), up to connection path 1."""
     folded: list[Leg]
+    """Connection path 1 and the odd tracks (wings folded)."""
     unfolded: list[Leg]
     order: TrackOrder
     n_h: int
     tracks: tuple[InnerTrack, ...]
     overlap_m: float
     sequence_ms: float
+    cleanups: int = 0
+    """Corner clean-ups in `outermost`."""
 
 
 def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
@@ -151,7 +167,7 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
     failure: PlanningError | None = None
     for n_h in counts:
         try:
-            stages = _plan_with(field, config, n_h)
+            stages = _cleaned(field, _plan_with(field, config, n_h), config)
             route = _route_of(field, stages, config)
         except PlanningError as exc:
             failure = exc
@@ -251,7 +267,9 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
             pose_clearance(cf, leg.poses, limits.body).min() < limits.margin_m
         ):
             raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
-    stage1 = _outermost_round(cf, limits, offsets[0], candidates, inner[0].poses[0], d_hl)
+    outermost, connection = _outermost_round(
+        cf, limits, offsets[0], candidates, inner[0].poses[0], d_hl
+    )
     # stage 3 starts with the turn out of the last odd track
     odd_tracks = len(order.tracks) - len(order.tracks) // 2
     split = _leg_index_of_track(inner, odd_tracks) + 1
@@ -261,7 +279,8 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     remaining = headland_passes(cf, offsets[1:], first_edge, unfolded)
     stage4 = headland_legs(cf, remaining, unfolded, cover_band_m=d_hl, approach=approach)
     return _Stages(
-        folded=stage1 + inner[:split],
+        outermost=outermost,
+        folded=connection + inner[:split],
         unfolded=inner[split:] + turn_out + stage4,
         order=order, n_h=n_h, tracks=layout.tracks, overlap_m=layout.overlap_m,
         sequence_ms=sequence_ms,
@@ -271,10 +290,10 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
 def _outermost_round(
     cf: ConvexField, limits: ManoeuvreLimits, offset_m: float, edges: list[int],
     entry: np.ndarray, cover_band_m: float,
-) -> list[Leg]:
+) -> tuple[list[Leg], list[Leg]]:
     """Stage 1 and connection path 1: the outermost round from the first of `edges` where
     the corner turn from its last pass into the first track's `entry` (rear-axle pose) fits;
-    the last pass ends where that turn allows."""
+    the last pass ends where that turn allows. Returns (round legs, connection legs)."""
     failure: PlanningError | None = None
     for start_edge in edges:
         outer = headland_passes(cf, np.array([offset_m]), start_edge, limits)
@@ -291,9 +310,95 @@ def _outermost_round(
             continue
         legs = headland_legs(cf, outer, limits, cover_band_m=cover_band_m)
         legs[-1] = replace(legs[-1], poses=np.vstack([last.pose(last.t_start), last.pose(t_end)]))
-        return legs + connection
+        return legs, connection
     assert failure is not None
     raise PlanningError(f"no connection path into the first track: {failure}") from failure
+
+
+def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
+    """`stages` with `corner_cleanup`s after outermost passes that end in a corner, the
+    cheapest (least extra travel) first, until ideal-following leveling coverage reaches
+    `leveling_target_pct` (all of them where it does not)."""
+    target = config.leveling_target_pct
+    if target is None:
+        return stages
+    limits = _geometry(config).limits()
+    cf = ConvexField(field.vertices)
+    reach = 2.0 * max(config.harrow.offset_m, config.geometry.implement.offset_m)
+    legs = stages.outermost
+    passes = [k for k, leg in enumerate(legs) if leg.kind is SegmentKind.HEADLAND_PASS]
+    options: list[tuple[float, int, int, list[Leg]]] = []  # (extra m, pass, next pass, legs)
+    for k, after in itertools.pairwise(passes):
+        try:
+            cleanup = corner_cleanup(cf, limits, legs[k], legs[after].poses[0], reach)
+        except PlanningError:
+            continue
+        extra = sum(leg.length_m for leg in cleanup) - sum(leg.length_m for leg in legs[k:after])
+        options.append((extra, k, after, cleanup))
+    options.sort(key=lambda option: option[:2])
+    chosen: list[tuple[float, int, int, list[Leg]]] = []
+    cleaned = stages
+    while options and _leveling_pct(field, cleaned, config) < target:
+        chosen.append(options.pop(0))
+        outermost: list[Leg] = []
+        done = 0
+        for _, k, after, cleanup in sorted(chosen, key=lambda option: option[1]):
+            outermost += legs[done:k] + cleanup
+            done = after
+        cleaned = replace(stages, outermost=outermost + legs[done:], cleanups=len(chosen))
+    return cleaned
+
+
+def _leveling_pct(field: Field, stages: _Stages, config: PuddlingConfig) -> float:
+    """Ideal-following leveling coverage (%) of the route of `stages`."""
+    route = _route_of(field, stages, config)
+    return route_traffic(field, route, config)["leveling"].report().covered_pct
+
+
+def corner_cleanup(
+    cf: ConvexField, limits: ManoeuvreLimits, work: Leg, next_start: np.ndarray, reach_m: float
+) -> list[Leg]:
+    """A headland pass that ends in a corner, with the corner's notch worked before the turn
+    into the next pass (rear-axle legs; dissertation sec. 3.2, Fig. 13, our addition).
+
+    Driving forward, the tractor's front stops the implement some 4.6 m short of the levee
+    ahead, and the next pass, reversed into the corner, starts its implement centre 0.5 w
+    from this pass's levee: the strip between this pass's levee and the next pass's start
+    stays unworked (Fig. 42 (a), zones A). The clean-up turns round in the field (a corner
+    turn, eqs. 3.5-3.7, through pi), reverses along this pass's line into the corner until
+    the implement reaches 0.5 w of the levee ahead, works forward back out of it until the
+    implements (`reach_m`: twice the farthest implement offset) overlap where the pass
+    ended, and corner-turns into `next_start` (the next pass's first rear-axle pose).
+    Returns [this pass, shortened where the turn round needs room] + the clean-up legs.
+    Raises PlanningError where the corner leaves no room for it.
+    """
+    start, end = work.poses[0], work.poses[-1]
+    origin, heading = start[:2], float(start[2])
+    u = np.array([math.cos(heading), math.sin(heading)])
+    # heading -u on the same line (line parameter s = -t), a hair under pi round so that
+    # `corner_turn` turns left, into the field of this counter-clockwise round, whatever
+    # the rounding of the heading difference
+    back = heading + math.pi - 1e-9
+
+    def pose(t: float, h: float) -> np.ndarray:
+        return np.array([*(origin + t * u), h])
+
+    s_corner, _ = line_extent(cf, origin, -u, limits)
+    t_turn, turn_round = corner_turn(
+        cf, limits, (origin, u, MIN_PASS_M, float(np.hypot(*(end[:2] - origin)))),
+        pose(-s_corner, back),
+    )
+    s_worked = -(t_turn - reach_m)
+    s_out, turn_on = corner_turn(
+        cf, limits, (origin, -u, s_worked, s_worked + SHORTEST_WINDOW_M), next_start,
+        shortest=True,
+    )
+    notch = Leg(
+        SegmentKind.HEADLAND_PASS, np.vstack([pose(-s_corner, back), pose(-s_out, back)]),
+        hitch=True,
+    )
+    return [replace(work, poses=np.vstack([start, pose(t_turn, heading)])), *turn_round, notch,
+            *turn_on]
 
 
 def start_edges(field: Field, entrance_xy: tuple[float, float] | None) -> list[int]:
@@ -329,8 +434,8 @@ def _route_of(field: Field, stages: _Stages, config: PuddlingConfig) -> Route:
             turn_speed_mps=geometry.turn_speed_mps, lbo_m=geometry.lbo_m,
         )
 
-    every = waypoints(stages.folded + stages.unfolded)
-    folded = len(waypoints(stages.folded))
+    every = waypoints(stages.outermost + stages.folded + stages.unfolded)
+    folded = len(waypoints(stages.outermost + stages.folded))
     # From stage 3 on the wings are out while the harrow works (from the waypoint a worked
     # segment starts at) and folded in the hitch-up manoeuvres between passes, where 5.64 m
     # of harrow would reach over the levee; they never open closer to the levee than half
@@ -360,6 +465,7 @@ def _with_info(
         turn_model_m=round(order.turn_m, 3),
         infeasible_transitions=order.infeasible_transitions,
         sequence_ms=round(stages.sequence_ms, 3),
+        corner_cleanups=stages.cleanups,
         n_h=stages.n_h,
         n_i=len(stages.tracks),
         w_o_m=round(stages.overlap_m, 4),
