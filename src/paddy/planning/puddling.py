@@ -6,6 +6,8 @@ in four stages:
 
 1. the outermost headland round, wings folded, starting at the corner nearest the
    entrance (the tractor is "placed in a corner" and collects soil from the levee inward);
+   where ideal-following leveling would stay below `leveling_target_pct`, the cheapest of
+   its corners get a clean-up of the notch forward work leaves there (`corner_cleanup`);
 2. connection path 1 into the first odd-numbered inner track, then the odd-numbered tracks
    (1, 3, 5, ... counted across the field), wings folded: churning and pre-leveling;
 3. the even-numbered tracks with the wings unfolded, leveling the softened odd swaths a
