@@ -338,17 +338,24 @@ def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
         extra = sum(leg.length_m for leg in cleanup) - sum(leg.length_m for leg in legs[k:after])
         options.append((extra, k, after, cleanup))
     options.sort(key=lambda option: option[:2])
-    chosen: list[tuple[float, int, int, list[Leg]]] = []
+    chosen: dict[int, tuple[int, list[Leg]]] = {}
     cleaned = stages
     while options and _leveling_pct(field, cleaned, config) < target:
-        chosen.append(options.pop(0))
-        outermost: list[Leg] = []
-        done = 0
-        for _, k, after, cleanup in sorted(chosen, key=lambda option: option[1]):
-            outermost += legs[done:k] + cleanup
-            done = after
-        cleaned = replace(stages, outermost=outermost + legs[done:], cleanups=len(chosen))
+        _, k, after, cleanup = options.pop(0)
+        chosen[k] = (after, cleanup)
+        cleaned = replace(stages, outermost=_spliced(legs, chosen), cleanups=len(chosen))
     return cleaned
+
+
+def _spliced(legs: list[Leg], cleanups: dict[int, tuple[int, list[Leg]]]) -> list[Leg]:
+    """`legs` with legs[k:after] replaced by the clean-up legs, for each k: (after, legs)."""
+    out: list[Leg] = []
+    done = 0
+    for k in sorted(cleanups):
+        after, cleanup = cleanups[k]
+        out += legs[done:k] + cleanup
+        done = after
+    return out + legs[done:]
 
 
 def _leveling_pct(field: Field, stages: _Stages, config: PuddlingConfig) -> float:
