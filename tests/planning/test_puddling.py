@@ -123,7 +123,8 @@ def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route)
     assert traffic["puddling"].max_intensity >= 1
 
 
-@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle", "field_test"])
+# field_test: the module's `route` (tests above)
+@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle"])
 def test_every_reference_field_is_puddled_and_leveled_to_target_inside_the_levee(name):
     field = reference_field(name)
     config = PuddlingConfig()
@@ -179,11 +180,14 @@ def test_corner_cleanup_reverses_into_the_corner_and_works_back_over_the_notch(
     assert (xy(last) - xy(end)) @ u >= 2.0 * behind - 1e-6
 
 
-def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target(field_test):
+def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target(
+    field_test, route
+):
     plans = {
         target: plan_puddling(field_test, PuddlingConfig(leveling_target_pct=target))
-        for target in (None, 99.5, 100.0)
+        for target in (None, 100.0)
     }
+    plans[99.5] = route  # the default target
     leveling = {
         target: route_traffic(field_test, routed, PuddlingConfig())["leveling"].report()
         for target, routed in plans.items()
