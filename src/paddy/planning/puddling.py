@@ -150,7 +150,8 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
 
     `route.info`: operation, sequence (method), order (track numbers, 1-based),
     first_forward, n_h, n_i, w_o_m, turn_model_m (eq. 4.1 sum of the order),
-    infeasible_transitions, sequence_ms, plan_ms, predicted time/distance, efficiencies.
+    infeasible_transitions, corner_cleanups (`corner_cleanup`s in stage 1), sequence_ms,
+    plan_ms, predicted time/distance, efficiencies.
     Raises PlanningError for concave fields or when no n_h up to `max_headland_passes`
     passes the diagnostics.
     """
