@@ -72,7 +72,13 @@ from paddy.planning.sequence import (
     inner_track_problem,
     solve,
 )
-from paddy.planning.tillage import TillageConfig, TurnPattern, connect_tracks, field_efficiency_pct
+from paddy.planning.tillage import (
+    TillageConfig,
+    TurnPattern,
+    connect_tracks,
+    field_efficiency_pct,
+    min_headland_passes,
+)
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints
 from paddy.route import Route, SegmentKind, Waypoint
@@ -163,9 +169,12 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
             f"field {field.name!r} is concave (interior angle {worst:.1f} deg > 180): the "
             "puddling planner needs a convex field"
         )
+    # fewer passes than a headland turn at a square border needs never plan (and each try
+    # orders the tracks first)
+    fewest = max(MIN_HEADLAND_PASSES, min_headland_passes(_geometry(config)))
     counts = (
         [geometry.headland_passes] if geometry.headland_passes is not None
-        else range(MIN_HEADLAND_PASSES, geometry.max_headland_passes + 1)
+        else range(fewest, geometry.max_headland_passes + 1)
     )
     failure: PlanningError | None = None
     for n_h in counts:
