@@ -65,7 +65,9 @@ and keeps the quicker, so the direction follows from where the last track ends.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -76,6 +78,8 @@ from paddy.route import SegmentKind
 
 SEARCH_STEP_M = 0.25
 """Step by which a pass end is moved back while searching a feasible corner turn."""
+COARSE_STEP_M = 1.0
+"""Step of the first, coarse sweep of that search (a multiple of `SEARCH_STEP_M`)."""
 SHORTEST_WINDOW_M = 8.0
 """How far before the latest feasible end the shortest corner turn is looked for (inner
 rounds, `corner_turn(shortest=True)`)."""
@@ -87,7 +91,7 @@ APPROACH_RADII = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """Approach-arc radii of the reversing S tried, in units of R."""
 EASING_SHIFT_M = 0.5
 """An easing arc turns until the rear axle has moved this far sideways."""
-EXTRA_CLEARANCE_M = (0.0, 0.05, 0.15, 0.3)
+EXTRA_CLEARANCE_M = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
 """Extra offsets tried, in order, for a pass that cannot be reached at its eq. 3.4 offset."""
 MIN_PASS_M = 1.0
 """Passes shorter than this (in narrow corners of small fields) are left out."""
@@ -138,12 +142,12 @@ class ManoeuvreLimits:
     centre_margin_m: float
     """Distance the implement centre keeps from the levee: 0.5 w (diagnostic 1, sec. 3.2)."""
 
-    @property
+    @cached_property
     def points(self) -> np.ndarray:
         """Body corners plus the implement centre (9, 2), rear-axle body frame."""
         return np.vstack([self.body, [[-self.offset_m, 0.0]]])
 
-    @property
+    @cached_property
     def point_margins(self) -> np.ndarray:
         """Required clearance of each of `points`."""
         return np.r_[np.full(len(self.body), self.margin_m), self.centre_margin_m]
@@ -164,19 +168,24 @@ class HeadlandPass:
     """Where reversing into the corner brings the rear axle (implement at the gap p_k)."""
     t_max: float
     """Farthest the rear axle may go forward with the outlines inside."""
+    clean_up: bool = False
+    """A corner clean-up: the previous pass's line driven the other way, from the corner it
+    ran into, just far enough to till the notch its forward end left (`headland_legs`)."""
 
     def moved(
         self, cf: ConvexField, extra_m: float, limits: ManoeuvreLimits
     ) -> HeadlandPass | None:
         """This pass `extra_m` farther from its edge (None when no longer than `MIN_PASS_M`)."""
-        normal = np.array([-self.direction[1], self.direction[0]])
-        origin = self.origin + extra_m * normal
+        origin = self.origin + extra_m * cf.normals[self.edge]
         t0, t1 = line_extent(cf, origin, self.direction, limits)
         if t1 - t0 < MIN_PASS_M:
             return None
-        return HeadlandPass(
-            self.loop, self.edge, self.offset_m + extra_m, origin, self.direction, t0, t1
-        )
+        return replace(self, offset_m=self.offset_m + extra_m, origin=origin, t_start=t0, t_max=t1)
+
+    def reversed(self, cf: ConvexField, limits: ManoeuvreLimits) -> HeadlandPass:
+        """The clean-up of this pass's forward end: its line driven the other way."""
+        t0, t1 = line_extent(cf, self.origin, -self.direction, limits)
+        return replace(self, direction=-self.direction, t_start=t0, t_max=t1, clean_up=True)
 
     def pose(self, t: float) -> np.ndarray:
         x, y = self.origin + t * self.direction
@@ -222,9 +231,18 @@ def line_extent(
 
 
 def headland_passes(
-    cf: ConvexField, offsets: np.ndarray, first_edge: int, limits: ManoeuvreLimits
+    cf: ConvexField,
+    offsets: np.ndarray,
+    first_edge: int,
+    limits: ManoeuvreLimits,
+    *,
+    clean_ups: bool = False,
 ) -> list[HeadlandPass]:
-    """Passes of every round (outermost first), edges counter-clockwise from `first_edge`."""
+    """Passes of every round (outermost first), edges counter-clockwise from `first_edge`.
+
+    With `clean_ups` every outermost pass but the last of all is followed by its
+    clean-up (`HeadlandPass.reversed`), tried by `headland_legs` where a turn allows it.
+    """
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
     passes = []
@@ -236,7 +254,14 @@ def headland_passes(
             t0, t1 = line_extent(cf, origin, u, limits)
             if t1 - t0 >= MIN_PASS_M:
                 passes.append(HeadlandPass(loop, e, float(offset), origin, u, t0, t1))
-    return passes
+    if not clean_ups:
+        return passes
+    with_clean_ups = []
+    for i, p in enumerate(passes):
+        with_clean_ups.append(p)
+        if p.loop == 0 and i + 1 < len(passes):
+            with_clean_ups.append(p.reversed(cf, limits))
+    return with_clean_ups
 
 
 def corner_turn(
@@ -260,29 +285,53 @@ def corner_turn(
     """
     origin, u, t_lo, t_hi = line
     heading = math.atan2(u[1], u[0])
-    t = t_hi
-    latest: float | None = None
-    best: tuple[float, float, list[Leg]] | None = None  # (line + turn length, t, legs)
-    while t >= t_lo - 1e-9:
-        if latest is not None and (not shortest or latest - t > SHORTEST_WINDOW_M):
-            break
+
+    def turn_at(t: float) -> list[Leg] | None:
+        return _turn_from(cf, limits, np.array([*(origin + t * u), heading]), target, kind)
+
+    found = _latest_turn(turn_at, t_lo, t_hi)
+    if found is None:
+        raise PlanningError(
+            f"no corner turn into the pass at ({target[0]:.1f}, {target[1]:.1f}) keeps the "
+            f"tractor inside the levee (R {limits.radius_m} m); the headland is too narrow"
+        )
+    latest, legs = found
+    best = (latest + sum(leg.length_m for leg in legs), latest, legs)  # line + turn length
+    t = latest - SHORTEST_STEP_M
+    while shortest and t >= t_lo - 1e-9 and latest - t <= SHORTEST_WINDOW_M:
         start = np.array([*(origin + t * u), heading])
-        if best is not None and t + _turn_length_bound(limits, start, target) >= best[0]:
-            t -= SHORTEST_STEP_M
+        if t + _turn_length_bound(limits, start, target) < best[0]:
+            legs = turn_at(t)
+            if legs is not None and t + sum(leg.length_m for leg in legs) < best[0] - 1e-9:
+                best = (t + sum(leg.length_m for leg in legs), t, legs)
+        t -= SHORTEST_STEP_M
+    return best[1], best[2]
+
+
+def _latest_turn(
+    turn_at: Callable[[float], list[Leg] | None], t_lo: float, t_hi: float
+) -> tuple[float, list[Leg]] | None:
+    """The latest t of t_hi, t_hi - `SEARCH_STEP_M`, ... >= t_lo with a turn, and that turn.
+
+    Coarse to fine: every `COARSE_STEP_M` first, then the steps between the last miss and
+    the first hit (a failing search, the slow case, costs a quarter of the fine one).
+    """
+    n = math.floor((t_hi - t_lo) / SEARCH_STEP_M + 1e-9)
+    if n < 0:
+        return None
+    stride = round(COARSE_STEP_M / SEARCH_STEP_M)
+    previous = -1
+    for k in [*range(0, n + 1, stride), *([n] if n % stride else [])]:
+        legs = turn_at(t_hi - k * SEARCH_STEP_M)
+        if legs is None:
+            previous = k
             continue
-        legs = _turn_from(cf, limits, start, target, kind)
-        if legs is not None:
-            latest = t if latest is None else latest
-            length = t + sum(leg.length_m for leg in legs)
-            if best is None or length < best[0] - 1e-9:
-                best = (length, t, legs)
-        t -= SEARCH_STEP_M if latest is None else SHORTEST_STEP_M
-    if best is not None:
-        return best[1], best[2]
-    raise PlanningError(
-        f"no corner turn into the pass at ({target[0]:.1f}, {target[1]:.1f}) keeps the tractor "
-        f"inside the levee (R {limits.radius_m} m); the headland is too narrow"
-    )
+        for j in range(previous + 1, k):
+            finer = turn_at(t_hi - j * SEARCH_STEP_M)
+            if finer is not None:
+                return t_hi - j * SEARCH_STEP_M, finer
+        return t_hi - k * SEARCH_STEP_M, legs
+    return None
 
 
 def _turn_length_bound(limits: ManoeuvreLimits, start: np.ndarray, target: np.ndarray) -> float:
@@ -305,10 +354,16 @@ def _turn_from(
 ) -> list[Leg] | None:
     p0 = to_frame(start[None, :], target)[0]
     delta = math.remainder(-p0[2], 2.0 * math.pi)
-    flip = delta < 0.0
+    if abs(delta) > math.pi - 1e-6:
+        # a half turn (into a clean-up) turns towards the field: a left turn in the
+        # target's frame has its centre on the target's right
+        left = np.array([-math.sin(target[2]), math.cos(target[2])])
+        flip = bool(cf.clearance(target[:2] + left) > cf.clearance(target[:2] - left))
+    else:
+        flip = delta < 0.0
     if flip:
         p0 = mirror(p0[None, :])[0]
-        delta = -delta
+    delta = abs(delta)
 
     def place(poses: np.ndarray) -> np.ndarray:
         return transform(mirror(poses) if flip else poses, target)
@@ -404,23 +459,71 @@ def headland_legs(
                 )
             )
         legs += turn
-    for i, p in enumerate(passes):
+    i = 0
+    while i < len(passes):
+        p = passes[i]
+        line = _work_line(cf, p, limits, cover_band_m)
         if i + 1 == len(passes):
-            end = p.t_max
-            turn = []
+            legs.append(_work_leg(p, p.t_max))
+        elif passes[i + 1].clean_up:
+            cleaned = _with_clean_up(cf, limits, passes, i, line)
+            if cleaned is None:
+                del passes[i + 1]  # no room for it: straight on to the next pass
+                continue
+            legs += cleaned
+            i += 1
         else:
-            t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
-            line = (p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max)
             # the outermost round ends deepest (nothing else tills its lane by the levee);
             # inner lanes are tilled up to the levee ahead by its passes
             passes[i + 1], (end, turn) = _reach(
-                cf, limits, line, passes[i + 1], shortest=p.loop > 0
+                cf, limits, line, passes[i + 1], shortest=p.loop > 0 or p.clean_up
             )
-        legs.append(
-            Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
-        )
-        legs += turn
+            legs += [_work_leg(p, end), *turn]
+        i += 1
     return legs
+
+
+def _work_leg(p: HeadlandPass, end: float) -> Leg:
+    """Pass `p` worked from its start to rear-axle `end`, implement down."""
+    return Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
+
+
+def _with_clean_up(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    passes: list[HeadlandPass],
+    i: int,
+    line: tuple[np.ndarray, np.ndarray, float, float],
+) -> list[Leg] | None:
+    """Pass i on `line`, a turn into its clean-up (pass i + 1), the clean-up, a turn into
+    pass i + 2 (both moved in where they must be); None where either turn does not fit.
+
+    The outermost pass ends as deep as a turn into the clean-up allows; the clean-up works
+    from the corner until its implement meets the pass's end, then takes the shortest turn
+    within `SHORTEST_WINDOW_M` of there.
+    """
+    p = passes[i]
+    try:
+        clean_up, (end, turn) = _reach(cf, limits, line, passes[i + 1])
+        implement_end = p.pose(end)[:2] - limits.offset_m * p.direction
+        met = float((implement_end - clean_up.origin) @ clean_up.direction) + limits.offset_m
+        lo = max(met, clean_up.t_start + MIN_PASS_M)
+        hi = min(clean_up.t_max, lo + SHORTEST_WINDOW_M)
+        window = (clean_up.origin, clean_up.direction, lo, hi)
+        after, (clean_end, onward) = _reach(cf, limits, window, passes[i + 2], shortest=True)
+    except PlanningError:
+        return None
+    passes[i + 1], passes[i + 2] = clean_up, after
+    return [_work_leg(p, end), *turn, _work_leg(clean_up, clean_end), *onward]
+
+
+def _work_line(
+    cf: ConvexField, p: HeadlandPass, limits: ManoeuvreLimits, cover_band_m: float
+) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(origin, direction, t_lo, t_hi): pass `p` ends with its implement within
+    `cover_band_m` of the edge ahead."""
+    t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
+    return p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max
 
 
 def _reach(
@@ -432,25 +535,47 @@ def _reach(
     *,
     shortest: bool = False,
 ) -> tuple[HeadlandPass, tuple[float, list[Leg]]]:
-    """Corner turn into `target`, moved inward by `EXTRA_CLEARANCE_M` steps if it must be.
+    """Corner turn into `target`, moved inward by the least of `EXTRA_CLEARANCE_M` it must be.
 
     Reversing onto an outer pass needs an approach of some 20 m (module docstring); along a
     shorter edge the pass is moved a little off the levee, which allows tighter approach
-    arcs, at the cost of an untilled strip that wide along that edge.
+    arcs, at the cost of an untilled strip that wide along that edge. A turn that fits at
+    one offset fits farther in, so the least is found by bisection (failing searches are
+    the slow ones) once the farthest is known to fit.
     """
     failure: PlanningError | None = None
-    for extra in EXTRA_CLEARANCE_M:
+
+    def attempt(k: int) -> tuple[HeadlandPass, tuple[float, list[Leg]]] | None:
+        nonlocal failure
+        extra = EXTRA_CLEARANCE_M[k]
         moved = target if extra == 0.0 else target.moved(cf, extra, limits)
         if moved is None:
-            break
+            return None
         try:
             return moved, corner_turn(
                 cf, limits, line, moved.pose(moved.t_start), kind, shortest=shortest
             )
         except PlanningError as exc:
             failure = exc
-    assert failure is not None
-    raise failure
+            return None
+
+    lo, hi = 0, len(EXTRA_CLEARANCE_M) - 1
+    found = attempt(lo)
+    if found is not None:
+        return found
+    found = attempt(hi)
+    if found is None:
+        if failure is None:
+            raise PlanningError(f"the pass along edge {target.edge} is too short to reach")
+        raise failure
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        closer = attempt(mid)
+        if closer is None:
+            lo = mid
+        else:
+            hi, found = mid, closer
+    return found
 
 
 def _cover_limit(cf: ConvexField, p: HeadlandPass, offset_m: float, band_m: float) -> float:

@@ -276,16 +276,10 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
             best = plan
     if best is None and (small or config.headland_passes is None):
         # too small for inner tracks with their headland turns: concentric rounds only
-        for clockwise in (False, True):
-            try:
-                plan = _plan_rounds_only(
-                    field, config, clockwise=clockwise, min_rounds=1 if best is None else best.n_h
-                )
-            except PlanningError as exc:
-                failure = exc
-                continue
-            if best is None or (plan.n_h, -plan.time_s) > (best.n_h, -best.time_s):
-                best = plan
+        try:
+            best = _plan_rounds_only(field, config)
+        except PlanningError as exc:
+            failure = exc
     if best is None:
         assert failure is not None
         raise failure
@@ -494,45 +488,56 @@ def rounds_to_cover(field: Field, config: TillageConfig, *, limit: int | None = 
     return rounds
 
 
-def _plan_rounds_only(
-    field: Field, config: TillageConfig, *, clockwise: bool, min_rounds: int = 1
-) -> _Plan:
+def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
     """Outer work alone (no inner tracks): concentric headland rounds with corner turns.
 
     For a field too small for inner tracks and their headland turns (the dissertation's
     586.7 m2 trapezoid, sec. 3.3, was worked this way). Rounds at the eq. 3.4 offsets are
-    added until their swaths leave no core; the most rounds (up to that) whose
-    corner turns all fit, from the first starting edge that allows them, are kept (the
-    corner-turn search is slow where it fails: edges are not all tried); fewer than
-    `min_rounds` are not tried. X and C plans are the same: they differ only in headland
-    turns, which this plan has none of. `config.headland_passes` does not apply here.
+    added until their swaths leave no core; the most rounds (up to that) whose corner turns
+    all fit are kept, from the first rounding (counter-clockwise, then clockwise as the
+    mirror image) and starting edge (`_shortest_edges_first`) that allows them: the
+    corner-turn search is slow where it fails, so the rest are not tried. Every outermost
+    pass is followed by its corner clean-up where the turns allow one
+    (`headland_passes(clean_ups=True)`). X and C plans are the same: they differ only in
+    headland turns, which this plan has none of. `config.headland_passes` does not apply.
     """
-    frame_field = _mirrored(field) if clockwise else field
     w, wo, clearance = config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
     limits = config.limits()
-    cf = ConvexField(frame_field.vertices)
-    n = len(frame_field.vertices)
     failure: PlanningError | None = None
-    for n_h in range(rounds_to_cover(field, config), min_rounds - 1, -1):
+    for n_h in range(rounds_to_cover(field, config), 0, -1):
         offsets = headland_offsets(n_h, w, wo, clearance)
         band = inner_border_distance_m(n_h, w, wo, clearance)
-        for first_edge in range(n):
-            try:
-                legs = headland_legs(
-                    cf, headland_passes(cf, offsets, first_edge, limits), limits, cover_band_m=band
+        for clockwise in (False, True):
+            frame_field = _mirrored(field) if clockwise else field
+            cf = ConvexField(frame_field.vertices)
+            for first_edge in _shortest_edges_first(frame_field):
+                passes = headland_passes(cf, offsets, first_edge, limits, clean_ups=True)
+                try:
+                    legs = headland_legs(cf, passes, limits, cover_band_m=band)
+                except PlanningError as exc:
+                    failure = exc
+                    continue
+                if clockwise:
+                    legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
+                layout = TrackLayout(
+                    tracks=(), overlap_m=0.0, inner_area=Polygon(), spacing_m=w - wo
                 )
-            except PlanningError as exc:
-                failure = exc
-                continue
-            if clockwise:
-                legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
-            layout = TrackLayout(tracks=(), overlap_m=0.0, inner_area=Polygon(), spacing_m=w - wo)
-            angle = field.longest_edge_angle()
-            return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
+                angle = field.longest_edge_angle()
+                return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
     raise PlanningError(
         f"field {field.name!r}: no headland round has corner turns inside the levee"
         + (f" ({failure})" if failure is not None else "")
     )
+
+
+def _shortest_edges_first(field: Field) -> list[int]:
+    """Edge indices by length, shortest first: where rounds-only planning starts.
+
+    The first pass needs no corner turn into it, and reversing onto an outermost pass
+    (module docstring of `paddy.planning.headland`) is hardest along a short edge.
+    """
+    edges = field.edge_vectors()
+    return [int(e) for e in np.argsort(np.hypot(edges[:, 0], edges[:, 1]), kind="stable")]
 
 
 def _duration(legs: list[Leg], config: TillageConfig) -> float:
