@@ -459,26 +459,27 @@ def headland_legs(
                 )
             )
         legs += turn
+    deferred: list[tuple[HeadlandPass, np.ndarray]] = []  # clean-ups, where their notch ends
     i = 0
     while i < len(passes):
         p = passes[i]
         line = _work_line(cf, p, limits, cover_band_m)
         if i + 1 == len(passes):
-            legs.append(_work_leg(p, p.t_max))
-        elif passes[i + 1].clean_up:
-            cleaned = _with_clean_up(cf, limits, passes, i, line)
-            if cleaned is None:
-                del passes[i + 1]  # no room for it: straight on to the next pass
-                continue
+            legs += _last_with_clean_ups(cf, limits, p, line, deferred)
+        elif passes[i + 1].clean_up and (cleaned := _with_clean_up(cf, limits, passes, i, line)):
             legs += cleaned
             i += 1
         else:
+            # no turn on from the clean-up here: it waits for the end of the route
+            waiting = passes.pop(i + 1) if passes[i + 1].clean_up else None
             # the outermost round ends deepest (nothing else tills its lane by the levee);
             # inner lanes are tilled up to the levee ahead by its passes
             passes[i + 1], (end, turn) = _reach(
-                cf, limits, line, passes[i + 1], shortest=p.loop > 0 or p.clean_up
+                cf, limits, line, passes[i + 1], shortest=p.loop > 0
             )
             legs += [_work_leg(p, end), *turn]
+            if waiting is not None:
+                deferred.append((waiting, _implement_at(p, end, limits)))
         i += 1
     return legs
 
@@ -486,6 +487,21 @@ def headland_legs(
 def _work_leg(p: HeadlandPass, end: float) -> Leg:
     """Pass `p` worked from its start to rear-axle `end`, implement down."""
     return Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
+
+
+def _implement_at(p: HeadlandPass, t: float, limits: ManoeuvreLimits) -> np.ndarray:
+    """Implement centre (x, y) with the rear axle at t on pass `p`."""
+    return p.origin + (t - limits.offset_m) * p.direction
+
+
+def _clean_up_window(
+    clean_up: HeadlandPass, notch_end: np.ndarray, limits: ManoeuvreLimits
+) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Where a clean-up may end: from where its implement reaches `notch_end` (the implement
+    centre where the pass it cleans up ended), over `SHORTEST_WINDOW_M`."""
+    met = float((notch_end - clean_up.origin) @ clean_up.direction) + limits.offset_m
+    lo = max(met, clean_up.t_start + MIN_PASS_M)
+    return clean_up.origin, clean_up.direction, lo, min(clean_up.t_max, lo + SHORTEST_WINDOW_M)
 
 
 def _with_clean_up(
@@ -505,16 +521,32 @@ def _with_clean_up(
     p = passes[i]
     try:
         clean_up, (end, turn) = _reach(cf, limits, line, passes[i + 1])
-        implement_end = p.pose(end)[:2] - limits.offset_m * p.direction
-        met = float((implement_end - clean_up.origin) @ clean_up.direction) + limits.offset_m
-        lo = max(met, clean_up.t_start + MIN_PASS_M)
-        hi = min(clean_up.t_max, lo + SHORTEST_WINDOW_M)
-        window = (clean_up.origin, clean_up.direction, lo, hi)
+        window = _clean_up_window(clean_up, _implement_at(p, end, limits), limits)
         after, (clean_end, onward) = _reach(cf, limits, window, passes[i + 2], shortest=True)
     except PlanningError:
         return None
     passes[i + 1], passes[i + 2] = clean_up, after
     return [_work_leg(p, end), *turn, _work_leg(clean_up, clean_end), *onward]
+
+
+def _last_with_clean_ups(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    p: HeadlandPass,
+    line: tuple[np.ndarray, np.ndarray, float, float],
+    waiting: list[tuple[HeadlandPass, np.ndarray]],
+) -> list[Leg]:
+    """The last pass, then the clean-ups that had no turn on to the next pass, each where a
+    turn from the work before reaches it; the route ends once the last has tilled its notch."""
+    legs: list[Leg] = []
+    for clean_up, notch_end in waiting:
+        try:
+            clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=True)
+        except PlanningError:
+            continue
+        legs += [_work_leg(p, end), *turn]
+        p, line = clean_up, _clean_up_window(clean_up, notch_end, limits)
+    return [*legs, _work_leg(p, line[2] if p.clean_up else p.t_max)]
 
 
 def _work_line(
