@@ -78,7 +78,7 @@ from paddy.route import SegmentKind
 
 SEARCH_STEP_M = 0.25
 """Step by which a pass end is moved back while searching a feasible corner turn."""
-COARSE_STEP_M = 1.0
+COARSE_STEP_M = 2.0
 """Step of the first, coarse sweep of that search (a multiple of `SEARCH_STEP_M`)."""
 SHORTEST_WINDOW_M = 8.0
 """How far before the latest feasible end the shortest corner turn is looked for (inner
@@ -313,23 +313,27 @@ def _latest_turn(
 ) -> tuple[float, list[Leg]] | None:
     """The latest t of t_hi, t_hi - `SEARCH_STEP_M`, ... >= t_lo with a turn, and that turn.
 
-    Coarse to fine: every `COARSE_STEP_M` first, then the steps between the last miss and
-    the first hit (a failing search, the slow case, costs a quarter of the fine one).
+    Coarse to fine: every `COARSE_STEP_M` first, then bisecting between the last miss and
+    the first hit (ending earlier leaves more room, so a turn that fits at one end fits at
+    most ends before it; a failing search, the slow case, tries an eighth of the steps).
     """
     n = math.floor((t_hi - t_lo) / SEARCH_STEP_M + 1e-9)
     if n < 0:
         return None
     stride = round(COARSE_STEP_M / SEARCH_STEP_M)
-    previous = -1
+    miss = -1
     for k in [*range(0, n + 1, stride), *([n] if n % stride else [])]:
         legs = turn_at(t_hi - k * SEARCH_STEP_M)
         if legs is None:
-            previous = k
+            miss = k
             continue
-        for j in range(previous + 1, k):
-            finer = turn_at(t_hi - j * SEARCH_STEP_M)
-            if finer is not None:
-                return t_hi - j * SEARCH_STEP_M, finer
+        while k - miss > 1:
+            mid = (k + miss) // 2
+            closer = turn_at(t_hi - mid * SEARCH_STEP_M)
+            if closer is None:
+                miss = mid
+            else:
+                k, legs = mid, closer
         return t_hi - k * SEARCH_STEP_M, legs
     return None
 
@@ -378,6 +382,8 @@ def _turn_from(
             align, back = _reverse_approach(forward[1][-1], r, approach * r, limits.lookahead_m)
             back_placed = place(back)
             if not fits(cf, np.vstack([place(align[1:]), back_placed]), limits):
+                if not fits(cf, place(align[-1:]), limits):
+                    break  # a wider approach arc needs a longer alignment: no better
                 continue
             legs = [] if forward[0] is None else [Leg(kind, place(forward[0]), reverse=True)]
             return [
