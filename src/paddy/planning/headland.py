@@ -465,27 +465,35 @@ def headland_legs(
                 )
             )
         legs += turn
-    deferred: list[tuple[HeadlandPass, np.ndarray]] = []  # clean-ups, where their notch ends
+    # clean-ups whose onward turn did not fit, by edge, with where their notch ends: each
+    # is tried once more at its corner, from the next round's pass along the same edge
+    waiting: dict[int, tuple[HeadlandPass, np.ndarray]] = {}
     i = 0
     while i < len(passes):
         p = passes[i]
         line = _work_line(cf, p, limits, cover_band_m)
         if i + 1 == len(passes):
-            legs += _last_with_clean_ups(cf, limits, p, line, deferred)
-        elif passes[i + 1].clean_up and (cleaned := _with_clean_up(cf, limits, passes, i, line)):
-            legs += cleaned
-            i += 1
+            legs.append(_work_leg(p, p.t_max))
+            break
+        own = passes.pop(i + 1) if passes[i + 1].clean_up else None
+        clean_up, notch_end = (own, None) if own is not None else waiting.pop(p.edge, (None, None))
+        cleaned = (
+            None
+            if clean_up is None
+            else _with_clean_up(cf, limits, (p, line), clean_up, passes[i + 1], notch_end)
+        )
+        if cleaned is not None:
+            work, passes[i + 1] = cleaned
+            legs += work
         else:
-            # no turn on from the clean-up here: it waits for the end of the route
-            waiting = passes.pop(i + 1) if passes[i + 1].clean_up else None
             # the outermost round ends deepest (nothing else tills its lane by the levee);
             # inner lanes are tilled up to the levee ahead by its passes
             passes[i + 1], (end, turn) = _reach(
                 cf, limits, line, passes[i + 1], shortest=p.loop > 0
             )
             legs += [_work_leg(p, end), *turn]
-            if waiting is not None:
-                deferred.append((waiting, _implement_at(p, end, limits)))
+            if own is not None:
+                waiting[p.edge] = (own, _implement_at(p, end, limits))
         i += 1
     return legs
 
@@ -513,46 +521,28 @@ def _clean_up_window(
 def _with_clean_up(
     cf: ConvexField,
     limits: ManoeuvreLimits,
-    passes: list[HeadlandPass],
-    i: int,
-    line: tuple[np.ndarray, np.ndarray, float, float],
-) -> list[Leg] | None:
-    """Pass i on `line`, a turn into its clean-up (pass i + 1), the clean-up, a turn into
-    pass i + 2 (both moved in where they must be); None where either turn does not fit.
+    work: tuple[HeadlandPass, tuple[np.ndarray, np.ndarray, float, float]],
+    clean_up: HeadlandPass,
+    after: HeadlandPass,
+    notch_end: np.ndarray | None,
+) -> tuple[list[Leg], HeadlandPass] | None:
+    """A pass on its line, a turn into `clean_up`, the clean-up, a turn into `after`: the
+    legs and `after` (both moved in where they must be); None where a turn does not fit.
 
-    The outermost pass ends as deep as a turn into the clean-up allows; the clean-up works
-    from the corner until its implement meets the pass's end, then takes the shortest turn
+    The pass ends as deep as a turn into the clean-up allows (the shortest such turn on an
+    inner round); the clean-up works from the corner until its implement reaches
+    `notch_end` (None: where this pass's implement ended), then takes the shortest turn
     within `SHORTEST_WINDOW_M` of there.
     """
-    p = passes[i]
+    p, line = work
     try:
-        clean_up, (end, turn) = _reach(cf, limits, line, passes[i + 1])
-        window = _clean_up_window(clean_up, _implement_at(p, end, limits), limits)
-        after, (clean_end, onward) = _reach(cf, limits, window, passes[i + 2], shortest=True)
+        clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=p.loop > 0)
+        notch = _implement_at(p, end, limits) if notch_end is None else notch_end
+        window = _clean_up_window(clean_up, notch, limits)
+        after, (clean_end, onward) = _reach(cf, limits, window, after, shortest=True)
     except PlanningError:
         return None
-    passes[i + 1], passes[i + 2] = clean_up, after
-    return [_work_leg(p, end), *turn, _work_leg(clean_up, clean_end), *onward]
-
-
-def _last_with_clean_ups(
-    cf: ConvexField,
-    limits: ManoeuvreLimits,
-    p: HeadlandPass,
-    line: tuple[np.ndarray, np.ndarray, float, float],
-    waiting: list[tuple[HeadlandPass, np.ndarray]],
-) -> list[Leg]:
-    """The last pass, then the clean-ups that had no turn on to the next pass, each where a
-    turn from the work before reaches it; the route ends once the last has tilled its notch."""
-    legs: list[Leg] = []
-    for clean_up, notch_end in waiting:
-        try:
-            clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=True)
-        except PlanningError:
-            continue
-        legs += [_work_leg(p, end), *turn]
-        p, line = clean_up, _clean_up_window(clean_up, notch_end, limits)
-    return [*legs, _work_leg(p, line[2] if p.clean_up else p.t_max)]
+    return [_work_leg(p, end), *turn, _work_leg(clean_up, clean_end), *onward], after
 
 
 def _work_line(
