@@ -10,8 +10,10 @@ from paddy.errors import PlanningError
 from paddy.field import Field
 from paddy.planning.diagnostics import ConvexField, arc_radii, pose_clearance
 from paddy.planning.headland import (
+    SEARCH_STEP_M,
     SHORTEST_WINDOW_M,
     ManoeuvreLimits,
+    _latest_turn,
     connection_start,
     corner_turn,
     headland_legs,
@@ -197,3 +199,85 @@ def test_connection_turns_to_run_along_the_edge_ahead():
     assert direction == pytest.approx([0.0, 1.0])  # counter-clockwise along edge 1: north
     assert legs[0].end[:2] == pytest.approx([45.0 + R, 25.0 + R])  # a left quarter circle of R
     assert t_hi > 0.0
+
+
+RECTANGLE = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
+
+
+def test_a_clean_up_drives_each_outermost_pass_back_from_the_corner_it_ran_into():
+    cf = ConvexField(RECTANGLE.vertices)
+    offsets = headland_offsets(4, W, WO, 0.05)
+    plain = headland_passes(cf, offsets, 0, LIMITS)
+    passes = headland_passes(cf, offsets, 0, LIMITS, clean_ups=True)
+    assert [(p.loop, p.edge, p.t_start) for p in passes if not p.clean_up] == [
+        (p.loop, p.edge, p.t_start) for p in plain
+    ]
+    clean_ups = [(a, b) for a, b in itertools.pairwise(passes) if b.clean_up]
+    assert len(clean_ups) == 4 and all(a.loop == 0 for a, _ in clean_ups)
+    for outer, clean_up in clean_ups:
+        assert clean_up.edge == outer.edge and clean_up.offset_m == outer.offset_m
+        assert clean_up.direction == pytest.approx(-outer.direction)
+        # it starts in the corner the outer pass runs into, as deep as the outlines allow
+        assert (clean_up.t_start, clean_up.t_max) == pytest.approx(
+            line_extent(cf, clean_up.origin, clean_up.direction, LIMITS)
+        )
+        assert clean_up.pose(clean_up.t_start)[:2] @ outer.direction > (
+            outer.pose(outer.t_max)[:2] @ outer.direction
+        )
+
+
+def test_a_clean_up_moved_in_moves_away_from_its_edge():
+    cf = ConvexField(RECTANGLE.vertices)
+    passes = headland_passes(cf, headland_offsets(4, W, WO, 0.05), 0, LIMITS, clean_ups=True)
+    clean_up = passes[1]
+    moved = clean_up.moved(cf, 0.2, LIMITS)
+    assert moved.clean_up and moved.offset_m == pytest.approx(clean_up.offset_m + 0.2)
+    assert cf.distances(moved.origin)[moved.edge] == pytest.approx(
+        cf.distances(clean_up.origin)[clean_up.edge] + 0.2
+    )
+
+
+def test_clean_ups_till_the_notch_each_outermost_pass_leaves_and_stay_inside():
+    cf = ConvexField(RECTANGLE.vertices)
+    passes = headland_passes(cf, headland_offsets(4, W, WO, 0.05), 0, LIMITS, clean_ups=True)
+    legs = headland_legs(cf, passes, LIMITS, cover_band_m=8.55)
+    work = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_PASS]
+    heading = [math.atan2(*(leg.end[:2] - leg.poses[0][:2])[::-1]) for leg in work]
+    back = [i for i in range(1, len(work)) if math.cos(heading[i] - heading[i - 1]) < -0.99]
+    assert len(work) == 16 + len(back) and len(back) == 4  # a clean-up in every corner
+    for i in back:
+        ahead = np.array([math.cos(heading[i - 1]), math.sin(heading[i - 1])])
+        # the implement (1.6 m behind the rear axle) starts deeper in the corner than the
+        # outer pass's implement ended and works back at least to there
+        ended = (work[i - 1].end[:2] - 1.6 * ahead) @ ahead
+        assert (work[i].poses[0][:2] + 1.6 * ahead) @ ahead > ended + 2.0
+        assert (work[i].end[:2] + 1.6 * ahead) @ ahead <= ended + 1e-9
+    for a, b in itertools.pairwise(legs):
+        assert b.poses[0][:2] == pytest.approx(a.end[:2])
+    poses = np.vstack([leg.poses for leg in legs])
+    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6
+    for leg in legs:
+        if len(leg.poses) > 2:
+            assert arc_radii(leg.poses[:, :2]).min() >= R - 1e-6
+
+
+@pytest.mark.parametrize("threshold", [9.9, 7.3, 4.0, 0.6, 0.0])
+def test_the_end_search_finds_the_latest_step_with_a_turn_trying_few(threshold):
+    # a turn fits wherever the pass ends at or before `threshold` (earlier leaves more room)
+    tried = []
+
+    def turn_at(t):
+        tried.append(t)
+        return [t] if t <= threshold + 1e-9 else None
+
+    t, legs = _latest_turn(turn_at, 0.0, 10.0)
+    assert t == pytest.approx(math.floor(threshold / SEARCH_STEP_M + 1e-9) * SEARCH_STEP_M)
+    assert legs == [t]
+    assert len(tried) <= 10  # the fine grid has 41 steps
+
+
+def test_the_end_search_reports_no_turn_after_a_coarse_sweep():
+    tried = []
+    assert _latest_turn(lambda t: tried.append(t), 0.0, 10.0) is None
+    assert len(tried) == 6  # every 2 m from 10 down to 0

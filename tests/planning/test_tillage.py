@@ -250,9 +250,20 @@ def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern
     raster.sweep_route(route, IMPLEMENT)
     report = raster.report()
     assert report.outside_m2 == 0.0
-    # below 99 %: each pass stops its implement ~4.8 m short of the levee ahead (tractor
-    # front) and the next starts its centre 0.5 w from it, so every corner keeps a notch
-    assert report.covered_pct == pytest.approx(95.03, abs=0.05)
+    # below 99 %, and below what any route could reach (98.84 %: 5.4 m2 lie within the
+    # 0.05 m clearance of the levee, 1.4 m2 in the acute corners no implement pose inside
+    # the operating limit reaches): reversing onto the outermost pass along the short left
+    # edge needs it 0.2 m off the levee, and the corner clean-ups (forward work stops the
+    # implement ~4.8 m short of the levee ahead) reach their passes 0.05-0.2 m farther in
+    assert report.covered_pct == pytest.approx(97.63, abs=0.05)
+    # the corner notches are tilled by clean-ups (passes driven back out of the corner the
+    # outermost pass ran into): 15.1 m2 lay untilled farther than 0.3 m from the levee
+    # without them, what is left is the acute corners' wedges and specks between rounds
+    rows, cols = np.nonzero((raster.intensity == 0) & raster.inside)
+    cells = np.column_stack([raster.x0 + (cols + 0.5) * raster.cell_m,
+                             raster.y0 + (rows + 0.5) * raster.cell_m])
+    deep = ConvexField(field.vertices).clearance(cells) > 0.3
+    assert raster.cell_m**2 * deep.sum() < 3.5
 
 
 def test_bench_planner_prints_the_output_contract(capsys):
@@ -285,7 +296,7 @@ def test_bench_planner_reports_a_headland_only_plan_below_the_coverage_target(ca
     assert code == 0
     rows = json.loads(capsys.readouterr().out)
     assert [(r["n_h"], r["n_i"], r["headland_only"]) for r in rows] == [(4, 0, True)] * 2
-    assert all(not r["meets_coverage_target"] and r["coverage_pct"] > 95.0 for r in rows)
+    assert all(not r["meets_coverage_target"] and r["coverage_pct"] > 97.5 for r in rows)
 
 
 def _random_fields(seed: int, count: int) -> list[Field]:
