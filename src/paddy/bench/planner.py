@@ -6,8 +6,10 @@ time and distance per segment kind and group, ideal-following coverage and skipp
 Every plan is checked first (diagnostics, swept area outside the levee, coverage >= 99 %);
 a wrong plan raises PaddyError before anything is printed. A plan of headland rounds only
 (a field too small for inner tracks, `headland_only`) is reported with its coverage and
-`meets_coverage_target` instead: its corner notches (forward work ends 4.8 m short of the
-levee ahead, reversing starts the implement centre 0.5 w from it) cannot all be reached.
+`meets_coverage_target` instead: the trapezoid reaches 97.6 %, below the target and below
+the 98.8 % that any route could (the 0.05 m clearance strip along the levee and the acute
+corners' wedges); corner clean-ups till the notches forward work leaves, but passes
+reversed onto along the short edges must be moved 0.05-0.2 m off the levee.
 """
 
 from __future__ import annotations

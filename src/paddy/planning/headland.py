@@ -55,6 +55,20 @@ radii in increasing order. It must end with the implement within `cover_band_m` 
 next edge (the band the next edge's passes till), or the headland is too narrow and the
 tillage planner adds a pass.
 
+**Corner clean-up (beyond the dissertation).** Forward work ends an outermost pass with the
+tractor's front at the levee ahead, its implement some 4.8 m short of it, and only a pass
+along the same edge reaches the strip that leaves (any other implement line near the levee
+lies across it with its centre 0.5 w away). In a plan of headland rounds only
+(`headland_passes(clean_ups=True)`) each outermost pass is followed by its clean-up: a
+half turn towards the field and a reversing S into that corner along the same line, then
+work back out of the corner until the implement meets where the pass's ended, and the
+corner turn into the next pass. Where no turn leads on from a clean-up it waits for the
+next round's pass along the same edge and is tried once more from there.
+
+**Search.** A pass end is looked for every `COARSE_STEP_M` from the latest, then bisected
+to `SEARCH_STEP_M` (ending earlier leaves more room); the least extra offset is bisected
+over `EXTRA_CLEARANCE_M` once the largest fits. Failing searches are the slow ones.
+
 **Connection path (Fig. 14).** From the last inner track the tractor turns (arc R) to run
 parallel to the edge its track ran into, drives along it with the implement up, and makes a
 corner turn into the first headland pass on the next edge. Going round counter-clockwise

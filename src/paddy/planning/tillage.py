@@ -15,8 +15,12 @@ trapezoid) has no room for inner tracks: it is worked in concentric headland rou
 corner turns only (`_plan_rounds_only`, as in the dissertation's trapezoid test, sec. 3.3),
 and X and C give the same route. Forward work leaves a notch at every corner of the
 outermost round (the tractor's front stops the implement some 4.8 m short of the levee
-ahead; the next pass starts its implement centre 0.5 w from it), which on that small field
-costs about 5 % of coverage.
+ahead; the next pass starts its implement centre 0.5 w from it); a corner clean-up
+(`paddy.planning.headland`: the pass driven back out of that corner) tills it. The
+trapezoid reaches 97.6 % (TillageConfig defaults) of a 98.8 % bound: 5.4 m2 lie within
+the 0.05 m clearance of the levee and 1.4 m2 in acute corners that no implement pose
+inside the operating limit reaches; the rest is lost where a pass or clean-up must be
+moved in (0.05-0.2 m) to be reversed onto along a short edge.
 
 Concave fields are refused: the half-plane clearance tests and the corner turns assume
 every interior angle is below 180 deg.
