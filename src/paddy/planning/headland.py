@@ -386,27 +386,32 @@ def _turn_from(
     def place(poses: np.ndarray) -> np.ndarray:
         return transform(mirror(poses) if flip else poses, target)
 
+    local = _field_in_frame(cf, target, mirrored=flip)  # candidates are checked unplaced
     r = limits.radius_m
     for ease in EASING_RADII:
         forward = _forward_turn(p0, delta, r, ease * r)
-        pieces = [p for p in forward if p is not None]
-        if not fits(cf, np.vstack([place(p) for p in pieces]), limits):
+        if not fits(local, np.vstack([p for p in forward if p is not None]), limits):
             continue
         for approach in APPROACH_RADII:
             align, back = _reverse_approach(forward[1][-1], r, approach * r, limits.lookahead_m)
-            back_placed = place(back)
-            if not fits(cf, np.vstack([place(align[1:]), back_placed]), limits):
-                if not fits(cf, place(align[-1:]), limits):
+            if not fits(local, np.vstack([align[1:], back]), limits):
+                if not fits(local, align[-1:], limits):
                     break  # a wider approach arc needs a longer alignment: no better
                 continue
             legs = [] if forward[0] is None else [Leg(kind, place(forward[0]), reverse=True)]
             return [
                 *legs,
                 Leg(kind, place(join(forward[1], align))),
-                Leg(kind, back_placed, reverse=True),
+                Leg(kind, place(back), reverse=True),
             ]
         return None
     return None
+
+
+def _field_in_frame(cf: ConvexField, origin: np.ndarray, *, mirrored: bool) -> ConvexField:
+    """The levee in the frame of pose `origin` (reflected in its x axis when `mirrored`)."""
+    v = to_frame(np.column_stack([cf.vertices, np.zeros(len(cf.vertices))]), origin)[:, :2]
+    return ConvexField((v * [1.0, -1.0])[::-1] if mirrored else v)
 
 
 def _forward_turn(
