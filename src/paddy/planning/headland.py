@@ -370,18 +370,35 @@ def _turn_from(
     target: np.ndarray,
     kind: SegmentKind,
 ) -> list[Leg] | None:
-    p0 = to_frame(start[None, :], target)[0]
-    delta = math.remainder(-p0[2], 2.0 * math.pi)
+    canonical = to_frame(start[None, :], target)[0]
+    delta = math.remainder(-canonical[2], 2.0 * math.pi)
+    sides = (delta < 0.0,)
     if abs(delta) > math.pi - 1e-6:
-        # a half turn (into a clean-up) turns towards the field: a left turn in the
-        # target's frame has its centre on the target's right
-        left = np.array([-math.sin(target[2]), math.cos(target[2])])
-        flip = bool(cf.clearance(target[:2] + left) > cf.clearance(target[:2] - left))
-    else:
-        flip = delta < 0.0
-    if flip:
-        p0 = mirror(p0[None, :])[0]
-    delta = abs(delta)
+        # a half turn (into a clean-up) may go either way: first where a half circle of R
+        # ends with more room (a left one's centre is on the start's left)
+        left = np.array([-math.sin(start[2]), math.cos(start[2])])
+        room = cf.clearance(start[:2] + 2.0 * limits.radius_m * np.array([left, -left]))
+        sides = (room[0] < room[1], room[0] >= room[1])
+    for flip in sides:
+        legs = _turn_to_side(cf, limits, canonical, target, kind, flip=flip)
+        if legs is not None:
+            return legs
+    return None
+
+
+def _turn_to_side(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    canonical: np.ndarray,
+    target: np.ndarray,
+    kind: SegmentKind,
+    *,
+    flip: bool,
+) -> list[Leg] | None:
+    """`_turn_from` from `canonical` (the start in the target's frame), turning left in that
+    frame or, with `flip`, right (planned as the mirror image)."""
+    p0 = mirror(canonical[None, :])[0] if flip else canonical
+    delta = abs(math.remainder(-p0[2], 2.0 * math.pi))
 
     def place(poses: np.ndarray) -> np.ndarray:
         return transform(mirror(poses) if flip else poses, target)
