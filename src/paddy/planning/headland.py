@@ -60,7 +60,7 @@ tractor's front at the levee ahead, its implement some 4.8 m short of it, and on
 along the same edge reaches the strip that leaves (any other implement line near the levee
 lies across it with its centre 0.5 w away). In a plan of headland rounds only
 (`headland_passes(clean_ups=True)`) each outermost pass is followed by its clean-up: a
-half turn towards the field and a reversing S into that corner along the same line, then
+half turn into the field and a reversing S into that corner along the same line, then
 work back out of the corner until the implement meets where the pass's ended, and the
 corner turn into the next pass. Where no turn leads on from a clean-up it waits for the
 next round's pass along the same edge and is tried once more from there.
@@ -106,7 +106,8 @@ APPROACH_RADII = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 EASING_SHIFT_M = 0.5
 """An easing arc turns until the rear axle has moved this far sideways."""
 EXTRA_CLEARANCE_M = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
-"""Extra offsets tried, in order, for a pass that cannot be reached at its eq. 3.4 offset."""
+"""Extra offsets for a pass that cannot be reached at its eq. 3.4 offset; the least that
+fits is taken (`_reach`)."""
 MIN_PASS_M = 1.0
 """Passes shorter than this (in narrow corners of small fields) are left out."""
 
@@ -484,6 +485,9 @@ def headland_legs(
     `approach` is the line (origin, direction, t_lo, t_hi) the tractor drives on before the
     first pass (the connection path's straight); None starts at the first pass.
     Each pass but the last ends with its implement within `cover_band_m` of the edge ahead.
+    A clean-up pass (`HeadlandPass.clean_up`) is worked where turns into it and on from it
+    fit (module docstring), else once more from the next round's pass along its edge, else
+    left out.
     """
     if not passes:
         return []
