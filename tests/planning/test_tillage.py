@@ -266,6 +266,27 @@ def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern
     assert raster.cell_m**2 * deep.sum() < 3.5
 
 
+def test_corner_clean_ups_trade_route_time_for_coverage():
+    field = reference_field("trapezoid")
+    plain = plan_tillage(
+        field, TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, corner_clean_ups=False)
+    )
+    cleaned = _plan("trapezoid", TurnPattern.X)
+    coverage = {}
+    for name, route in (("plain", plain), ("cleaned", cleaned)):
+        assert check_route(field, route, TRACTOR, IMPLEMENT) == []
+        raster = CoverageRaster(field)
+        raster.sweep_route(route, IMPLEMENT)
+        coverage[name] = raster.report().covered_pct
+    # without them every corner keeps its notch; with them the clean-ups' work and their
+    # half turns and reversing make the route half as long again
+    assert coverage["plain"] == pytest.approx(95.22, abs=0.05)
+    assert coverage["cleaned"] - coverage["plain"] > 2.0
+    plain_s, cleaned_s = plain.info["predicted_time_s"], cleaned.info["predicted_time_s"]
+    assert cleaned_s["headland_pass"] > plain_s["headland_pass"]
+    assert cleaned_s["total"] > 1.5 * plain_s["total"]
+
+
 def test_bench_planner_prints_the_output_contract(capsys):
     import json
 
