@@ -79,7 +79,7 @@ and keeps the quicker, so the direction follows from where the last track ends.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -251,12 +251,13 @@ def headland_passes(
     first_edge: int,
     limits: ManoeuvreLimits,
     *,
-    clean_ups: bool = False,
+    clean_ups: bool | Collection[int] = False,
 ) -> list[HeadlandPass]:
     """Passes of every round (outermost first), edges counter-clockwise from `first_edge`.
 
-    With `clean_ups` every outermost pass but the last of all is followed by its
-    clean-up (`HeadlandPass.reversed`), tried by `headland_legs` where a turn allows it.
+    With `clean_ups` (True: every edge; else the edges named) the outermost passes but the
+    last of all are followed by their clean-ups (`HeadlandPass.reversed`), tried by
+    `headland_legs` where a turn allows it.
     """
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
@@ -269,12 +270,13 @@ def headland_passes(
             t0, t1 = line_extent(cf, origin, u, limits)
             if t1 - t0 >= MIN_PASS_M:
                 passes.append(HeadlandPass(loop, e, float(offset), origin, u, t0, t1))
-    if not clean_ups:
+    if clean_ups is False:
         return passes
+    edges_cleaned = range(n) if clean_ups is True else frozenset(clean_ups)
     with_clean_ups = []
     for i, p in enumerate(passes):
         with_clean_ups.append(p)
-        if p.loop == 0 and i + 1 < len(passes):
+        if p.loop == 0 and p.edge in edges_cleaned and i + 1 < len(passes):
             with_clean_ups.append(p.reversed(cf, limits))
     return with_clean_ups
 
@@ -479,6 +481,7 @@ def headland_legs(
     *,
     cover_band_m: float,
     approach: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+    clean_up_overlap_m: float = 0.0,
 ) -> list[Leg]:
     """Work legs of `passes` in order, joined by corner turns with reversing.
 
@@ -487,7 +490,8 @@ def headland_legs(
     Each pass but the last ends with its implement within `cover_band_m` of the edge ahead.
     A clean-up pass (`HeadlandPass.clean_up`) is worked where turns into it and on from it
     fit (module docstring), else once more from the next round's pass along its edge, else
-    left out.
+    left out; its implement works `clean_up_overlap_m` past where the pass's implement
+    stopped (twice the trail of a tool behind the implement centre, e.g. a leveler).
     """
     if not passes:
         return []
@@ -520,7 +524,9 @@ def headland_legs(
         cleaned = (
             None
             if clean_up is None
-            else _with_clean_up(cf, limits, (p, line), clean_up, passes[i + 1], notch_end)
+            else _with_clean_up(
+                cf, limits, (p, line), clean_up, passes[i + 1], notch_end, clean_up_overlap_m
+            )
         )
         if cleaned is not None:
             work, passes[i + 1] = cleaned
@@ -549,11 +555,11 @@ def _implement_at(p: HeadlandPass, t: float, limits: ManoeuvreLimits) -> np.ndar
 
 
 def _clean_up_window(
-    clean_up: HeadlandPass, notch_end: np.ndarray, limits: ManoeuvreLimits
+    clean_up: HeadlandPass, notch_end: np.ndarray, limits: ManoeuvreLimits, overlap_m: float
 ) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Where a clean-up may end: from where its implement reaches `notch_end` (the implement
-    centre where the pass it cleans up ended), over `SHORTEST_WINDOW_M`."""
-    met = float((notch_end - clean_up.origin) @ clean_up.direction) + limits.offset_m
+    """Where a clean-up may end: from where its implement is `overlap_m` past `notch_end`
+    (the implement centre where the pass it cleans up ended), over `SHORTEST_WINDOW_M`."""
+    met = float((notch_end - clean_up.origin) @ clean_up.direction) + limits.offset_m + overlap_m
     lo = max(met, clean_up.t_start + MIN_PASS_M)
     return clean_up.origin, clean_up.direction, lo, min(clean_up.t_max, lo + SHORTEST_WINDOW_M)
 
@@ -565,6 +571,7 @@ def _with_clean_up(
     clean_up: HeadlandPass,
     after: HeadlandPass,
     notch_end: np.ndarray | None,
+    overlap_m: float,
 ) -> tuple[list[Leg], HeadlandPass] | None:
     """A pass on its line, a turn into `clean_up`, the clean-up, a turn into `after`: the
     legs and `after` (both moved in where they must be); None where a turn does not fit.
@@ -578,7 +585,7 @@ def _with_clean_up(
     try:
         clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=p.loop > 0)
         notch = _implement_at(p, end, limits) if notch_end is None else notch_end
-        window = _clean_up_window(clean_up, notch, limits)
+        window = _clean_up_window(clean_up, notch, limits, overlap_m)
         after, (clean_end, onward) = _reach(cf, limits, window, after, shortest=True)
     except PlanningError:
         return None

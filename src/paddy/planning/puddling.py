@@ -7,7 +7,9 @@ in four stages:
 1. the outermost headland round, wings folded, starting at the corner nearest the
    entrance (the tractor is "placed in a corner" and collects soil from the levee inward);
    where ideal-following leveling would stay below `leveling_target_pct`, the cheapest of
-   its corners get a clean-up of the notch forward work leaves there (`corner_cleanup`);
+   its corners get a clean-up of the notch forward work leaves there (the tractor turns
+   round, reverses into the corner along the pass's line and works the notch back out:
+   `headland_passes(clean_ups=...)`, as for the tillage planner's headland rounds);
 2. connection path 1 into the first odd-numbered inner track, then the odd-numbered tracks
    (1, 3, 5, ... counted across the field), wings folded: churning and pre-leveling;
 3. the even-numbered tracks with the wings unfolded, leveling the softened odd swaths a
@@ -36,9 +38,8 @@ passes until every diagnostic passes, like the tillage planner.
 
 from __future__ import annotations
 
-import itertools
-import math
 import time
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -55,14 +56,13 @@ from paddy.planning.diagnostics import (
 )
 from paddy.planning.headland import (
     MIN_PASS_M,
-    SHORTEST_WINDOW_M,
+    HeadlandPass,
     ManoeuvreLimits,
     connection_start,
     corner_turn,
     headland_legs,
     headland_offsets,
     headland_passes,
-    line_extent,
 )
 from paddy.planning.sequence import (
     GeneticOrder,
@@ -109,7 +109,7 @@ class PuddlingConfig:
     """w2 of eq. 4.6."""
     leveling_target_pct: float | None = 99.5
     """Ideal-following leveling coverage (%) the planner adds corner clean-ups to the
-    outermost round for (`corner_cleanup`: some 4 m2 leveled for some 80 m of travel each),
+    outermost round for (some 4 m2 leveled for some 80 m of travel each),
     cheapest first and no more than reach it; None: none."""
 
     def __post_init__(self) -> None:
@@ -136,9 +136,21 @@ class PuddlingConfig:
 
 
 @dataclass(frozen=True)
+class _Round:
+    """Stage 1's round as planned: its passes and where the last one ends (rear-axle t),
+    for connection path 1 into the first track."""
+
+    passes: list[HeadlandPass]
+    last_end: float
+    cover_band_m: float
+
+
+@dataclass(frozen=True)
 class _Stages:
     outermost: list[Leg]
     """Stage 1's round (wings folded), up to connection path 1."""
+    round: _Round
+    """What `outermost` is built from (`_round_legs`)."""
     folded: list[Leg]
     """Connection path 1 and the odd tracks (wings folded)."""
     unfolded: list[Leg]
@@ -156,7 +168,7 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
 
     `route.info`: operation, sequence (method), order (track numbers, 1-based),
     first_forward, n_h, n_i, w_o_m, turn_model_m (eq. 4.1 sum of the order),
-    infeasible_transitions, corner_cleanups (`corner_cleanup`s in stage 1), sequence_ms,
+    infeasible_transitions, corner_cleanups (in stage 1), sequence_ms,
     plan_ms, predicted time/distance, efficiencies.
     Raises PlanningError for concave fields or when no n_h up to `max_headland_passes`
     passes the diagnostics.
@@ -279,7 +291,7 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
             pose_clearance(cf, leg.poses, limits.body).min() < limits.margin_m
         ):
             raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
-    outermost, connection = _outermost_round(
+    outer, connection = _outermost_round(
         cf, limits, offsets[0], candidates, inner[0].poses[0], d_hl
     )
     # stage 3 starts with the turn out of the last odd track
@@ -291,7 +303,8 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     remaining = headland_passes(cf, offsets[1:], first_edge, unfolded)
     stage4 = headland_legs(cf, remaining, unfolded, cover_band_m=d_hl, approach=approach)
     return _Stages(
-        outermost=outermost,
+        outermost=_round_legs(cf, limits, outer, config)[0],
+        round=outer,
         folded=connection + inner[:split],
         unfolded=inner[split:] + turn_out + stage4,
         order=order, n_h=n_h, tracks=layout.tracks, overlap_m=layout.overlap_m,
@@ -302,10 +315,10 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
 def _outermost_round(
     cf: ConvexField, limits: ManoeuvreLimits, offset_m: float, edges: list[int],
     entry: np.ndarray, cover_band_m: float,
-) -> tuple[list[Leg], list[Leg]]:
+) -> tuple[_Round, list[Leg]]:
     """Stage 1 and connection path 1: the outermost round from the first of `edges` where
     the corner turn from its last pass into the first track's `entry` (rear-axle pose) fits;
-    the last pass ends where that turn allows. Returns (round legs, connection legs)."""
+    the last pass ends where that turn allows. Returns (round, connection legs)."""
     failure: PlanningError | None = None
     for start_edge in edges:
         outer = headland_passes(cf, np.array([offset_m]), start_edge, limits)
@@ -320,104 +333,63 @@ def _outermost_round(
         except PlanningError as exc:
             failure = exc
             continue
-        legs = headland_legs(cf, outer, limits, cover_band_m=cover_band_m)
-        legs[-1] = replace(legs[-1], poses=np.vstack([last.pose(last.t_start), last.pose(t_end)]))
-        return legs, connection
+        return _Round(outer, t_end, cover_band_m), connection
     assert failure is not None
     raise PlanningError(f"no connection path into the first track: {failure}") from failure
 
 
+def _round_legs(
+    cf: ConvexField, limits: ManoeuvreLimits, outer: _Round, config: PuddlingConfig,
+    clean_ups: Collection[int] = (),
+) -> tuple[list[Leg], int]:
+    """The legs of stage 1's round with corner clean-ups (`headland_passes`) after its
+    passes along the edges `clean_ups`, and how many of those fit."""
+    passes = outer.passes
+    if clean_ups:
+        passes = headland_passes(
+            cf, np.array([passes[0].offset_m]), passes[0].edge, limits, clean_ups=clean_ups
+        )
+    # the leveler trails the rotary: its notch ends that much farther back, twice over
+    trail = max(0.0, config.harrow.offset_m - config.geometry.implement.offset_m)
+    legs = headland_legs(
+        cf, passes, limits, cover_band_m=outer.cover_band_m, clean_up_overlap_m=2.0 * trail
+    )
+    last = outer.passes[-1]
+    legs[-1] = replace(legs[-1], poses=np.vstack([last.pose(last.t_start),
+                                                  last.pose(outer.last_end)]))
+    worked = sum(leg.kind is SegmentKind.HEADLAND_PASS for leg in legs)
+    return legs, worked - len(outer.passes)
+
+
 def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
-    """`stages` with `corner_cleanup`s after outermost passes that end in a corner, the
-    cheapest (least extra travel) first, until ideal-following leveling coverage reaches
-    `leveling_target_pct` (all of them where it does not)."""
+    """`stages` with corner clean-ups in stage 1's round (`headland_legs`), the cheapest
+    (least extra travel) first, until ideal-following leveling coverage reaches
+    `leveling_target_pct` (all that fit where it does not)."""
     target = config.leveling_target_pct
     if target is None:
         return stages
     limits = _geometry(config).limits()
     cf = ConvexField(field.vertices)
-    reach = 2.0 * max(config.harrow.offset_m, config.geometry.implement.offset_m)
-    legs = stages.outermost
-    passes = [k for k, leg in enumerate(legs) if leg.kind is SegmentKind.HEADLAND_PASS]
-    options: list[tuple[float, int, int, list[Leg]]] = []  # (extra m, pass, next pass, legs)
-    for k, after in itertools.pairwise(passes):
-        try:
-            cleanup = corner_cleanup(cf, limits, legs[k], legs[after].poses[0], reach)
-        except PlanningError:
-            continue
-        extra = sum(leg.length_m for leg in cleanup) - sum(leg.length_m for leg in legs[k:after])
-        options.append((extra, k, after, cleanup))
-    options.sort(key=lambda option: option[:2])
-    chosen: dict[int, tuple[int, list[Leg]]] = {}
+    base = sum(leg.length_m for leg in stages.outermost)
+    options: list[tuple[float, int]] = []  # (extra m, edge)
+    for edge in {p.edge for p in stages.round.passes[:-1]}:
+        legs, fitted = _round_legs(cf, limits, stages.round, config, (edge,))
+        if fitted:
+            options.append((sum(leg.length_m for leg in legs) - base, edge))
+    options.sort()
+    chosen: list[int] = []
     cleaned = stages
     while options and _leveling_pct(field, cleaned, config) < target:
-        _, k, after, cleanup = options.pop(0)
-        chosen[k] = (after, cleanup)
-        cleaned = replace(stages, outermost=_spliced(legs, chosen), cleanups=len(chosen))
+        chosen.append(options.pop(0)[1])
+        legs, fitted = _round_legs(cf, limits, stages.round, config, chosen)
+        cleaned = replace(stages, outermost=legs, cleanups=fitted)
     return cleaned
-
-
-def _spliced(legs: list[Leg], cleanups: dict[int, tuple[int, list[Leg]]]) -> list[Leg]:
-    """`legs` with legs[k:after] replaced by the clean-up legs, for each k: (after, legs)."""
-    out: list[Leg] = []
-    done = 0
-    for k in sorted(cleanups):
-        after, cleanup = cleanups[k]
-        out += legs[done:k] + cleanup
-        done = after
-    return out + legs[done:]
 
 
 def _leveling_pct(field: Field, stages: _Stages, config: PuddlingConfig) -> float:
     """Ideal-following leveling coverage (%) of the route of `stages`."""
     route = _route_of(field, stages, config)
     return route_traffic(field, route, config)["leveling"].report().covered_pct
-
-
-def corner_cleanup(
-    cf: ConvexField, limits: ManoeuvreLimits, work: Leg, next_start: np.ndarray, reach_m: float
-) -> list[Leg]:
-    """A headland pass that ends in a corner, with the corner's notch worked before the turn
-    into the next pass (rear-axle legs; dissertation sec. 3.2, Fig. 13, our addition).
-
-    Driving forward, the tractor's front stops the implement some 4.6 m short of the levee
-    ahead, and the next pass, reversed into the corner, starts its implement centre 0.5 w
-    from this pass's levee: the strip between this pass's levee and the next pass's start
-    stays unworked (Fig. 42 (a), zones A). The clean-up turns round in the field (a corner
-    turn, eqs. 3.5-3.7, through pi), reverses along this pass's line into the corner until
-    the implement reaches 0.5 w of the levee ahead, works forward back out of it until the
-    implements (`reach_m`: twice the farthest implement offset) overlap where the pass
-    ended, and corner-turns into `next_start` (the next pass's first rear-axle pose).
-    Returns [this pass, shortened where the turn round needs room] + the clean-up legs.
-    Raises PlanningError where the corner leaves no room for it.
-    """
-    start, end = work.poses[0], work.poses[-1]
-    origin, heading = start[:2], float(start[2])
-    u = np.array([math.cos(heading), math.sin(heading)])
-    # heading -u on the same line (line parameter s = -t), a hair under pi round so that
-    # `corner_turn` turns left, into the field of this counter-clockwise round, whatever
-    # the rounding of the heading difference
-    back = heading + math.pi - 1e-9
-
-    def pose(t: float, h: float) -> np.ndarray:
-        return np.array([*(origin + t * u), h])
-
-    s_corner, _ = line_extent(cf, origin, -u, limits)
-    t_turn, turn_round = corner_turn(
-        cf, limits, (origin, u, MIN_PASS_M, float(np.hypot(*(end[:2] - origin)))),
-        pose(-s_corner, back),
-    )
-    s_worked = -(t_turn - reach_m)
-    s_out, turn_on = corner_turn(
-        cf, limits, (origin, -u, s_worked, s_worked + SHORTEST_WINDOW_M), next_start,
-        shortest=True,
-    )
-    notch = Leg(
-        SegmentKind.HEADLAND_PASS, np.vstack([pose(-s_corner, back), pose(-s_out, back)]),
-        hitch=True,
-    )
-    return [replace(work, poses=np.vstack([start, pose(t_turn, heading)])), *turn_round, notch,
-            *turn_on]
 
 
 def start_edges(field: Field, entrance_xy: tuple[float, float] | None) -> list[int]:
