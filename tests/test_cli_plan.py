@@ -98,3 +98,18 @@ def test_a_reference_field_is_named_like_default_and_takes_a_projected_entrance(
 def test_an_unknown_field_name_says_which_file_it_looked_for(tmp_path, capsys):
     assert main(["plan", "hexagon", "--out", str(tmp_path)]) == 2
     assert "cannot read field file hexagon" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("field", "operation"), [("trapezoid", "tillage"),
+                                                   ("field_test", "puddling")])
+def test_corner_clean_ups_trade_route_time_for_coverage_and_can_be_left_out(
+    tmp_path, field, operation
+):
+    summaries = {}
+    for flags in ([], ["--no-corner-clean-ups"]):
+        out = tmp_path / ("without" if flags else "with")
+        assert main(["plan", field, "--operation", operation, *flags, "--out", str(out)]) == 0
+        summaries[bool(flags)] = json.loads((out / "summary.json").read_text())
+    cleaned, plain = summaries[False], summaries[True]
+    assert cleaned["coverage_pct"] > plain["coverage_pct"]
+    assert cleaned["predicted_time_s"]["total"] > plain["predicted_time_s"]["total"]

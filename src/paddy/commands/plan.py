@@ -53,6 +53,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init"
     )
     parser.add_argument(
+        "--no-corner-clean-ups", action="store_true",
+        help="leave the corner notches of the outermost round (shorter route, less coverage)",
+    )
+    parser.add_argument(
         "--levee-clearance", type=float, default=PlanRequest.levee_clearance_m, metavar="M",
         help="gap between the outermost pass's implement edge and the levee (default: what the "
              "tracker needs in the closed loop)",
@@ -137,6 +141,7 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         levee_clearance_m=args.levee_clearance,
         levee_margin_m=args.levee_margin,
         entry_exit=args.entry_exit,
+        corner_clean_ups=not args.no_corner_clean_ups,
         sequence=args.sequence,
         seed=args.seed,
         start_weight=args.w1,

@@ -70,6 +70,10 @@ class PlanRequest:
     levee_margin_m: float = 0.05
     """Gap kept between the levee and any corner of tractor or implement in the manoeuvres
     (`TillageConfig.levee_margin_m`); at most `levee_clearance_m`."""
+    corner_clean_ups: bool = True
+    """Work the corner notches forward work leaves in the outermost round, at the cost of
+    extra turns: headland-rounds-only tillage (`TillageConfig.corner_clean_ups`) and the
+    puddling planner's leveling target (`PuddlingConfig.leveling_target_pct`; False: none)."""
     entry_exit: bool = False
     """Add the entry path from and the exit path back to the field's entrance."""
     seed: int = 0
@@ -139,6 +143,7 @@ class PlanRequest:
             search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
             turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
             levee_clearance_m=self.levee_clearance_m, levee_margin_m=self.levee_margin_m,
+            corner_clean_ups=self.corner_clean_ups,
         )
 
     def puddling_config(self) -> PuddlingConfig:
@@ -149,6 +154,7 @@ class PlanRequest:
             harrow=dataclasses.replace(PADDY_HARROW, wings_width_m=self.wings_width_m),
             orderer=orderer_named(self.sequence or "ga", seed=self.seed),
             start_weight=self.start_weight, end_weight=self.end_weight,
+            **({} if self.corner_clean_ups else {"leveling_target_pct": None}),
         )
 
     def entry_exit_config(self) -> EntryExitConfig:
