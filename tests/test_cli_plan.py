@@ -60,6 +60,7 @@ def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
         (["default", "--implement-width", "-1"], "implement_width_m must be a positive number"),
         (["default", "--implement-width", "60"], "does not fit"),
         (["default", "--overlap", "0.05", "--headland-passes", "0"], "headland_passes must be"),
+        (["default", "--pattern", "X", "--sequence", "ga"], "X drives the tracks one way"),
     ],
 )
 def test_bad_input_exits_2_with_a_one_line_error(tmp_path, capsys, arguments, message):
@@ -113,3 +114,13 @@ def test_corner_clean_ups_trade_route_time_for_coverage_and_can_be_left_out(
     cleaned, plain = summaries[False], summaries[True]
     assert cleaned["coverage_pct"] > plain["coverage_pct"]
     assert cleaned["predicted_time_s"]["total"] > plain["predicted_time_s"]["total"]
+
+
+def test_tillage_with_the_c_pattern_takes_the_optimised_track_order(tmp_path):
+    times = {}
+    for sequence in ("gathering", "ga"):
+        out = tmp_path / sequence
+        assert main(["plan", "field_test", "--pattern", "C", "--sequence", sequence,
+                     "--out", str(out)]) == 0
+        times[sequence] = json.loads((out / "summary.json").read_text())["predicted_time_s"]
+    assert times["ga"]["headland_turn"] < 0.85 * times["gathering"]["headland_turn"]

@@ -396,3 +396,42 @@ def test_connect_tracks_without_fallback_refuses_close_tracks():
     )
     with pytest.raises(PlanningError, match="no headland turn joins track 0 to track 1"):
         connect_tracks(layout.tracks, [0, 1], first_forward=True, turn=CTurn(R), offset_m=1.6)
+
+
+# --- the C pattern's track order from the sequence optimiser (issue 4) --------------------
+
+
+def _inner_track_order(route: Route) -> list[tuple[float, float]]:
+    """Inner-track starting points (implement centre, rounded) in driving order."""
+    kinds = [w.kind for w in route.waypoints]
+    return [
+        (round(route.waypoints[k].x, 3), round(route.waypoints[k].y, 3))
+        for k in range(len(kinds))
+        if kinds[k] is SegmentKind.INNER_TRACK and (k == 0 or kinds[k - 1] is not kinds[k])
+    ]
+
+
+@pytest.mark.parametrize("name", ["rectangle", "field_test"])
+def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
+    from paddy.planning.sequence import GeneticOrder
+
+    field = reference_field(name)
+    gathering = _plan(name, TurnPattern.C)
+    config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, pattern=TurnPattern.C,
+                           orderer=GeneticOrder(seed=0))
+    optimised = plan_tillage(field, config)
+    assert check_route(field, optimised, TRACTOR, IMPLEMENT) == []
+    turning = {r is optimised: r.info["predicted_distance_m"]["headland_turn"]
+               for r in (gathering, optimised)}
+    assert turning[True] < 0.85 * turning[False]
+    assert optimised.info["predicted_time_s"]["total"] < gathering.info["predicted_time_s"]["total"]
+    # every track once
+    assert optimised.info["n_i"] == gathering.info["n_i"]
+    assert len(set(_inner_track_order(optimised))) == optimised.info["n_i"]
+
+
+def test_a_track_order_is_refused_for_the_x_pattern():
+    from paddy.planning.sequence import GeneticOrder
+
+    with pytest.raises(ConfigError, match="X drives the tracks one way"):
+        TillageConfig(pattern=TurnPattern.X, orderer=GeneticOrder())

@@ -85,7 +85,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--sequence",
         choices=("ga", "gathering", "exact", "one_way"),
         default="",
-        help="track order (puddling; default ga)",
+        help="track order of puddling (default ga) and of tillage with the C pattern "
+             "(default gathering)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
     parser.add_argument("--w1", type=float, default=1.0, help="eq. 4.6 weight of d_start")

@@ -18,7 +18,7 @@ from paddy.errors import ConfigError, require_numbers
 from paddy.field import Field
 from paddy.planning.entry_exit import EntryExitConfig, complete_route
 from paddy.planning.puddling import PuddlingConfig, plan_puddling
-from paddy.planning.sequence import orderer_named
+from paddy.planning.sequence import TrackOrderer, orderer_named
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.route import KMH, Route
 from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Tractor
@@ -40,7 +40,8 @@ class PlanRequest:
     pattern: str = "C"
     """Headland-turn pattern for tillage: X (one-way) or C; puddling always uses C."""
     sequence: str = ""
-    """Track order: '' (the operation's default), one_way, gathering, ga or exact."""
+    """Track order: '' (the operation's default: one-way for X, gathering for tillage C, GA
+    for puddling), one_way, gathering, ga or exact (tillage: the C pattern only)."""
     implement_width_m: float = 2.2
     """Working width w of the implement (wings folded)."""
     wings_width_m: float = 5.64
@@ -143,8 +144,14 @@ class PlanRequest:
             search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
             turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
             levee_clearance_m=self.levee_clearance_m, levee_margin_m=self.levee_margin_m,
-            corner_clean_ups=self.corner_clean_ups,
+            corner_clean_ups=self.corner_clean_ups, orderer=self._tillage_orderer(),
         )
+
+    def _tillage_orderer(self) -> TrackOrderer | None:
+        """The C pattern's track order when one is asked for; X drives them one way."""
+        if not self.sequence or (self.pattern == "X" and self.sequence == "one_way"):
+            return None
+        return orderer_named(self.sequence, seed=self.seed)
 
     def puddling_config(self) -> PuddlingConfig:
         """The chapter 4 planner's settings for this request (always C turns)."""

@@ -53,6 +53,7 @@ from paddy.planning.headland import (
     headland_offsets,
     headland_passes,
 )
+from paddy.planning.sequence import TrackOrderer, inner_track_problem
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import (
     CTurn,
@@ -112,6 +113,9 @@ class TillageConfig:
     levee_margin_m: float = 0.01
     """Distance the tractor and implement outlines keep from the levee in manoeuvres."""
     max_headland_passes: int = 8
+    orderer: TrackOrderer | None = None
+    """Track order of the C pattern (`paddy.planning.sequence`: GA, exact, ...); None: the
+    gathering pattern (Fig. 10 (b)). The X pattern drives the tracks one way."""
     corner_clean_ups: bool = True
     """In a plan of headland rounds only, till the notch each outermost pass leaves in the
     corner ahead (`paddy.planning.headland`): on the trapezoid 95.0 -> 97.6 % coverage for
@@ -149,6 +153,8 @@ class TillageConfig:
             raise ConfigError(
                 f"headland_passes {self.headland_passes} must lie in 1..{self.max_headland_passes}"
             )
+        if self.orderer is not None and self.pattern is TurnPattern.X:
+            raise ConfigError("a track order is for the C pattern; X drives the tracks one way")
         if self.search_driving_angle and self.driving_angle_rad is not None:
             raise ConfigError("give either driving_angle_rad or search_driving_angle, not both")
         if self.driving_angle_rad is not None and not math.isfinite(self.driving_angle_rad):
@@ -374,9 +380,13 @@ def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
     failure: PlanningError | None = None
     for n_h in counts:
         best: _Plan | None = None
-        for clockwise in _roundings(field, config, angle, n_h):
+        inner = _inner_legs(field, config, angle, n_h)
+        for clockwise in _roundings(field, inner[0]):
             try:
-                plan = _plan_round(field, config, angle, n_h, clockwise=clockwise)
+                plan = _plan_round(
+                    field, config, angle, n_h, clockwise=clockwise,
+                    inner=None if clockwise else inner,
+                )
             except PlanningError as exc:
                 failure = exc
                 continue
@@ -390,14 +400,14 @@ def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
     raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
 
 
-def _roundings(field: Field, config: TillageConfig, angle: float, n_h: int) -> tuple[bool, bool]:
-    """Rounding directions (clockwise?) in the order to try them (sec. 3.2, Fig. 14).
+def _roundings(field: Field, legs: list[Leg]) -> tuple[bool, bool]:
+    """Rounding directions (clockwise?) in the order to try them after the inner work
+    `legs` (sec. 3.2, Fig. 14).
 
     From the last inner track the connection path turns along the edge the track runs
     into: counter-clockwise towards that edge's end vertex, clockwise towards its start.
     The nearer one comes first.
     """
-    legs, _ = _inner_legs(field, config, angle, n_h)
     if not legs:
         return (False, True)
     exit_pose = legs[-1].end
@@ -410,12 +420,22 @@ def _roundings(field: Field, config: TillageConfig, angle: float, n_h: int) -> t
 
 
 def _plan_round(
-    field: Field, config: TillageConfig, angle: float, n_h: int, *, clockwise: bool
+    field: Field,
+    config: TillageConfig,
+    angle: float,
+    n_h: int,
+    *,
+    clockwise: bool,
+    inner: tuple[list[Leg], TrackLayout] | None = None,
 ) -> _Plan:
-    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored)."""
+    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored);
+    `inner` is the inner work already planned in the planning frame, if it is."""
     frame_field = _mirrored(field) if clockwise else field
     frame_angle = math.pi - angle if clockwise else angle
-    legs, layout = _plan_with(frame_field, config, frame_angle, n_h)
+    legs, layout = _plan_with(
+        frame_field, config, frame_angle, n_h,
+        inner if inner is not None else _inner_legs(frame_field, config, frame_angle, n_h),
+    )
     if clockwise:
         legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
     return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
@@ -424,7 +444,12 @@ def _plan_round(
 def _inner_legs(
     field: Field, config: TillageConfig, angle: float, n_h: int
 ) -> tuple[list[Leg], TrackLayout]:
-    """Inner tracks (eq. 3.1, Fig. 9) in the pattern's order, joined by headland turns."""
+    """Inner tracks (eq. 3.1, Fig. 9) in the pattern's order, joined by headland turns.
+
+    The C pattern's order is the gathering pattern, or `config.orderer`'s (sec. 4.2.2) on
+    the problem costed with the C turns the route drives (turn cost alone: the connection
+    path and headland rounds lie between the last track and the exit).
+    """
     w, wo = config.implement.width_m, config.overlap_init_m
     d_hl = inner_border_distance_m(n_h, w, wo, config.levee_clearance_m)
     layout = inner_tracks(
@@ -438,14 +463,23 @@ def _inner_legs(
     if not layout.tracks:
         return [], layout
     radius = config.tractor.min_turn_radius_m
+    first_forward = True
     if config.pattern is TurnPattern.X:
         order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
     else:
         order, turn, fallback = gathering_order(len(layout.tracks)), CTurn(radius), XTurn(radius)
+        if config.orderer is not None:
+            problem = inner_track_problem(
+                layout, ConvexField(field.vertices), limits=config.limits(),
+                implement_width_m=w, odd_then_even=False, start_weight=0.0, end_weight=0.0,
+            )
+            # an order that keeps a blocked turn fails the diagnostics: more passes
+            chosen = config.orderer.order(problem)
+            order, first_forward = list(chosen.tracks), chosen.first_forward
     legs = connect_tracks(
         layout.tracks,
         order,
-        first_forward=True,
+        first_forward=first_forward,
         turn=turn,
         offset_m=config.implement.offset_m,
         fallback=fallback,
@@ -454,9 +488,14 @@ def _inner_legs(
 
 
 def _plan_with(
-    field: Field, config: TillageConfig, angle: float, n_h: int
+    field: Field,
+    config: TillageConfig,
+    angle: float,
+    n_h: int,
+    inner: tuple[list[Leg], TrackLayout],
 ) -> tuple[list[Leg], TrackLayout]:
-    """Inner work, connection path and headland rounds, rounding counter-clockwise."""
+    """Inner work (`_inner_legs`), connection path and headland rounds, rounding
+    counter-clockwise."""
     limits = config.limits()
     cf = ConvexField(field.vertices)
     d_hl = inner_border_distance_m(
@@ -465,7 +504,7 @@ def _plan_with(
     offsets = headland_offsets(
         n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
     )
-    legs, layout = _inner_legs(field, config, angle, n_h)
+    legs, layout = list(inner[0]), inner[1]
     approach = None
     if legs:
         for leg in legs:
