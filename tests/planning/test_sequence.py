@@ -329,3 +329,20 @@ def test_tillage_orders_real_inner_tracks_in_one_block_with_the_turns_it_drives(
     built = sum(leg.length_m for leg in legs if leg.kind is SegmentKind.HEADLAND_TURN)
     # a rectangle: tracks meet the inner border square, no cot term, eq. 4.1 = the C turns
     assert order.turn_m == pytest.approx(built)
+
+
+def test_the_sequence_bench_prints_the_issue_contract_with_its_targets_met():
+    import argparse
+
+    from paddy.bench import sequence as bench
+
+    (row,) = bench.run(argparse.Namespace(seed=0, fields=["field_test"]))
+    contract = {"field", "n_tracks", "gathering_turn_m", "ga_turn_m", "best_turn_m", "ga_ms",
+                "ga_gap_pct", "reduction_vs_gathering_pct", "infeasible_transitions",
+                "puddling_coverage_pct", "leveling_coverage_pct", "max_intensity"}
+    assert contract <= set(row)
+    assert row["ga_gap_pct"] <= 1.0 and row["infeasible_transitions"] == 0
+    assert row["puddling_coverage_pct"] >= 98.5 and row["leveling_coverage_pct"] >= 99.5
+    # the same optimiser orders the tillage planner's C pattern
+    assert row["tillage_c_ga_turn_m"] < row["tillage_c_gathering_turn_m"]
+    assert row["tillage_c_ga_total_s"] < row["tillage_c_gathering_total_s"]

@@ -8,7 +8,9 @@ dissertation's Table 14: 28.5 / 33.9 / 45.0 %), the plain GA (the dissertation's
 only, no seeding or local search) for comparison, the predicted distance and time of the
 complete route with each order, and the ideal-following traffic rasters of the GA route
 (puddling with the rotary, leveling with the harrow folded or unfolded per waypoint) and
-how many corner clean-ups the planner added to reach its leveling target.
+how many corner clean-ups the planner added to reach its leveling target; and the same
+optimiser ordering the tillage planner's C pattern (`tillage_c_*`: headland turning and total
+predicted time with the gathering pattern and with the GA).
 
 Checked before anything is reported (PlanningError, exit 2): the exact order is no worse
 than the GA's, and every optimised order avoids infeasible turns when the exact one does.
@@ -25,6 +27,7 @@ from paddy.errors import PlanningError
 from paddy.field import reference_field
 from paddy.planning.puddling import PuddlingConfig, plan_puddling, route_traffic, sequence_problem
 from paddy.planning.sequence import ExactOrder, Gathering, GeneticOrder, TrackOrderer
+from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 
 FIELDS = {
     # bench name -> (reference field file, Table 14 reduction of headland turning, %)
@@ -103,11 +106,25 @@ def _bench_field(name: str, *, seed: int) -> dict[str, Any]:
         row[f"{label}_total_s"] = round(info["predicted_time_s"]["total"], 1)
         row[f"{label}_route_turning_m"] = round(info["predicted_distance_m"]["headland_turning"], 1)
         row[f"{label}_route_n_h"] = info["n_h"]
+    row.update(_tillage_c(field, seed=seed))
     if name == "field_test":
         row["paper_total_m"] = FIELD_TEST_TOTAL_M
         row["ga_total_vs_paper_pct"] = round(
             100.0 * (row["ga_total_m"] - FIELD_TEST_TOTAL_M) / FIELD_TEST_TOTAL_M, 2)
     return row
+
+
+def _tillage_c(field, *, seed: int) -> dict[str, Any]:
+    """Tillage with the C pattern, gathering order against the GA's (TillageConfig.orderer)."""
+    out: dict[str, Any] = {}
+    for label, orderer in (("gathering", None), ("ga", GeneticOrder(seed=seed))):
+        info = plan_tillage(field, TillageConfig(pattern=TurnPattern.C, orderer=orderer)).info
+        out[f"tillage_c_{label}_turn_m"] = round(info["predicted_distance_m"]["headland_turn"], 1)
+        out[f"tillage_c_{label}_total_s"] = round(info["predicted_time_s"]["total"], 1)
+        out[f"tillage_c_{label}_plan_ms"] = round(info["plan_ms"], 1)
+    out["tillage_c_reduction_vs_gathering_pct"] = round(
+        100.0 * (1.0 - out["tillage_c_ga_turn_m"] / out["tillage_c_gathering_turn_m"]), 2)
+    return out
 
 
 def _route_info(field, config: PuddlingConfig, geometry, orderer: TrackOrderer) -> dict:
