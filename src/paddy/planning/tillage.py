@@ -1,7 +1,8 @@
 """The tillage coverage planner (dissertation ch. 3, Fig. 7): inner work, then outer work.
 
 `plan_tillage(field, config)` builds, for a number of headland passes n_h:
-inner tracks (eq. 3.1, Fig. 9) -> track order (one-way for X, gathering for C) -> headland
+inner tracks (eq. 3.1, Fig. 9) -> track order (one-way for X; for C gathering, or the
+sequence optimiser's with `TillageConfig.orderer`, ch. 4) -> headland
 turns (`XTurn` / `CTurn`) -> connection path (Fig. 14) -> headland passes with corner turns
 (eqs. 3.4-3.8). Diagnostics (sec. 3.2) run on every manoeuvre as it is built; when one does
 not fit, n_h grows by one and the field is replanned (reported as `n_h`). The outer work
