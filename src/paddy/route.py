@@ -145,6 +145,10 @@ class Route:
         """One waypoint attribute as an array (e.g. `column('hitch')`)."""
         return np.array([getattr(w, name) for w in self.waypoints])
 
+    def of_kind(self, *kinds: SegmentKind) -> np.ndarray:
+        """Per waypoint, whether its segment kind is one of `kinds` (bool array)."""
+        return np.array([w.kind in kinds for w in self.waypoints], dtype=bool)
+
     def then(self, other: Route | Iterable[Waypoint]) -> Route:
         """This route followed by another; a duplicated joint waypoint is dropped."""
         extra = list(other.waypoints if isinstance(other, Route) else other)

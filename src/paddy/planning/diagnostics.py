@@ -222,9 +222,8 @@ def entrance_zone(field: Field, route: Route, tractor: Tractor, implement: Imple
     waypoint). The rig reaches from the implement's rear edge to the tractor's front."""
     if field.entrance is None:
         return np.zeros(len(route), dtype=bool)
-    kinds = np.array([w.kind in (SegmentKind.ENTRY, SegmentKind.EXIT) for w in route.waypoints])
     near = np.hypot(*(route.xy - field.entrance.xy).T) < rig_reach_m(tractor, implement)
-    return kinds & near
+    return route.of_kind(SegmentKind.ENTRY, SegmentKind.EXIT) & near
 
 
 def rig_reach_m(tractor: Tractor, implement: Implement) -> float:

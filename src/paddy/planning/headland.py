@@ -319,8 +319,9 @@ def corner_turn(
         start = np.array([*(origin + t * u), heading])
         if t + _turn_length_bound(limits, start, target) < best[0]:
             legs = turn_at(t)
-            if legs is not None and t + sum(leg.length_m for leg in legs) < best[0] - 1e-9:
-                best = (t + sum(leg.length_m for leg in legs), t, legs)
+            length = math.inf if legs is None else t + sum(leg.length_m for leg in legs)
+            if length < best[0] - 1e-9:
+                best = (length, t, legs)
         t -= SHORTEST_STEP_M
     return best[1], best[2]
 

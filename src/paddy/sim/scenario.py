@@ -229,7 +229,8 @@ class SimResult:
         outside = ~shapely.contains_xy(self.field.boundary, xs, ys)
         entrance = self.field.entrance
         if entrance is not None:
-            passing = np.repeat(self._on_entry_exit(), 8)
+            on_path = self.route.of_kind(SegmentKind.ENTRY, SegmentKind.EXIT)
+            passing = np.repeat(on_path[self.columns["waypoint"].astype(int)], 8)
             in_gap = np.hypot(xs - entrance.x, ys - entrance.y) < rig_reach_m(
                 cfg.tractor, cfg.implement
             )
@@ -239,13 +240,6 @@ class SimResult:
             points = shapely.points(xs[outside], ys[outside])
             depth[outside] = shapely.distance(self.field.boundary.exterior, points)
         return depth.reshape(-1, 8).max(axis=1)
-
-    def _on_entry_exit(self) -> np.ndarray:
-        """Per recorded pose, whether the tracker was on the entry or the exit path."""
-        kinds = np.array(
-            [w.kind in (SegmentKind.ENTRY, SegmentKind.EXIT) for w in self.route.waypoints]
-        )
-        return kinds[self.columns["waypoint"].astype(int)]
 
 
 def _p99_ms(seconds: np.ndarray) -> float:
