@@ -352,16 +352,15 @@ def test_seeded_random_fields_plan_inside_the_levee(field):
     assert report.covered_pct >= 98.0
 
 
-def test_connect_tracks_joins_any_order_with_alternating_directions():
+def _square_layout():
+    """Inner tracks of an 80 x 60 m rectangle, running east (4 headland passes' border)."""
     field = Field.from_vertices([(0, 0), (80, 0), (80, 60), (0, 60)])
-    layout = inner_tracks(
-        field,
-        width_m=2.2,
-        inner_border_m=8.55,
-        overlap_init_m=0.1,
-        overlap_min_m=0.07,
-        angle_rad=0.0,
-    )
+    return inner_tracks(field, width_m=2.2, inner_border_m=8.55, overlap_init_m=0.1,
+                        overlap_min_m=0.07, angle_rad=0.0)
+
+
+def test_connect_tracks_joins_any_order_with_alternating_directions():
+    layout = _square_layout()
     order = [0, 6, 1, 2]  # 1 -> 2 is closer than 2R: the X fallback joins it
     legs = connect_tracks(
         layout.tracks,
@@ -385,15 +384,7 @@ def test_connect_tracks_joins_any_order_with_alternating_directions():
 
 
 def test_connect_tracks_without_fallback_refuses_close_tracks():
-    field = Field.from_vertices([(0, 0), (80, 0), (80, 60), (0, 60)])
-    layout = inner_tracks(
-        field,
-        width_m=2.2,
-        inner_border_m=8.55,
-        overlap_init_m=0.1,
-        overlap_min_m=0.07,
-        angle_rad=0.0,
-    )
+    layout = _square_layout()
     with pytest.raises(PlanningError, match="no headland turn joins track 0 to track 1"):
         connect_tracks(layout.tracks, [0, 1], first_forward=True, turn=CTurn(R), offset_m=1.6)
 
