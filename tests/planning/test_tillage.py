@@ -3,6 +3,7 @@
 import functools
 import itertools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from shapely.geometry import MultiPoint
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
 from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import (
     TillageConfig,
     TurnPattern,
@@ -24,7 +26,7 @@ from paddy.planning.tillage import (
 from paddy.planning.tracks import inner_tracks
 from paddy.planning.turns import CTurn, XTurn
 from paddy.route import KMH, Route, SegmentKind
-from paddy.sim.coverage import CoverageRaster
+from paddy.sim.coverage import CoverageRaster, CoverageReport
 from paddy.vehicle import Implement, Tractor
 
 FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
@@ -38,6 +40,13 @@ TRACTOR = Tractor(min_turn_radius_m=R)
 def _plan(name: str, pattern: TurnPattern) -> Route:
     config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, pattern=pattern)
     return plan_tillage(reference_field(name), config)
+
+
+def _coverage(field: Field, route: Route, implement: Implement = IMPLEMENT) -> CoverageReport:
+    """Ideal-following coverage of `route` (5 cm raster)."""
+    raster = CoverageRaster(field)
+    raster.sweep_route(route, implement)
+    return raster.report()
 
 
 CASES = [
@@ -60,10 +69,7 @@ def test_route_passes_every_diagnostic(name, pattern):
 
 @pytest.mark.parametrize(("name", "pattern"), CASES)
 def test_ideal_following_covers_99_percent_and_nothing_outside(name, pattern):
-    field = reference_field(name)
-    raster = CoverageRaster(field)
-    raster.sweep_route(_plan(name, pattern), IMPLEMENT)
-    report = raster.report()
+    report = _coverage(reference_field(name), _plan(name, pattern))
     assert report.outside_m2 == 0.0
     assert report.covered_pct >= 99.0
 
@@ -137,8 +143,9 @@ def test_x_pattern_turns_reverse_and_c_pattern_turns_do_not():
 
 
 def test_headland_passes_lie_at_the_eq_3_4_offsets():
-    route = _plan("rectangle", TurnPattern.C)
+    config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, shift_out=False)
     field = reference_field("rectangle")
+    route = plan_tillage(field, config)
     n_h = route.info["n_h"]
     # L_c = 0.05 + 0.5 w + j (w - w_o-init): 1.15, 3.25, 5.35, ...
     offsets = 0.05 + 1.1 + 2.1 * np.arange(n_h)
@@ -147,6 +154,28 @@ def test_headland_passes_lie_at_the_eq_3_4_offsets():
     to_edges = ConvexField(field.vertices).distances(passes)
     gap = np.abs(to_edges[:, :, None] - offsets[None, None, :]).min(axis=(1, 2))
     assert gap.max() < 1e-6
+
+
+def test_outermost_passes_shift_out_to_work_the_margin_from_the_levee():
+    field = reference_field("rectangle")
+    config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR)
+    shifted, plain = plan_tillage(field, config), plan_tillage(
+        field, replace(config, shift_out=False)
+    )
+    cf = ConvexField(field.vertices)
+
+    def worked_at(route, offset):
+        """Length (m) of worked segments whose implement centre runs `offset` from a levee."""
+        xy, down = route.xy, route.column("hitch").astype(bool)
+        near = np.abs(cf.distances(xy).min(axis=1) - offset) < 1e-6
+        step = np.hypot(*np.diff(xy, axis=0).T)
+        return float(step[down[1:] & near[1:] & near[:-1]].sum())
+
+    # reversed onto 0.05 m from the levee, then an S out to the 0.01 m margin
+    assert worked_at(plain, 0.5 * IMPLEMENT.width_m + 0.01) == 0.0
+    assert worked_at(shifted, 0.5 * IMPLEMENT.width_m + 0.01) > 100.0
+    assert _coverage(field, shifted).covered_pct > _coverage(field, plain).covered_pct + 0.15
+    assert not check_route(field, shifted, TRACTOR, IMPLEMENT)
 
 
 # --- options --------------------------------------------------------------------------
@@ -250,12 +279,13 @@ def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern
     raster.sweep_route(route, IMPLEMENT)
     report = raster.report()
     assert report.outside_m2 == 0.0
-    # below 99 %, and below what any route could reach (98.84 %: 5.4 m2 lie within the
-    # 0.05 m clearance of the levee, 1.4 m2 in the acute corners no implement pose inside
-    # the operating limit reaches): reversing onto the outermost pass along the short left
-    # edge needs it 0.2 m off the levee, and the corner clean-ups (forward work stops the
-    # implement ~4.8 m short of the levee ahead) reach their passes 0.05-0.2 m farther in
-    assert report.covered_pct == pytest.approx(97.63, abs=0.05)
+    # below 99 %, as any route must be: with the implement centre 0.5 w inside the levee
+    # and the outlines 0.01 m from it, 99.08 % is reachable at all (`paddy.planning.reach`);
+    # this plan reverses onto its outermost passes 0.05 m off the levee (0.25 m along the
+    # short left edge) and its corner clean-ups reach their passes 0.05-0.2 m farther in
+    bound = coverage_bound_pct(field, TRACTOR, IMPLEMENT, margin_m=0.01)
+    assert bound == pytest.approx(99.08, abs=0.02)
+    assert report.covered_pct == pytest.approx(97.89, abs=0.05)
     # the corner notches are tilled by clean-ups (passes driven back out of the corner the
     # outermost pass ran into): 15.1 m2 lay untilled farther than 0.3 m from the levee
     # without them, what is left is the acute corners' wedges and specks between rounds
@@ -275,16 +305,14 @@ def test_corner_clean_ups_trade_route_time_for_coverage():
     coverage = {}
     for name, route in (("plain", plain), ("cleaned", cleaned)):
         assert check_route(field, route, TRACTOR, IMPLEMENT) == []
-        raster = CoverageRaster(field)
-        raster.sweep_route(route, IMPLEMENT)
-        coverage[name] = raster.report().covered_pct
+        coverage[name] = _coverage(field, route).covered_pct
     # without them every corner keeps its notch; with them the clean-ups' work and their
     # half turns and reversing make the route half as long again
-    assert coverage["plain"] == pytest.approx(95.22, abs=0.05)
+    assert coverage["plain"] == pytest.approx(95.49, abs=0.05)
     assert coverage["cleaned"] - coverage["plain"] > 2.0
     plain_s, cleaned_s = plain.info["predicted_time_s"], cleaned.info["predicted_time_s"]
     assert cleaned_s["headland_pass"] > plain_s["headland_pass"]
-    assert cleaned_s["total"] > 1.5 * plain_s["total"]
+    assert cleaned_s["total"] > 1.4 * plain_s["total"]
 
 
 def test_bench_planner_prints_the_output_contract(capsys):
@@ -303,6 +331,7 @@ def test_bench_planner_prints_the_output_contract(capsys):
         for key in ("predicted_time_s", "predicted_distance_m"):
             assert {"inner_work", "headland_turning", "outer_work", "total"} <= set(row[key])
         assert row["coverage_pct"] >= 99.0
+        assert row["coverage_pct"] < row["coverage_bound_pct"] < 100.0
         assert not row["headland_only"] and row["meets_coverage_target"]
 
 
@@ -318,6 +347,7 @@ def test_bench_planner_reports_a_headland_only_plan_below_the_coverage_target(ca
     rows = json.loads(capsys.readouterr().out)
     assert [(r["n_h"], r["n_i"], r["headland_only"]) for r in rows] == [(4, 0, True)] * 2
     assert all(not r["meets_coverage_target"] and r["coverage_pct"] > 97.5 for r in rows)
+    assert all(r["coverage_bound_pct"] < 99.1 for r in rows)
 
 
 def _random_fields(seed: int, count: int) -> list[Field]:
@@ -345,9 +375,7 @@ def _random_fields(seed: int, count: int) -> list[Field]:
 def test_seeded_random_fields_plan_inside_the_levee(field):
     route = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
     assert check_route(field, route, Tractor(), Implement()) == []
-    raster = CoverageRaster(field)
-    raster.sweep_route(route, Implement())
-    report = raster.report()
+    report = _coverage(field, route, Implement())
     assert report.outside_m2 == 0.0
     assert report.covered_pct >= 98.0
 

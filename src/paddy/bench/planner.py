@@ -2,14 +2,14 @@
 
 Per reference field and pattern (X, C), implement 2.2 m, R 4 m, with the default driving
 angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
-time and distance per segment kind and group, ideal-following coverage and skipped area.
-Every plan is checked first (diagnostics, swept area outside the levee, coverage >= 99 %);
-a wrong plan raises PaddyError before anything is printed. A plan of headland rounds only
-(a field too small for inner tracks, `headland_only`) is reported with its coverage and
-`meets_coverage_target` instead: the trapezoid reaches 97.6 %, below the target and below
-the 98.8 % that any route could (the 0.05 m clearance strip along the levee and the acute
-corners' wedges); corner clean-ups till the notches forward work leaves, but passes
-reversed onto along the short edges must be moved 0.05-0.2 m off the levee.
+time and distance per segment kind and group, ideal-following coverage and skipped area,
+and `coverage_bound_pct`, the most any route could cover with the same outline margin
+(`paddy.planning.reach`). Every plan is checked first (diagnostics, swept area outside the
+levee, coverage >= 99 %); a wrong plan raises PaddyError before anything is printed. A plan
+of headland rounds only (a field too small for inner tracks, `headland_only`) is reported
+with its coverage and `meets_coverage_target` instead: on the 586.7 m2 trapezoid no route
+can reach 99 % (its bound is 99.08 %: the implement centre 0.5 w inside the levee leaves
+5.4 m2 in its corners and along its 108 m of levee out of reach).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import time
 from paddy.errors import PaddyError, PlanningError
 from paddy.field import REFERENCE_FIELDS, reference_field
 from paddy.planning.diagnostics import check_route
+from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
@@ -50,6 +51,9 @@ def run(args: argparse.Namespace) -> list[dict]:
     rows = []
     for name in names:
         field = reference_field(name)
+        bound = coverage_bound_pct(
+            field, tractor, implement, margin_m=TillageConfig().levee_margin_m
+        )
         for search in (False,) if args.no_search else (False, True):
             for pattern in (TurnPattern.X, TurnPattern.C):
                 config = TillageConfig(
@@ -72,7 +76,8 @@ def run(args: argparse.Namespace) -> list[dict]:
                         }
                     )
                     continue
-                rows.append(_row(name, field, route, plan_ms, implement, tractor, search))
+                row = _row(name, field, route, plan_ms, implement, tractor, search)
+                rows.append({**row, "coverage_bound_pct": round(bound, 3)})
     return rows
 
 

@@ -65,6 +65,18 @@ work back out of the corner until the implement meets where the pass's ended, an
 corner turn into the next pass. Where no turn leads on from a clean-up it waits for the
 next round's pass along the same edge and is tried once more from there.
 
+**Shift out (beyond the dissertation).** The clearance is needed only where the implement
+arrives on a line in reverse. Driving forward, a trailing implement joins a line from the
+field side without crossing it, and the tractor's front, 0.1 m narrower each side, swings
+out by at most b^2 / (2 rho) (b the front's distance ahead of the rear axle, rho the arc
+radius). So each outermost pass (`headland_passes(outermost_work_offset_m=...)`), once
+reversed onto its line, shifts out to work `margin_m` from the levee with a forward S of two
+arcs (`ShiftOut`, the tightest of `SHIFT_RADII` that keeps the outlines inside), and before
+its end reverses the same S back onto its line, from where the corner turn leaves as
+before (a reversing implement leads away from the levee). That tills the clearance strip
+along the levee; the S back makes the corner turn start one S length earlier (some 13 m
+more turn at a right-angle corner). Where no turn fits from there the pass stays on its line.
+
 **Search.** A pass end is looked for every `COARSE_STEP_M` from the latest, then bisected
 to `SEARCH_STEP_M` (ending earlier leaves more room); the least extra offset is bisected
 over `EXTRA_CLEARANCE_M` once the largest fits. Failing searches are the slow ones.
@@ -110,6 +122,9 @@ EXTRA_CLEARANCE_M = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
 fits is taken (`_reach`)."""
 MIN_PASS_M = 1.0
 """Passes shorter than this (in narrow corners of small fields) are left out."""
+SHIFT_RADII = (8.0, 16.0, 32.0, 64.0)
+"""Arc radii of the forward S out to a pass's work line, in units of R (the tightest that
+keeps the tractor's front inside is taken, `ShiftOut.fitting`)."""
 
 
 def operating_limit_m(width_m: float, overlap_init_m: float) -> float:
@@ -186,25 +201,127 @@ class HeadlandPass:
     clean_up: bool = False
     """A corner clean-up: the previous pass's line driven the other way, from the corner it
     ran into, just far enough to till the notch its forward end left (`headland_legs`)."""
+    work_offset_m: float | None = None
+    """Where the pass works once aligned (implement centre from the levee): nearer the levee
+    than `offset_m`, reached by a forward S after the reversing (`ShiftOut`); None: at
+    `offset_m`."""
+    shift: ShiftOut | None = None
+    """The S to `work_offset_m` where one fits (`with_shift_out`)."""
 
     def moved(
         self, cf: ConvexField, extra_m: float, limits: ManoeuvreLimits
     ) -> HeadlandPass | None:
-        """This pass `extra_m` farther from its edge (None when no longer than `MIN_PASS_M`)."""
+        """This pass reached `extra_m` farther from its edge (None when no longer than
+        `MIN_PASS_M`); it still shifts out to `work_offset_m` where it can."""
         origin = self.origin + extra_m * cf.normals[self.edge]
         t0, t1 = line_extent(cf, origin, self.direction, limits)
         if t1 - t0 < MIN_PASS_M:
             return None
-        return replace(self, offset_m=self.offset_m + extra_m, origin=origin, t_start=t0, t_max=t1)
+        moved = replace(
+            self, offset_m=self.offset_m + extra_m, origin=origin, t_start=t0, t_max=t1, shift=None
+        )
+        return moved.with_shift_out(cf, limits)
 
     def reversed(self, cf: ConvexField, limits: ManoeuvreLimits) -> HeadlandPass:
         """The clean-up of this pass's forward end: its line driven the other way."""
         t0, t1 = line_extent(cf, self.origin, -self.direction, limits)
-        return replace(self, direction=-self.direction, t_start=t0, t_max=t1, clean_up=True)
+        return replace(
+            self, direction=-self.direction, t_start=t0, t_max=t1, clean_up=True,
+            work_offset_m=None, shift=None,
+        )
+
+    def with_shift_out(self, cf: ConvexField, limits: ManoeuvreLimits) -> HeadlandPass:
+        """This pass with the S out to `work_offset_m` (`ShiftOut.fitting`), where one fits."""
+        if self.work_offset_m is None or self.offset_m - self.work_offset_m < 1e-6:
+            return self
+        return replace(self, shift=ShiftOut.fitting(cf, limits, self))
 
     def pose(self, t: float) -> np.ndarray:
+        """Rear-axle pose at t on the line the pass is reversed onto."""
         x, y = self.origin + t * self.direction
         return np.array([x, y, math.atan2(self.direction[1], self.direction[0])])
+
+    @property
+    def end_t_max(self) -> float:
+        """Latest rear-axle t on the reach line where the pass's work may end."""
+        return self.t_max if self.shift is None else self.shift.turn_t_max
+
+    @property
+    def work_origin(self) -> np.ndarray:
+        """Origin of the line the pass works on once aligned (t as for `origin`)."""
+        return self.origin if self.shift is None else self.shift.origin
+
+    def work_legs(self, end: float) -> list[Leg]:
+        """The pass worked from its start until a corner turn leaves its reach line at
+        rear-axle t = `end`: implement down to there, or with a shift out to `end` plus the
+        S's length on the work line and back by the reversing S (a corner-turn leg)."""
+        if self.shift is None:
+            poses = np.vstack([self.pose(self.t_start), self.pose(end)])
+            return [Leg(SegmentKind.HEADLAND_PASS, poses, hitch=True)]
+        work = np.vstack([self.shift.poses, self._work_pose(end + self.shift.length_m)])
+        return [
+            Leg(SegmentKind.HEADLAND_PASS, work, hitch=True),
+            Leg(SegmentKind.CORNER_TURN, self.shift.back(self, end), reverse=True),
+        ]
+
+    def implement_end(self, end: float, limits: ManoeuvreLimits) -> np.ndarray:
+        """Implement centre (x, y) where `work_legs(end)` stops working."""
+        t = end if self.shift is None else end + self.shift.length_m
+        return self.work_origin + (t - limits.offset_m) * self.direction
+
+    def _work_pose(self, t: float) -> np.ndarray:
+        x, y = self.work_origin + t * self.direction
+        return np.array([x, y, math.atan2(self.direction[1], self.direction[0])])
+
+
+@dataclass(frozen=True)
+class ShiftOut:
+    """A forward S of two arcs that takes a pass from the line it is reversed onto to its
+    work line nearer the levee, and the same S driven backwards at the pass's end, back to
+    that line for the corner turn (beyond the dissertation, see the module docstring)."""
+
+    origin: np.ndarray
+    """Origin of the work line."""
+    poses: np.ndarray
+    """The S, rear axle, from the pass's start pose to the work line."""
+    length_m: float
+    """Along-track length of the S."""
+    turn_t_max: float
+    """Latest rear-axle t on the reach line where the S back ends (a corner turn starts)."""
+
+    @classmethod
+    def fitting(cls, cf: ConvexField, limits: ManoeuvreLimits, p: HeadlandPass) -> ShiftOut | None:
+        """The tightest S of `SHIFT_RADII` from the pass's start out to its work offset that
+        keeps the outlines inside, at the start and, driven back, before the end with
+        `MIN_PASS_M` of work line between; else None."""
+        assert p.work_offset_m is not None
+        shift = p.offset_m - p.work_offset_m
+        origin = p.origin - shift * cf.normals[p.edge]
+        _, t_max = line_extent(cf, origin, p.direction, limits)
+        for ratio in SHIFT_RADII:
+            rho = ratio * limits.radius_m
+            length = s_curve_length_m(shift, rho, rho)
+            beta = math.acos(1.0 - 0.5 * shift / rho)  # the levee is on the pass's right
+            first = arc(p.pose(p.t_start), rho, -beta)
+            poses = join(first, arc(first[-1], rho, beta))
+            if not fits(cf, poses, limits):
+                continue
+            latest = min(p.t_max, t_max - length)
+            for back in latest - SEARCH_STEP_M * np.arange(round(COARSE_STEP_M / SEARCH_STEP_M)):
+                if back - p.t_start < 2.0 * length + MIN_PASS_M:
+                    return None
+                if fits(cf, _along(poses, p.direction, back - p.t_start), limits):
+                    return cls(origin, poses, length, float(back))
+        return None
+
+    def back(self, p: HeadlandPass, t: float) -> np.ndarray:
+        """The S back from the work line onto pass `p`'s reach line at t (driven reversing)."""
+        return _along(self.poses, p.direction, t - p.t_start)[::-1]
+
+
+def _along(poses: np.ndarray, direction: np.ndarray, distance_m: float) -> np.ndarray:
+    """`poses` moved `distance_m` along unit `direction`."""
+    return np.column_stack([poses[:, :2] + distance_m * direction, poses[:, 2]])
 
 
 def fits(cf: ConvexField, poses: np.ndarray, limits: ManoeuvreLimits) -> bool:
@@ -235,7 +352,7 @@ def line_extent(
     )
     t_min, t_max = -math.inf, math.inf
     parallel = np.abs(along) < 1e-9
-    if np.any(need[:, parallel] > 0.0):
+    if np.any(need[:, parallel] > 1e-9):
         return math.inf, -math.inf
     ahead, behind = along < -1e-9, along > 1e-9
     if ahead.any():
@@ -252,12 +369,14 @@ def headland_passes(
     limits: ManoeuvreLimits,
     *,
     clean_ups: bool | Collection[int] = False,
+    outermost_work_offset_m: float | None = None,
 ) -> list[HeadlandPass]:
     """Passes of every round (outermost first), edges counter-clockwise from `first_edge`.
 
     With `clean_ups` (True: every edge; else the edges named) the outermost passes but the
     last of all are followed by their clean-ups (`HeadlandPass.reversed`), tried by
-    `headland_legs` where a turn allows it.
+    `headland_legs` where a turn allows it. With `outermost_work_offset_m` the first round's
+    passes shift out to that offset once aligned, where an S fits (`ShiftOut`).
     """
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
@@ -269,7 +388,9 @@ def headland_passes(
             origin = cf.vertices[e] + offset * cf.normals[e]
             t0, t1 = line_extent(cf, origin, u, limits)
             if t1 - t0 >= MIN_PASS_M:
-                passes.append(HeadlandPass(loop, e, float(offset), origin, u, t0, t1))
+                work = outermost_work_offset_m if loop == 0 else None
+                p = HeadlandPass(loop, e, float(offset), origin, u, t0, t1, work_offset_m=work)
+                passes.append(p.with_shift_out(cf, limits))
     if clean_ups is False:
         return passes
     edges_cleaned = range(n) if clean_ups is True else frozenset(clean_ups)
@@ -516,43 +637,43 @@ def headland_legs(
     i = 0
     while i < len(passes):
         p = passes[i]
-        line = _work_line(cf, p, limits, cover_band_m)
         if i + 1 == len(passes):
-            legs.append(_work_leg(p, p.t_max))
+            legs += p.work_legs(p.end_t_max)
             break
         own = passes.pop(i + 1) if passes[i + 1].clean_up else None
         clean_up, notch_end = (own, None) if own is not None else waiting.pop(p.edge, (None, None))
-        cleaned = (
-            None
-            if clean_up is None
-            else _with_clean_up(
-                cf, limits, (p, line), clean_up, passes[i + 1], notch_end, clean_up_overlap_m
+        # a pass that shifts out ends earlier (the S back); where no turn fits from there it
+        # stays on the line it was reversed onto
+        options = (p,) if p.shift is None else (p, replace(p, shift=None))
+        for k, p in enumerate(options):
+            line = _work_line(cf, p, limits, cover_band_m)
+            cleaned = (
+                None
+                if clean_up is None
+                else _with_clean_up(
+                    cf, limits, (p, line), clean_up, passes[i + 1], notch_end, clean_up_overlap_m
+                )
             )
-        )
-        if cleaned is not None:
-            work, passes[i + 1] = cleaned
-            legs += work
-        else:
-            # the outermost round ends deepest (nothing else tills its lane by the levee);
-            # inner lanes are tilled up to the levee ahead by its passes
-            passes[i + 1], (end, turn) = _reach(
-                cf, limits, line, passes[i + 1], shortest=p.loop > 0
-            )
-            legs += [_work_leg(p, end), *turn]
+            if cleaned is not None:
+                work, passes[i + 1] = cleaned
+                legs += work
+                break
+            try:
+                # the outermost round ends deepest (nothing else tills its lane by the
+                # levee); inner lanes are tilled up to the levee ahead by its passes
+                passes[i + 1], (end, turn) = _reach(
+                    cf, limits, line, passes[i + 1], shortest=p.loop > 0
+                )
+            except PlanningError:
+                if k + 1 == len(options):
+                    raise
+                continue
+            legs += [*p.work_legs(end), *turn]
             if own is not None:
-                waiting[p.edge] = (own, _implement_at(p, end, limits))
+                waiting[p.edge] = (own, p.implement_end(end, limits))
+            break
         i += 1
     return legs
-
-
-def _work_leg(p: HeadlandPass, end: float) -> Leg:
-    """Pass `p` worked from its start to rear-axle `end`, implement down."""
-    return Leg(SegmentKind.HEADLAND_PASS, np.vstack([p.pose(p.t_start), p.pose(end)]), hitch=True)
-
-
-def _implement_at(p: HeadlandPass, t: float, limits: ManoeuvreLimits) -> np.ndarray:
-    """Implement centre (x, y) with the rear axle at t on pass `p`."""
-    return p.origin + (t - limits.offset_m) * p.direction
 
 
 def _clean_up_window(
@@ -585,12 +706,12 @@ def _with_clean_up(
     p, line = work
     try:
         clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=p.loop > 0)
-        notch = _implement_at(p, end, limits) if notch_end is None else notch_end
+        notch = p.implement_end(end, limits) if notch_end is None else notch_end
         window = _clean_up_window(clean_up, notch, limits, overlap_m)
         after, (clean_end, onward) = _reach(cf, limits, window, after, shortest=True)
     except PlanningError:
         return None
-    return [_work_leg(p, end), *turn, _work_leg(clean_up, clean_end), *onward], after
+    return [*p.work_legs(end), *turn, *clean_up.work_legs(clean_end), *onward], after
 
 
 def _work_line(
@@ -599,7 +720,8 @@ def _work_line(
     """(origin, direction, t_lo, t_hi): pass `p` ends with its implement within
     `cover_band_m` of the edge ahead."""
     t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
-    return p.origin, p.direction, max(p.t_start + MIN_PASS_M, t_cover), p.t_max
+    t_lo = p.t_start + MIN_PASS_M + (0.0 if p.shift is None else 2.0 * p.shift.length_m)
+    return p.origin, p.direction, max(t_lo, t_cover), p.end_t_max
 
 
 def _reach(

@@ -18,10 +18,11 @@ and X and C give the same route. Forward work leaves a notch at every corner of 
 outermost round (the tractor's front stops the implement some 4.8 m short of the levee
 ahead; the next pass starts its implement centre 0.5 w from it); a corner clean-up
 (`paddy.planning.headland`: the pass driven back out of that corner) tills it. The
-trapezoid reaches 97.6 % (TillageConfig defaults) of a 98.8 % bound: 5.4 m2 lie within
-the 0.05 m clearance of the levee and 1.4 m2 in acute corners that no implement pose
-inside the operating limit reaches; the rest is lost where a pass or clean-up must be
-moved in (0.05-0.2 m) to be reversed onto along a short edge.
+trapezoid reaches 97.9 % (TillageConfig defaults) where no route could pass 99.08 %
+(`paddy.planning.reach`: 5.4 m2 in its acute corners and along its levee are out of reach
+of any implement pose with its centre 0.5 w inside); the rest is lost where a pass or
+clean-up must be moved in (0.05-0.25 m) to be reversed onto along a short edge, and along
+the passes too short for the shift out to the levee (`TillageConfig.shift_out`).
 
 Concave fields are refused: the half-plane clearance tests and the corner turns assume
 every interior angle is below 180 deg.
@@ -117,10 +118,13 @@ class TillageConfig:
     orderer: TrackOrderer | None = None
     """Track order of the C pattern (`paddy.planning.sequence`: GA, exact, ...); None: the
     gathering pattern (Fig. 10 (b)). The X pattern drives the tracks one way."""
+    shift_out: bool = True
+    """The outermost round's passes, reversed onto `levee_clearance_m` from the levee, shift
+    out by a forward S to work `levee_margin_m` from it (`paddy.planning.headland.ShiftOut`)."""
     corner_clean_ups: bool = True
     """In a plan of headland rounds only, till the notch each outermost pass leaves in the
-    corner ahead (`paddy.planning.headland`): on the trapezoid 95.0 -> 97.6 % coverage for
-    a route some 55 % longer in time."""
+    corner ahead (`paddy.planning.headland`): on the trapezoid 95.5 -> 97.9 % coverage for
+    a route some 50 % longer in time."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.pattern, TurnPattern):
@@ -160,6 +164,12 @@ class TillageConfig:
             raise ConfigError("give either driving_angle_rad or search_driving_angle, not both")
         if self.driving_angle_rad is not None and not math.isfinite(self.driving_angle_rad):
             raise ConfigError(f"driving_angle_rad must be finite, got {self.driving_angle_rad!r}")
+
+    @property
+    def outermost_work_offset_m(self) -> float | None:
+        """Where the outermost passes work (implement centre from the levee), None: at their
+        eq. 3.4 offsets (`shift_out`)."""
+        return 0.5 * self.implement.width_m + self.levee_margin_m if self.shift_out else None
 
     def limits(self) -> ManoeuvreLimits:
         return ManoeuvreLimits(
@@ -515,7 +525,9 @@ def _plan_with(
         legs += turn_out
     else:
         first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
-    passes = headland_passes(cf, offsets, first_edge, limits)
+    passes = headland_passes(
+        cf, offsets, first_edge, limits, outermost_work_offset_m=config.outermost_work_offset_m
+    )
     legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
     if not legs:
         raise PlanningError(f"field {field.name!r} leaves no room for any pass")
@@ -561,7 +573,8 @@ def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
             cf = ConvexField(frame_field.vertices)
             for first_edge in _shortest_edges_first(frame_field):
                 passes = headland_passes(
-                    cf, offsets, first_edge, limits, clean_ups=config.corner_clean_ups
+                    cf, offsets, first_edge, limits, clean_ups=config.corner_clean_ups,
+                    outermost_work_offset_m=config.outermost_work_offset_m,
                 )
                 try:
                     legs = headland_legs(cf, passes, limits, cover_band_m=band)
