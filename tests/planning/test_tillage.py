@@ -161,13 +161,32 @@ def test_explicit_driving_angle_sets_the_track_direction():
     assert np.abs(np.sin(tracks - angle)).max() < 1e-9
 
 
-def test_angle_search_is_no_slower_than_the_longest_edge():
-    field = reference_field("field_test")
-    default = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
-    searched = plan_tillage(field, TillageConfig(pattern=TurnPattern.X, search_driving_angle=True))
-    best = searched.info["predicted_time_s"]["total"]
-    assert best <= default.info["predicted_time_s"]["total"] + 1e-6
-    assert check_route(field, searched, Tractor(), Implement()) == []
+def _searched(name: str, pattern: TurnPattern, **options) -> Route:
+    config = TillageConfig(
+        implement=IMPLEMENT, tractor=TRACTOR, pattern=pattern, search_driving_angle=True,
+        **options,
+    )
+    return plan_tillage(reference_field(name), config)
+
+
+@pytest.mark.parametrize("pattern", PATTERNS)
+@pytest.mark.parametrize("name", ["triangle", "field_test"])
+def test_angle_search_is_no_slower_than_the_longest_edge(name, pattern):
+    searched = _searched(name, pattern)
+    default = _plan(name, pattern).info["predicted_time_s"]["total"]
+    assert searched.info["predicted_time_s"]["total"] <= default + 1e-6
+    assert check_route(reference_field(name), searched, TRACTOR, IMPLEMENT) == []
+
+
+def test_screened_angle_search_finds_the_exhaustive_searchs_plan():
+    # field_test X (57 x 55 m): tracks at 90 deg beat the longest edge's 0 deg
+    screened = _searched("field_test", TurnPattern.X)
+    exhaustive = _searched("field_test", TurnPattern.X, search_full_plans=99)
+    assert screened.info["driving_angle_deg"] == exhaustive.info["driving_angle_deg"] == 90.0
+    assert screened.info["rounding"] == exhaustive.info["rounding"]
+    assert screened.info["predicted_time_s"] == exhaustive.info["predicted_time_s"]
+    default = _plan("field_test", TurnPattern.X).info["predicted_time_s"]["total"]
+    assert screened.info["predicted_time_s"]["total"] < default
 
 
 def test_candidate_angles_hold_every_edge_direction():
@@ -219,6 +238,7 @@ def test_implement_wider_than_the_field_is_refused():
         ({"levee_margin_m": 0.1}, "levee_margin_m 0.1"),
         ({"headland_passes": 0}, "headland_passes 0"),
         ({"driving_angle_rad": 0.3, "search_driving_angle": True}, "not both"),
+        ({"search_full_plans": -1}, "search_full_plans must be >= 0"),
         ({"pattern": "X"}, "must be a TurnPattern"),
         ({"lbo_m": 0.0}, "lbo_m 0.0"),
     ],

@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--repeat",
         type=int,
         default=3,
-        help="plans per case without the angle search; the fastest counts",
+        help="plans per case; the fastest counts",
     )
 
 
@@ -59,9 +59,7 @@ def run(args: argparse.Namespace) -> list[dict]:
                     search_driving_angle=search,
                 )
                 try:
-                    # the search plans ~20 angles: one run of it is timing enough
-                    repeat = 1 if search else max(1, args.repeat)
-                    route, plan_ms = _plan(field, config, repeat)
+                    route, plan_ms = _plan(field, config, max(1, args.repeat))
                 except PlanningError as exc:
                     rows.append(
                         {

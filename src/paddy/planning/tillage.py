@@ -9,7 +9,9 @@ not fit, n_h grows by one and the field is replanned (reported as `n_h`). The ou
 goes round the way the last inner track points to (Fig. 14: the connection path turns
 towards the nearer end of the edge ahead; the clockwise round is planned as the mirror
 image), the other way where that one does not plan; the angle search plans both and keeps the
-quicker. Frames: `map` (ENU, metres); the route's x/y is the implement centre.
+quicker, at the longest edge's angle and at the candidates a screen of their track layouts
+ranks quickest (`TillageConfig.search_full_plans`). Frames: `map` (ENU, metres); the
+route's x/y is the implement centre.
 
 A field whose core the fewest passes that hold a headland turn already cover (the 586.7 m2
 trapezoid) has no room for inner tracks: it is worked in concentric headland rounds with
@@ -34,6 +36,7 @@ The pieces are public so the puddling planner reuses them: `inner_tracks`,
 from __future__ import annotations
 
 import enum
+import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -102,8 +105,13 @@ class TillageConfig:
     driving_angle_rad: float | None = None
     """Track direction (ENU); None: along the longest edge."""
     search_driving_angle: bool = False
-    """Try every edge direction and a coarse sweep, both roundings at each; keep the
-    quickest plan."""
+    """Search the driving angle among every edge direction and a coarse sweep
+    (`candidate_angles`): the default angle and the `search_full_plans` candidates that a
+    screen of their track layouts ranks quickest are planned in full, both roundings at
+    each; the quickest plan is kept."""
+    search_full_plans: int = 1
+    """Candidates besides the default that the angle search plans in full; as many as
+    there are candidates (e.g. 99) plans every one (exhaustive search)."""
     work_speed_mps: float = 4.0 * KMH
     turn_speed_mps: float = 2.0 * KMH
     lbo_m: float = 0.1
@@ -145,6 +153,8 @@ class TillageConfig:
                 f"levee_margin_m {self.levee_margin_m} must lie in [0, levee_clearance_m "
                 f"{self.levee_clearance_m}]: the outermost pass keeps only the clearance"
             )
+        if not self.search_full_plans >= 0:
+            raise ConfigError(f"search_full_plans must be >= 0, got {self.search_full_plans}")
         if not self.max_headland_passes >= 1:
             raise ConfigError(f"max_headland_passes must be >= 1, got {self.max_headland_passes}")
         if (
@@ -211,14 +221,10 @@ def connect_tracks(
     """
     legs: list[Leg] = []
     previous_exit: np.ndarray | None = None
-    for position, k in enumerate(order):
-        track = tracks[k]
-        forward = first_forward == (position % 2 == 0)
-        a, b = (track.start, track.end) if forward else (track.end, track.start)
-        heading = track.direction if forward else track.direction + math.pi
-        u = np.array([math.cos(heading), math.sin(heading)])
-        entry = np.array([*(np.asarray(a) + offset_m * u), heading])
-        exit_pose = np.array([*(np.asarray(b) + offset_m * u), heading])
+    for position, (entry, exit_pose) in enumerate(
+        _track_poses(tracks, order, first_forward, offset_m)
+    ):
+        k = order[position]
         if previous_exit is not None:
             lateral = float(to_frame(entry[None, :], previous_exit)[0, 1])
             chosen = turn if turn.feasible(lateral) else fallback
@@ -231,6 +237,27 @@ def connect_tracks(
         legs.append(Leg(SegmentKind.INNER_TRACK, np.vstack([entry, exit_pose]), hitch=True))
         previous_exit = exit_pose
     return legs
+
+
+def _track_poses(
+    tracks: Sequence[InnerTrack], order: Sequence[int], first_forward: bool, offset_m: float
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(entry, exit) rear-axle poses of `tracks` in `order`, directions alternating
+    (`connect_tracks`)."""
+    poses = []
+    for position, k in enumerate(order):
+        track = tracks[k]
+        forward = first_forward == (position % 2 == 0)
+        a, b = (track.start, track.end) if forward else (track.end, track.start)
+        heading = track.direction if forward else track.direction + math.pi
+        u = np.array([math.cos(heading), math.sin(heading)])
+        poses.append(
+            (
+                np.array([*(np.asarray(a) + offset_m * u), heading]),
+                np.array([*(np.asarray(b) + offset_m * u), heading]),
+            )
+        )
+    return poses
 
 
 @dataclass(frozen=True)
@@ -267,28 +294,21 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
             f"implement width {config.implement.width_m} m does not fit field {field.name!r}: "
             "no line keeps the implement inside the levee"
         )
-    if config.search_driving_angle:
-        angles = candidate_angles(field)
-    else:
-        angles = [
-            field.longest_edge_angle()
-            if config.driving_angle_rad is None
-            else config.driving_angle_rad
-        ]
+    angle = field.longest_edge_angle()
+    if config.driving_angle_rad is not None:
+        angle = config.driving_angle_rad
     best: _Plan | None = None
     failure: PlanningError | None = None
     # a core the fewest passes that hold a headland turn already cover has no inner tracks
     small = rounds_to_cover(field, config, limit=min_headland_passes(config) + 1) <= (
         min_headland_passes(config)
     )
-    for angle in [] if small else angles:
-        try:
-            plan = _plan_angle(field, config, angle)
-        except PlanningError as exc:
-            failure = exc
-            continue
-        if best is None or plan.time_s < best.time_s - 1e-9:
-            best = plan
+    if not small:
+        best, failure = _quickest(field, config, [angle])
+    if not small and config.search_driving_angle:
+        n_h = best.n_h if best is not None else min_headland_passes(config)
+        best, other_failure = _quickest(field, config, _screened_angles(field, config, n_h), best)
+        failure = other_failure or failure
     if best is None and (small or config.headland_passes is None):
         # too small for inner tracks with their headland turns: concentric rounds only
         try:
@@ -333,6 +353,23 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     )
 
 
+def _quickest(
+    field: Field, config: TillageConfig, angles: Sequence[float], best: _Plan | None = None
+) -> tuple[_Plan | None, PlanningError | None]:
+    """The quickest of `best` and the plans at `angles` (`_plan_angle`), and the last
+    failure."""
+    failure: PlanningError | None = None
+    for angle in angles:
+        try:
+            plan = _plan_angle(field, config, angle)
+        except PlanningError as exc:
+            failure = exc
+            continue
+        if best is None or plan.time_s < best.time_s - 1e-9:
+            best = plan
+    return best, failure
+
+
 def candidate_angles(field: Field) -> list[float]:
     """Driving angles the search tries (rad): every edge direction, then a coarse sweep.
 
@@ -347,6 +384,68 @@ def candidate_angles(field: Field) -> list[float]:
         if all(abs(math.sin(a - b)) > math.sin(math.radians(1.0)) for b in unique):
             unique.append(float(a))
     return unique
+
+
+def _screened_angles(field: Field, config: TillageConfig, n_h: int) -> list[float]:
+    """The `config.search_full_plans` candidates after the default (`candidate_angles`)
+    with the quickest `_screen_time_s` at n_h passes, quickest first."""
+    others = candidate_angles(field)[1:]
+    frames = [(f, ConvexField(f.vertices), f is not field) for f in (field, _mirrored(field))]
+    estimates = [_screen_time_s(frames, config, angle, n_h) for angle in others]
+    ranked = sorted(range(len(others)), key=estimates.__getitem__)
+    return [others[i] for i in ranked[: config.search_full_plans]]
+
+
+def _screen_time_s(
+    frames: Sequence[tuple[Field, ConvexField, bool]],
+    config: TillageConfig,
+    angle: float,
+    n_h: int,
+) -> float:
+    """What of a plan's time (s) at `angle` with n_h passes depends on the angle, estimated
+    from the track layout alone (the search's screen).
+
+    Per rounding (`frames`: field, levee, clockwise; the clockwise round in the mirror
+    image, as `_plan_round` plans it): the inner tracks (eq. 3.1) at work speed, their
+    headland turns in the pattern's order (one-way or gathering, Fig. 10, whatever
+    `config.orderer`) at their closed-form lengths (`_turn_length_m`), and the connection
+    path's arc and straight (Fig. 14) at turn speed; the quicker rounding counts. Left out
+    is the outer work, which runs along the edges at any angle (at one n_h its time
+    varies by some 0.5 % between angles: the first edge, the corner into it), and the
+    headland turns' clearance. inf where no track or connection arc fits.
+    """
+    best = math.inf
+    for frame, cf, clockwise in frames:
+        layout = _layout(frame, config, math.pi - angle if clockwise else angle, n_h)
+        if not layout.tracks:
+            return math.inf
+        turn, fallback, order = _pattern(config, len(layout.tracks))
+        poses = _track_poses(layout.tracks, order, True, config.implement.offset_m)
+        turning = 0.0
+        for (_, exit_pose), (entry, _) in itertools.pairwise(poses):
+            dx, lateral = to_frame(entry[None, :], exit_pose)[0, :2]
+            joining = turn if fallback is None or turn.feasible(lateral) else fallback
+            turning += _turn_length_m(joining, dx, lateral)
+        try:
+            _, arc_leg, (_, _, t_lo, t_hi) = connection_start(cf, poses[-1][1], config.limits())
+        except PlanningError:
+            continue
+        turning += arc_leg[0].length_m + t_hi - t_lo
+        working = sum(track.length_m for track in layout.tracks)
+        best = min(best, working / config.work_speed_mps + turning / config.turn_speed_mps)
+    return best
+
+
+def _turn_length_m(turn: HeadlandTurn, dx: float, lateral: float) -> float:
+    """Length (m) of an X or C turn (`paddy.planning.turns`, Fig. 12) in closed form.
+
+    X: arcs R through 2 x 90 deg, the reverse 2R - |s| and straights |dx|; C (Dubins
+    LSL): pi R round the two arcs plus the tangent.
+    """
+    r, s = turn.radius_m, abs(lateral)
+    if isinstance(turn, XTurn):
+        return abs(dx) + math.pi * r + 2.0 * r - s
+    return math.pi * r + math.hypot(dx, s - 2.0 * r)
 
 
 def min_headland_passes(config: TillageConfig) -> int:
@@ -451,32 +550,20 @@ def _inner_legs(
     the problem costed with the C turns the route drives (turn cost alone: the connection
     path and headland rounds lie between the last track and the exit).
     """
-    w, wo = config.implement.width_m, config.overlap_init_m
-    d_hl = inner_border_distance_m(n_h, w, wo, config.levee_clearance_m)
-    layout = inner_tracks(
-        field,
-        width_m=w,
-        inner_border_m=d_hl,
-        overlap_init_m=wo,
-        overlap_min_m=config.overlap_min_m,
-        angle_rad=angle,
-    )
+    layout = _layout(field, config, angle, n_h)
     if not layout.tracks:
         return [], layout
-    radius = config.tractor.min_turn_radius_m
+    turn, fallback, order = _pattern(config, len(layout.tracks))
     first_forward = True
-    if config.pattern is TurnPattern.X:
-        order, turn, fallback = one_way_order(len(layout.tracks)), XTurn(radius), None
-    else:
-        order, turn, fallback = gathering_order(len(layout.tracks)), CTurn(radius), XTurn(radius)
-        if config.orderer is not None:
-            problem = inner_track_problem(
-                layout, ConvexField(field.vertices), limits=config.limits(),
-                implement_width_m=w, odd_then_even=False, start_weight=0.0, end_weight=0.0,
-            )
-            # an order that keeps a blocked turn fails the diagnostics: more passes
-            chosen = config.orderer.order(problem)
-            order, first_forward = list(chosen.tracks), chosen.first_forward
+    if config.orderer is not None:
+        problem = inner_track_problem(
+            layout, ConvexField(field.vertices), limits=config.limits(),
+            implement_width_m=config.implement.width_m, odd_then_even=False,
+            start_weight=0.0, end_weight=0.0,
+        )
+        # an order that keeps a blocked turn fails the diagnostics: more passes
+        chosen = config.orderer.order(problem)
+        order, first_forward = list(chosen.tracks), chosen.first_forward
     legs = connect_tracks(
         layout.tracks,
         order,
@@ -486,6 +573,30 @@ def _inner_legs(
         fallback=fallback,
     )
     return legs, layout
+
+
+def _layout(field: Field, config: TillageConfig, angle: float, n_h: int) -> TrackLayout:
+    """Inner tracks (eq. 3.1, Fig. 9) at `angle` inside n_h headland passes."""
+    w, wo = config.implement.width_m, config.overlap_init_m
+    return inner_tracks(
+        field,
+        width_m=w,
+        inner_border_m=inner_border_distance_m(n_h, w, wo, config.levee_clearance_m),
+        overlap_init_m=wo,
+        overlap_min_m=config.overlap_min_m,
+        angle_rad=angle,
+    )
+
+
+def _pattern(
+    config: TillageConfig, n_tracks: int
+) -> tuple[HeadlandTurn, HeadlandTurn | None, list[int]]:
+    """The pattern's headland turn, the fallback for pairs it cannot join, and its track
+    order without `config.orderer` (sec. 3.2, Fig. 10)."""
+    radius = config.tractor.min_turn_radius_m
+    if config.pattern is TurnPattern.X:
+        return XTurn(radius), None, one_way_order(n_tracks)
+    return CTurn(radius), XTurn(radius), gathering_order(n_tracks)
 
 
 def _plan_with(
