@@ -124,3 +124,14 @@ def test_tillage_with_the_c_pattern_takes_the_optimised_track_order(tmp_path):
                      "--out", str(out)]) == 0
         times[sequence] = json.loads((out / "summary.json").read_text())["predicted_time_s"]
     assert times["ga"]["headland_turn"] < 0.85 * times["gathering"]["headland_turn"]
+
+
+def test_shift_out_works_the_outermost_passes_nearer_the_levee_for_more_coverage(tmp_path):
+    summaries = {}
+    for flags in ([], ["--shift-out"]):
+        out = tmp_path / ("shifted" if flags else "plain")
+        args = ["plan", "rectangle", "--levee-clearance", "0.05", "--levee-margin", "0.01"]
+        assert main([*args, *flags, "--out", str(out)]) == 0
+        summaries[bool(flags)] = json.loads((out / "summary.json").read_text())
+    # off by default: the closed loop needs the clearance on the straights too
+    assert summaries[True]["coverage_pct"] > summaries[False]["coverage_pct"] + 0.15

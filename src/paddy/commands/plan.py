@@ -53,6 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--overlap", type=float, default=0.1, metavar="M", help="initial overlap w_o-init"
     )
     parser.add_argument(
+        "--shift-out", action="store_true",
+        help="work the outermost passes at --levee-margin from the levee after reversing onto "
+             "them at --levee-clearance (more coverage for ideal following; off for the "
+             "closed loop)",
+    )
+    parser.add_argument(
         "--no-corner-clean-ups", action="store_true",
         help="leave the corner notches of the outermost round (shorter route, less coverage)",
     )
@@ -143,6 +149,7 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         levee_margin_m=args.levee_margin,
         entry_exit=args.entry_exit,
         corner_clean_ups=not args.no_corner_clean_ups,
+        shift_out=args.shift_out,
         sequence=args.sequence,
         seed=args.seed,
         start_weight=args.w1,

@@ -71,6 +71,10 @@ class PlanRequest:
     levee_margin_m: float = 0.05
     """Gap kept between the levee and any corner of tractor or implement in the manoeuvres
     (`TillageConfig.levee_margin_m`); at most `levee_clearance_m`."""
+    shift_out: bool = False
+    """Shift the outermost passes out to work `levee_margin_m` from the levee once reversed
+    onto (`TillageConfig.shift_out`): more coverage by the levee for ideal following, but the
+    closed loop's tracking error on wet soil then grazes the levee, so it is off here."""
     corner_clean_ups: bool = True
     """Work the corner notches forward work leaves in the outermost round, at the cost of
     extra turns: headland-rounds-only tillage (`TillageConfig.corner_clean_ups`) and the
@@ -144,7 +148,8 @@ class PlanRequest:
             search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
             turn_speed_mps=self.turn_speed_mps, lbo_m=self.lbo_m,
             levee_clearance_m=self.levee_clearance_m, levee_margin_m=self.levee_margin_m,
-            corner_clean_ups=self.corner_clean_ups, orderer=self._tillage_orderer(),
+            corner_clean_ups=self.corner_clean_ups, shift_out=self.shift_out,
+            orderer=self._tillage_orderer(),
         )
 
     def _tillage_orderer(self) -> TrackOrderer | None:
