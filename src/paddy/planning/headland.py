@@ -643,37 +643,58 @@ def headland_legs(
         own = passes.pop(i + 1) if passes[i + 1].clean_up else None
         clean_up, notch_end = (own, None) if own is not None else waiting.pop(p.edge, (None, None))
         # a pass that shifts out ends earlier (the S back); where no turn fits from there it
-        # stays on the line it was reversed onto
-        options = (p,) if p.shift is None else (p, replace(p, shift=None))
-        for k, p in enumerate(options):
-            line = _work_line(cf, p, limits, cover_band_m)
-            cleaned = (
-                None
-                if clean_up is None
-                else _with_clean_up(
-                    cf, limits, (p, line), clean_up, passes[i + 1], notch_end, clean_up_overlap_m
-                )
+        # stays on the line it was reversed onto; a clean-up, where one fits, comes first
+        options = [p] if p.shift is None else [p, replace(p, shift=None)]
+        cleaned = (
+            None
+            if clean_up is None
+            else _with_clean_up(
+                cf, limits, (options, cover_band_m), clean_up, passes[i + 1], notch_end,
+                clean_up_overlap_m,
             )
-            if cleaned is not None:
-                work, passes[i + 1] = cleaned
-                legs += work
-                break
-            try:
-                # the outermost round ends deepest (nothing else tills its lane by the
-                # levee); inner lanes are tilled up to the levee ahead by its passes
-                passes[i + 1], (end, turn) = _reach(
-                    cf, limits, line, passes[i + 1], shortest=p.loop > 0
-                )
-            except PlanningError:
-                if k + 1 == len(options):
-                    raise
-                continue
+        )
+        if cleaned is not None:
+            work, passes[i + 1] = cleaned
+            legs += work
+        else:
+            p, passes[i + 1], (end, turn) = _reach_from_any(
+                cf, limits, options, passes[i + 1], cover_band_m
+            )
             legs += [*p.work_legs(end), *turn]
             if own is not None:
                 waiting[p.edge] = (own, p.implement_end(end, limits))
-            break
         i += 1
     return legs
+
+
+def _reach_from_any(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    options: list[HeadlandPass],
+    target: HeadlandPass,
+    cover_band_m: float,
+) -> tuple[HeadlandPass, HeadlandPass, tuple[float, list[Leg]]]:
+    """The corner turn into `target` (`_reach`) from the first of `options` (one pass, with
+    and without its shift out) it fits from: (that option, target moved, (end, legs))."""
+    for p in options[:-1]:
+        try:
+            return p, *_reach_from(cf, limits, p, target, cover_band_m)
+        except PlanningError:
+            continue
+    return options[-1], *_reach_from(cf, limits, options[-1], target, cover_band_m)
+
+
+def _reach_from(
+    cf: ConvexField,
+    limits: ManoeuvreLimits,
+    p: HeadlandPass,
+    target: HeadlandPass,
+    cover_band_m: float,
+) -> tuple[HeadlandPass, tuple[float, list[Leg]]]:
+    # the outermost round ends deepest (nothing else tills its lane by the levee); inner
+    # lanes are tilled up to the levee ahead by its passes
+    line = _work_line(cf, p, limits, cover_band_m)
+    return _reach(cf, limits, line, target, shortest=p.loop > 0)
 
 
 def _clean_up_window(
@@ -689,29 +710,33 @@ def _clean_up_window(
 def _with_clean_up(
     cf: ConvexField,
     limits: ManoeuvreLimits,
-    work: tuple[HeadlandPass, tuple[np.ndarray, np.ndarray, float, float]],
+    work: tuple[list[HeadlandPass], float],
     clean_up: HeadlandPass,
     after: HeadlandPass,
     notch_end: np.ndarray | None,
     overlap_m: float,
 ) -> tuple[list[Leg], HeadlandPass] | None:
-    """A pass on its line, a turn into `clean_up`, the clean-up, a turn into `after`: the
-    legs and `after` (both moved in where they must be); None where a turn does not fit.
+    """A pass, a turn into `clean_up`, the clean-up, a turn into `after`: the legs and
+    `after` (both moved in where they must be); None where a turn does not fit.
 
-    The pass ends as deep as a turn into the clean-up allows (the shortest such turn on an
-    inner round); the clean-up works from the corner until its implement reaches
-    `notch_end` (None: where this pass's implement ended), then takes the shortest turn
-    within `SHORTEST_WINDOW_M` of there.
+    `work` = (the pass with and without its shift out, the cover band of its work line);
+    the first that fits is taken. The pass ends as deep as a turn into the clean-up allows
+    (the shortest such turn on an inner round); the clean-up works from the corner until
+    its implement reaches `notch_end` (None: where this pass's implement ended), then takes
+    the shortest turn within `SHORTEST_WINDOW_M` of there.
     """
-    p, line = work
-    try:
-        clean_up, (end, turn) = _reach(cf, limits, line, clean_up, shortest=p.loop > 0)
-        notch = p.implement_end(end, limits) if notch_end is None else notch_end
-        window = _clean_up_window(clean_up, notch, limits, overlap_m)
-        after, (clean_end, onward) = _reach(cf, limits, window, after, shortest=True)
-    except PlanningError:
-        return None
-    return [*p.work_legs(end), *turn, *clean_up.work_legs(clean_end), *onward], after
+    options, cover_band_m = work
+    for p in options:
+        line = _work_line(cf, p, limits, cover_band_m)
+        try:
+            cleaning, (end, turn) = _reach(cf, limits, line, clean_up, shortest=p.loop > 0)
+            notch = p.implement_end(end, limits) if notch_end is None else notch_end
+            window = _clean_up_window(cleaning, notch, limits, overlap_m)
+            moved, (clean_end, onward) = _reach(cf, limits, window, after, shortest=True)
+        except PlanningError:
+            continue
+        return [*p.work_legs(end), *turn, *cleaning.work_legs(clean_end), *onward], moved
+    return None
 
 
 def _work_line(
