@@ -281,3 +281,35 @@ def test_the_end_search_reports_no_turn_after_a_coarse_sweep():
     tried = []
     assert _latest_turn(lambda t: tried.append(t), 0.0, 10.0) is None
     assert len(tried) == 6  # every 2 m from 10 down to 0
+
+
+def test_outermost_passes_shift_out_to_the_margin_and_back_before_their_corner_turn():
+    cf = ConvexField(RECTANGLE.vertices)
+    offsets = headland_offsets(4, W, WO, 0.05)
+    work_offset = 0.5 * W + LIMITS.margin_m
+    passes = headland_passes(cf, offsets, 0, LIMITS, outermost_work_offset_m=work_offset)
+    outer = [p for p in passes if p.loop == 0]
+    assert all(p.shift is not None for p in outer)
+    assert all(p.shift is None for p in passes if p.loop > 0)
+    for p in outer:
+        # the S starts where the pass is reversed onto and ends on the work line
+        assert p.shift.poses[0] == pytest.approx(p.pose(p.t_start))
+        assert cf.distances(p.shift.poses[-1, :2])[p.edge] == pytest.approx(work_offset)
+        assert arc_radii(p.shift.poses[:, :2]).min() >= 8 * R - 1e-6
+    legs = headland_legs(cf, passes, LIMITS, cover_band_m=8.55)
+    work = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_PASS]
+    assert len(work) == 16
+    for leg, p in zip(work[:4], outer, strict=True):
+        # the implement (1.6 m behind the rear axle) works `margin_m` from the levee
+        implement = leg.poses[-1, :2] - 1.6 * p.direction
+        assert cf.distances(implement)[p.edge] == pytest.approx(work_offset)
+    # each is followed by the S back, reversing, onto the line it was reversed onto
+    after = [legs[k + 1] for k, leg in enumerate(legs[:-1]) if any(leg is w for w in work[:4])]
+    for back, p in zip(after, outer, strict=True):
+        assert back.reverse and back.kind is SegmentKind.CORNER_TURN
+        assert cf.distances(back.end[:2])[p.edge] == pytest.approx(p.offset_m)
+    for a, b in itertools.pairwise(legs):
+        assert b.poses[0][:2] == pytest.approx(a.end[:2])
+    poses = np.vstack([leg.poses for leg in legs])
+    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6

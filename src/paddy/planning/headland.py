@@ -238,8 +238,7 @@ class HeadlandPass:
 
     def pose(self, t: float) -> np.ndarray:
         """Rear-axle pose at t on the line the pass is reversed onto."""
-        x, y = self.origin + t * self.direction
-        return np.array([x, y, math.atan2(self.direction[1], self.direction[0])])
+        return _pose_on(self.origin, self.direction, t)
 
     @property
     def end_t_max(self) -> float:
@@ -258,7 +257,8 @@ class HeadlandPass:
         if self.shift is None:
             poses = np.vstack([self.pose(self.t_start), self.pose(end)])
             return [Leg(SegmentKind.HEADLAND_PASS, poses, hitch=True)]
-        work = np.vstack([self.shift.poses, self._work_pose(end + self.shift.length_m)])
+        ended = _pose_on(self.work_origin, self.direction, end + self.shift.length_m)
+        work = np.vstack([self.shift.poses, ended])
         return [
             Leg(SegmentKind.HEADLAND_PASS, work, hitch=True),
             Leg(SegmentKind.CORNER_TURN, self.shift.back(self, end), reverse=True),
@@ -268,10 +268,6 @@ class HeadlandPass:
         """Implement centre (x, y) where `work_legs(end)` stops working."""
         t = end if self.shift is None else end + self.shift.length_m
         return self.work_origin + (t - limits.offset_m) * self.direction
-
-    def _work_pose(self, t: float) -> np.ndarray:
-        x, y = self.work_origin + t * self.direction
-        return np.array([x, y, math.atan2(self.direction[1], self.direction[0])])
 
 
 @dataclass(frozen=True)
@@ -292,8 +288,9 @@ class ShiftOut:
     @classmethod
     def fitting(cls, cf: ConvexField, limits: ManoeuvreLimits, p: HeadlandPass) -> ShiftOut | None:
         """The tightest S of `SHIFT_RADII` from the pass's start out to its work offset that
-        keeps the outlines inside, at the start and, driven back, before the end with
-        `MIN_PASS_M` of work line between; else None."""
+        keeps the outlines inside, at the start and, driven back, before the end (as late as
+        the work line allows, or up to `COARSE_STEP_M` earlier where the front swings over
+        the levee ahead) with `MIN_PASS_M` of work line between; else None."""
         assert p.work_offset_m is not None
         shift = p.offset_m - p.work_offset_m
         origin = p.origin - shift * cf.normals[p.edge]
@@ -317,6 +314,12 @@ class ShiftOut:
     def back(self, p: HeadlandPass, t: float) -> np.ndarray:
         """The S back from the work line onto pass `p`'s reach line at t (driven reversing)."""
         return _along(self.poses, p.direction, t - p.t_start)[::-1]
+
+
+def _pose_on(origin: np.ndarray, direction: np.ndarray, t: float) -> np.ndarray:
+    """Rear-axle pose (x, y, heading) at t on the line `origin + t * direction`."""
+    x, y = origin + t * direction
+    return np.array([x, y, math.atan2(direction[1], direction[0])])
 
 
 def _along(poses: np.ndarray, direction: np.ndarray, distance_m: float) -> np.ndarray:
@@ -691,8 +694,9 @@ def _reach_from(
     target: HeadlandPass,
     cover_band_m: float,
 ) -> tuple[HeadlandPass, tuple[float, list[Leg]]]:
-    # the outermost round ends deepest (nothing else tills its lane by the levee); inner
-    # lanes are tilled up to the levee ahead by its passes
+    """`_reach` into `target` from pass `p`'s end: the outermost round ends deepest (nothing
+    else tills its lane by the levee); inner lanes are tilled up to the levee ahead by its
+    passes."""
     line = _work_line(cf, p, limits, cover_band_m)
     return _reach(cf, limits, line, target, shortest=p.loop > 0)
 
@@ -742,8 +746,9 @@ def _with_clean_up(
 def _work_line(
     cf: ConvexField, p: HeadlandPass, limits: ManoeuvreLimits, cover_band_m: float
 ) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """(origin, direction, t_lo, t_hi): pass `p` ends with its implement within
-    `cover_band_m` of the edge ahead."""
+    """(origin, direction, t_lo, t_hi) on the line pass `p` is reversed onto, where its work
+    may end (a corner turn start): with its implement within `cover_band_m` of the edge
+    ahead, and after the S out and back of a shift out (`HeadlandPass.work_legs`)."""
     t_cover = _cover_limit(cf, p, limits.offset_m, cover_band_m)
     t_lo = p.t_start + MIN_PASS_M + (0.0 if p.shift is None else 2.0 * p.shift.length_m)
     return p.origin, p.direction, max(t_lo, t_cover), p.end_t_max
