@@ -11,6 +11,7 @@ from paddy.planning.diagnostics import (
     ConvexField,
     arc_radii,
     check_route,
+    densified_poses,
     turn_excess,
 )
 from paddy.route import Route, SegmentKind, Waypoint
@@ -69,3 +70,18 @@ def test_sharp_turn_is_flagged_and_an_arc_of_r_is_not():
     corner = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0]])
     # 90 deg over 2 m of path (midpoint to midpoint) needs radius 2 / (pi / 2) = 1.27 m
     assert turn_excess(corner, radius).max() == pytest.approx(math.pi / 2 - 2.0 / radius)
+
+
+def test_outlines_are_checked_between_waypoints_only_where_the_heading_turns():
+    # a 20 m straight and a quarter turn sampled at 3 waypoints
+    straight = [Waypoint(x=10.0 + 10.0 * k, y=20.0, heading=0.0, kind=SegmentKind.INNER_TRACK)
+                for k in range(3)]
+    turn = [Waypoint(x=30.0 + 4.0 * math.sin(a), y=24.0 - 4.0 * math.cos(a), heading=a,
+                     kind=SegmentKind.HEADLAND_TURN) for a in np.linspace(0.0, math.pi / 2, 4)[1:]]
+    route = Route((*straight, *turn))
+    every, owner = densified_poses(route)
+    whole, whole_owner = densified_poses(route, whole_straights=True)
+    # a straight's corners move on straight lines: inside at both ends is inside throughout
+    assert np.count_nonzero(whole_owner <= 2) == 3 < np.count_nonzero(owner <= 2)
+    assert np.array_equal(whole[whole_owner > 2], every[owner > 2])
+    assert check_route(FIELD, route, TRACTOR, IMPLEMENT) == []

@@ -121,11 +121,19 @@ def turn_excess(xy: np.ndarray, radius_m: float) -> np.ndarray:
     return change - travel / radius_m
 
 
-def densified_poses(route: Route) -> tuple[np.ndarray, np.ndarray]:
-    """Implement-centre poses (m, 3) every <= `DENSIFY_STEP_M` and their ending waypoints."""
+def densified_poses(
+    route: Route, *, whole_straights: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Implement-centre poses (m, 3) every <= `DENSIFY_STEP_M` and their ending waypoints.
+
+    With `whole_straights` a step that keeps its heading is not cut: every body point then
+    moves on a straight line, which stays inside a convex levee when both its ends do.
+    """
     xy, heads = route.xy, np.unwrap(route.headings)
     steps = np.hypot(*np.diff(xy, axis=0).T)
     parts = np.maximum(1, np.ceil(steps / DENSIFY_STEP_M).astype(int))
+    if whole_straights:
+        parts[np.abs(np.diff(heads)) < 1e-9] = 1
     origin = np.repeat(np.arange(len(steps)), parts)
     t = (np.arange(len(origin)) - np.repeat(np.cumsum(parts) - parts, parts) + 1) / parts[origin]
     pos = xy[origin] + t[:, None] * (xy[origin + 1] - xy[origin])
@@ -185,7 +193,7 @@ def check_route(
         )
         for i in gaps[:3]
     ]
-    poses, owner = densified_poses(route)
+    poses, owner = densified_poses(route, whole_straights=field.is_convex())
     # a step is driven with the wings of the waypoint that ends it
     wings = route.column("wings").astype(bool)[owner]
     through_gate = gate[owner] | gate[np.maximum(owner - 1, 0)]
