@@ -159,19 +159,31 @@ class DemoClient(Node):
             raise PaddyError("the tracker did not take the route")
         return route
 
-    def drive(self, route: Route, timeout_s: float) -> float:
-        """Start the tracker and record until the route ends; returns the wall time, s."""
+    def drive(self, route: Route, stall_s: float, timeout_s: float | None) -> float:
+        """Start the tracker and record until the route ends; returns the wall time, s.
+
+        The drive is given up when the tracker's waypoint has not moved on for `stall_s` of
+        wall time, or after `timeout_s` (None: no limit): the graph runs in lockstep, so a
+        slower machine takes longer but keeps progressing.
+        """
         self.spin_until(lambda: False, 0.5)  # the simulator places the tractor meanwhile
         self.recording = True
         started = self.call(self.start, Trigger.Request())
         if not started.success:
             raise PaddyError(f"the tracker did not start: {started.message}")
         began, reported = time.monotonic(), -1.0
+        moved, last_index = began, self.status.waypoint_index
 
         def ended() -> bool:
             return self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)
 
-        while not ended() and time.monotonic() - began < timeout_s:
+        while not ended():
+            now = time.monotonic()
+            if self.status.waypoint_index != last_index:
+                moved, last_index = now, self.status.waypoint_index
+            if now - moved > stall_s or (timeout_s is not None and now - began > timeout_s):
+                say(f"  giving up: waypoint {last_index} for {now - moved:.0f} s of wall time")
+                break
             self.spin_until(ended, 2.0)
             progress = self.status.waypoint_index / max(len(route) - 1, 1)
             if progress - reported >= 0.1 or ended():
@@ -202,7 +214,7 @@ def graph_run(args: argparse.Namespace, field: Field, soil: Soil) -> SimResult:
         ))
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time")
-        wall = client.drive(route, args.timeout_s)
+        wall = client.drive(route, args.stall_s, args.timeout_s)
         final = TrackerState(client.status.state)
         say(f"tracker {final.name} ({client.status.reason or 'ok'}) after {wall:.0f} s wall time")
     finally:
@@ -240,7 +252,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                              "lockstep, so a slower machine slows the simulated time instead)")
     parser.add_argument("--soil", default=Soil.WET.value, choices=[s.value for s in Soil])
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--timeout-s", type=float, default=1200.0, help="wall-clock limit")
+    parser.add_argument("--stall-s", type=float, default=120.0,
+                        help="give up after this many wall-clock seconds without progress")
+    parser.add_argument("--timeout-s", type=float, default=None,
+                        help="wall-clock limit of the drive (default: none, see --stall-s)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
     return parser.parse_args(argv)
 
