@@ -166,3 +166,15 @@ def test_waypoints_are_the_implement_centre_behind_the_rear_axle():
     assert np.hypot(xy[:, 0] - 25.0, xy[:, 1] - R) == pytest.approx(
         np.full(len(xy), math.hypot(R, 1.6))
     )
+
+
+@pytest.mark.parametrize(
+    ("turn", "dx", "lateral"),
+    [(XTurn(4.0), 0.0, 2.2), (XTurn(4.0), -3.1, -4.2), (XTurn(4.0), 2.5, 6.0),
+     (CTurn(4.0), 0.0, 8.4), (CTurn(4.0), 3.0, -12.6), (CTurn(4.0), -2.0, 20.0)],
+)
+def test_closed_form_turn_length_is_the_length_of_its_pieces(turn, dx, lateral):
+    pieces = turn.canonical(dx, lateral)
+    driven = sum(float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) for p, _ in pieces)
+    # arcs are sampled every 0.3 m: their chords fall short of the arc by < 1e-3 m each
+    assert turn.length_m(dx, lateral) == pytest.approx(driven, abs=5e-3)

@@ -652,7 +652,7 @@ def headland_legs(
             None
             if clean_up is None
             else _with_clean_up(
-                cf, limits, (options, cover_band_m), clean_up, passes[i + 1], notch_end,
+                cf, limits, options, cover_band_m, clean_up, passes[i + 1], notch_end,
                 clean_up_overlap_m,
             )
         )
@@ -714,7 +714,8 @@ def _clean_up_window(
 def _with_clean_up(
     cf: ConvexField,
     limits: ManoeuvreLimits,
-    work: tuple[list[HeadlandPass], float],
+    options: list[HeadlandPass],
+    cover_band_m: float,
     clean_up: HeadlandPass,
     after: HeadlandPass,
     notch_end: np.ndarray | None,
@@ -723,13 +724,13 @@ def _with_clean_up(
     """A pass, a turn into `clean_up`, the clean-up, a turn into `after`: the legs and
     `after` (both moved in where they must be); None where a turn does not fit.
 
-    `work` = (the pass with and without its shift out, the cover band of its work line);
-    the first that fits is taken. The pass ends as deep as a turn into the clean-up allows
-    (the shortest such turn on an inner round); the clean-up works from the corner until
-    its implement reaches `notch_end` (None: where this pass's implement ended), then takes
-    the shortest turn within `SHORTEST_WINDOW_M` of there.
+    `options`: the pass with and without its shift out (the first that fits is taken),
+    ending within `cover_band_m` of the edge ahead (`_work_line`). The pass ends as deep
+    as a turn into the clean-up allows (the shortest such turn on an inner round); the
+    clean-up works from the corner until its implement reaches `notch_end` (None: where
+    this pass's implement ended), then takes the shortest turn within `SHORTEST_WINDOW_M`
+    of there.
     """
-    options, cover_band_m = work
     for p in options:
         line = _work_line(cf, p, limits, cover_band_m)
         try:

@@ -418,7 +418,7 @@ def _screen_time_s(
     Per rounding (`frames`: field, levee, clockwise; the clockwise round in the mirror
     image, as `_plan_round` plans it): the inner tracks (eq. 3.1) at work speed, their
     headland turns in the pattern's order (one-way or gathering, Fig. 10, whatever
-    `config.orderer`) at their closed-form lengths (`_turn_length_m`), and the connection
+    `config.orderer`) at their closed-form lengths (`HeadlandTurn.length_m`), and the connection
     path's arc and straight (Fig. 14) at turn speed; the quicker rounding counts. Left out
     is the outer work, which runs along the edges at any angle (at one n_h its time
     varies by some 0.5 % between angles: the first edge, the corner into it), and the
@@ -435,7 +435,7 @@ def _screen_time_s(
         for (_, exit_pose), (entry, _) in itertools.pairwise(poses):
             dx, lateral = to_frame(entry[None, :], exit_pose)[0, :2]
             joining = turn if fallback is None or turn.feasible(lateral) else fallback
-            turning += _turn_length_m(joining, dx, lateral)
+            turning += joining.length_m(dx, lateral)
         try:
             _, arc_leg, (_, _, t_lo, t_hi) = connection_start(cf, poses[-1][1], config.limits())
         except PlanningError:
@@ -444,18 +444,6 @@ def _screen_time_s(
         working = sum(track.length_m for track in layout.tracks)
         best = min(best, working / config.work_speed_mps + turning / config.turn_speed_mps)
     return best
-
-
-def _turn_length_m(turn: HeadlandTurn, dx: float, lateral: float) -> float:
-    """Length (m) of an X or C turn (`paddy.planning.turns`, Fig. 12) in closed form.
-
-    X: arcs R through 2 x 90 deg, the reverse 2R - |s| and straights |dx|; C (Dubins
-    LSL): pi R round the two arcs plus the tangent.
-    """
-    r, s = turn.radius_m, abs(lateral)
-    if isinstance(turn, XTurn):
-        return abs(dx) + math.pi * r + 2.0 * r - s
-    return math.pi * r + math.hypot(dx, s - 2.0 * r)
 
 
 def min_headland_passes(config: TillageConfig) -> int:

@@ -124,6 +124,10 @@ class HeadlandTurn(Protocol):
         """Whether this turn type can join tracks `lateral` apart."""
         ...
 
+    def length_m(self, dx: float, lateral: float) -> float:
+        """Rear-axle path length of `canonical(dx, lateral)`, in closed form (m)."""
+        ...
+
 
 @dataclass(frozen=True)
 class XTurn:
@@ -133,6 +137,10 @@ class XTurn:
 
     def feasible(self, lateral: float) -> bool:
         return 0.0 < abs(lateral) < 2.0 * self.radius_m
+
+    def length_m(self, dx: float, lateral: float) -> float:
+        """Arcs R through 2 x 90 deg, the reverse 2R - |s| and straights |dx|."""
+        return abs(dx) + math.pi * self.radius_m + 2.0 * self.radius_m - abs(lateral)
 
     def canonical(self, dx: float, lateral: float) -> list[tuple[np.ndarray, bool]]:
         if not self.feasible(lateral):
@@ -163,6 +171,11 @@ class CTurn:
 
     def feasible(self, lateral: float) -> bool:
         return abs(lateral) >= 2.0 * self.radius_m - 1e-9
+
+    def length_m(self, dx: float, lateral: float) -> float:
+        """Dubins LSL: pi R round the two arcs plus the tangent."""
+        r = self.radius_m
+        return math.pi * r + math.hypot(dx, abs(lateral) - 2.0 * r)
 
     def canonical(self, dx: float, lateral: float) -> list[tuple[np.ndarray, bool]]:
         if not self.feasible(lateral):
