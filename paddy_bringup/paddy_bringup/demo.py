@@ -257,7 +257,10 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--timeout-s", type=float, default=None,
                         help="wall-clock limit of the drive (default: none, see --stall-s)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if not args.stall_s > 0.0 or (args.timeout_s is not None and not args.timeout_s > 0.0):
+        parser.error(f"--stall-s {args.stall_s} and --timeout-s {args.timeout_s} must be > 0")
+    return args
 
 
 def main(argv: Sequence[str] | None = None) -> int:

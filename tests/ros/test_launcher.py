@@ -58,3 +58,15 @@ def test_unsupported_substitutions_are_refused_rather_than_run_differently(tmp_p
 def test_arguments_must_be_name_colon_equals_value(item):
     with pytest.raises(LaunchError, match="name:=value"):
         parse_arguments([item])
+
+
+def test_the_demo_gives_up_only_on_a_stall_by_default_and_refuses_non_positive_limits(capsys):
+    from paddy_bringup.demo import parse_args
+
+    args = parse_args([])
+    assert (args.stall_s, args.timeout_s) == (120.0, None)
+    for flags in (["--stall-s", "0"], ["--timeout-s", "-5"]):
+        with pytest.raises(SystemExit) as exit_info:
+            parse_args(flags)
+        assert exit_info.value.code == 2
+        assert "must be > 0" in capsys.readouterr().err
