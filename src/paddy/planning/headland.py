@@ -90,6 +90,7 @@ and keeps the quicker, so the direction follows from where the last track ends.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, replace
@@ -125,6 +126,17 @@ MIN_PASS_M = 1.0
 SHIFT_RADII = (8.0, 16.0, 32.0, 64.0)
 """Arc radii of the forward S out to a pass's work line, in units of R (the tightest that
 keeps the tractor's front inside is taken, `ShiftOut.fitting`)."""
+CURVE_MAX_TURN_DEG = 30.0
+"""Largest heading change at a levee vertex that a headland round follows with one forward
+arc (`CurveJoin`) instead of a corner turn with reversing. The arc leaves the swath's outer
+edge short of the corner by about r^2 (tan(delta/2) - delta/2), r ~ R + w/2 its radius:
+0.16 m2 at 30 deg and 5.6 m2 at 90 deg for R 4 m, w 2.2 m, where a corner turn costs some
+25 m of manoeuvre (about a minute). Up to 30 deg the arc loses less than a corner turn's
+time would till; surveyed, curved and kinked levees turn by a few degrees a vertex."""
+CURVE_EXTRA_OFFSET_M = (0.0, 0.02, 0.05, 0.1)
+"""Extra offsets tried for the passes of a curved stretch whose arcs swing an outline
+corner over the levee at their eq. 3.4 offsets; the least that fits is taken
+(`follow_curves`)."""
 
 
 def operating_limit_m(width_m: float, overlap_init_m: float) -> float:
@@ -207,6 +219,9 @@ class HeadlandPass:
     `offset_m`."""
     shift: ShiftOut | None = None
     """The S to `work_offset_m` where one fits (`with_shift_out`)."""
+    curve_in: CurveJoin | None = None
+    """The forward arc from the previous pass at a gentle vertex (`follow_curves`); the
+    pass then starts at its end (`t_start`), without reversing and without a shift out."""
 
     def moved(
         self, cf: ConvexField, extra_m: float, limits: ManoeuvreLimits
@@ -316,6 +331,147 @@ class ShiftOut:
         return _along(self.poses, p.direction, t - p.t_start)[::-1]
 
 
+@dataclass(frozen=True)
+class CurveJoin:
+    """A forward arc (rear axle, radius >= R) from one headland pass to the next at a gentle
+    levee vertex: the round follows a curved levee as one continuous pass (beyond the
+    dissertation, whose corner turns assume every vertex is a real corner)."""
+
+    poses: np.ndarray
+    """The arc, rear-axle poses from the pass it leaves to the pass it joins."""
+    leave_t: float
+    """Rear-axle t on the pass it leaves where the arc starts."""
+    join_t: float
+    """Rear-axle t on the pass it joins where the arc ends."""
+
+    @classmethod
+    def fitting(
+        cls,
+        cf: ConvexField,
+        limits: ManoeuvreLimits,
+        a: HeadlandPass,
+        b: HeadlandPass,
+        room: tuple[float, float],
+    ) -> CurveJoin | None:
+        """The arc from pass `a` onto pass `b`, tangent to both lines, of the largest radius
+        whose tangent points lie within `room` = (how far back along `a`, how far on along
+        `b` from the lines' crossing, metres) and at least R; None where that radius is
+        below R or the outlines leave the levee on it."""
+        cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
+        turn = math.atan2(cross, float(a.direction @ b.direction))
+        if not 0.0 < turn <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9:
+            return None
+        t_cross, s_cross = _crossing(a, b)
+        tangent = min(room)
+        radius = min(tangent / math.tan(0.5 * turn), MAX_CURVE_RADIUS_M)
+        if radius < limits.radius_m - 1e-9:
+            return None
+        tangent = radius * math.tan(0.5 * turn)
+        leave_t, join_t = t_cross - tangent, s_cross + tangent
+        poses = arc(a.pose(leave_t), radius, turn)
+        poses[-1] = b.pose(join_t)  # the same pose up to rounding
+        if not fits(cf, poses, limits):
+            return None
+        return cls(poses, float(leave_t), float(join_t))
+
+
+MAX_CURVE_RADIUS_M = 1.0e4
+"""Largest arc radius a `CurveJoin` uses: at nearly collinear vertices it is a straight."""
+
+
+def _crossing(a: HeadlandPass, b: HeadlandPass) -> tuple[float, float]:
+    """Rear-axle t on `a` and on `b` where their (non-parallel) lines cross."""
+    matrix = np.column_stack([a.direction, -b.direction])
+    t, s = np.linalg.solve(matrix, b.origin - a.origin)
+    return float(t), float(s)
+
+
+def _joinable(cf: ConvexField, a: HeadlandPass, b: HeadlandPass) -> bool:
+    """Whether `b` follows `a` along the levee at a gentle vertex (`CURVE_MAX_TURN_DEG`)."""
+    n = len(cf.vertices)
+    if a.loop != b.loop or a.clean_up or b.clean_up or b.edge != (a.edge + 1) % n:
+        return False
+    cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
+    turn = math.atan2(cross, float(a.direction @ b.direction))
+    return 0.0 < turn <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+
+
+def _curve_pass(
+    cf: ConvexField, p: HeadlandPass, extra_m: float, limits: ManoeuvreLimits
+) -> HeadlandPass | None:
+    """Pass `p` on a curved stretch: `extra_m` farther from its edge, no shift out."""
+    origin = p.origin + extra_m * cf.normals[p.edge]
+    t0, t1 = line_extent(cf, origin, p.direction, limits)
+    if t1 - t0 < MIN_PASS_M:
+        return None
+    return replace(
+        p, offset_m=p.offset_m + extra_m, origin=origin, t_start=t0, t_max=t1,
+        work_offset_m=None, shift=None,
+    )
+
+
+def follow_curves(
+    cf: ConvexField, passes: list[HeadlandPass], limits: ManoeuvreLimits
+) -> list[HeadlandPass]:
+    """`passes` (no clean-ups) with every run of passes that meet at gentle vertices joined
+    by forward arcs (`CurveJoin`), each pass then starting where the arc into it ends.
+
+    A run is moved in by the least of `CURVE_EXTRA_OFFSET_M` at which every arc of it fits
+    (an arc swings the implement's rear and the tractor's front out by about
+    c^2 / (2 (rho + w/2)), c their distance from the rear axle); where none does, the arcs
+    that fit at the passes' own offsets are taken and corner turns join the rest. Each arc
+    may use half of each line it joins, between the crossings with its neighbours' lines.
+    """
+    joined = [False] + [_joinable(cf, a, b) for a, b in itertools.pairwise(passes)]
+    result = list(passes)
+    k = 0
+    while k < len(passes):
+        end = k + 1
+        while end < len(passes) and joined[end]:
+            end += 1
+        if end - k > 1:
+            result[k:end] = _joined_run(cf, passes, k, end, limits)
+        k = end
+    return result
+
+
+def _joined_run(
+    cf: ConvexField, passes: list[HeadlandPass], k: int, end: int, limits: ManoeuvreLimits
+) -> list[HeadlandPass]:
+    """Passes k..end-1 (each joinable to the next) joined by arcs (`follow_curves`)."""
+    for extra in CURVE_EXTRA_OFFSET_M:
+        run = [_curve_pass(cf, p, extra, limits) for p in passes[k:end]]
+        if any(p is None for p in run):
+            break
+        joins = _run_joins(cf, run, limits)  # type: ignore[arg-type]
+        if all(j is not None for j in joins):
+            return _with_joins(run, joins)  # type: ignore[arg-type]
+    run = list(passes[k:end])
+    return _with_joins(run, _run_joins(cf, run, limits))
+
+
+def _run_joins(
+    cf: ConvexField, run: list[HeadlandPass], limits: ManoeuvreLimits
+) -> list[CurveJoin | None]:
+    """The arc between each consecutive pair of `run` (None where none fits)."""
+    crossings = [_crossing(a, b) for a, b in itertools.pairwise(run)]
+    joins: list[CurveJoin | None] = []
+    for i, (t_cross, s_cross) in enumerate(crossings):
+        a, b = run[i], run[i + 1]
+        back = t_cross - (crossings[i - 1][1] if i > 0 else a.t_start)
+        on = (crossings[i + 1][0] if i + 1 < len(crossings) else b.t_max) - s_cross
+        joins.append(CurveJoin.fitting(cf, limits, a, b, (0.5 * back, 0.5 * on)))
+    return joins
+
+
+def _with_joins(run: list[HeadlandPass], joins: list[CurveJoin | None]) -> list[HeadlandPass]:
+    """`run` with each pass after an arc starting at its end."""
+    out = [run[0]]
+    for p, curve in zip(run[1:], joins, strict=True):
+        out.append(p if curve is None else replace(p, t_start=curve.join_t, curve_in=curve))
+    return out
+
+
 def _pose_on(origin: np.ndarray, direction: np.ndarray, t: float) -> np.ndarray:
     """Rear-axle pose (x, y, heading) at t on the line `origin + t * direction`."""
     x, y = origin + t * direction
@@ -374,7 +530,8 @@ def headland_passes(
     clean_ups: bool | Collection[int] = False,
     outermost_work_offset_m: float | None = None,
 ) -> list[HeadlandPass]:
-    """Passes of every round (outermost first), edges counter-clockwise from `first_edge`.
+    """Passes of every round (outermost first), edges counter-clockwise from `first_edge`;
+    passes that meet at gentle vertices are joined by forward arcs (`follow_curves`).
 
     With `clean_ups` (True: every edge; else the edges named) the outermost passes but the
     last of all are followed by their clean-ups (`HeadlandPass.reversed`), tried by
@@ -394,13 +551,19 @@ def headland_passes(
                 work = outermost_work_offset_m if loop == 0 else None
                 p = HeadlandPass(loop, e, float(offset), origin, u, t0, t1, work_offset_m=work)
                 passes.append(p.with_shift_out(cf, limits))
+    passes = follow_curves(cf, passes, limits)
     if clean_ups is False:
         return passes
     edges_cleaned = range(n) if clean_ups is True else frozenset(clean_ups)
     with_clean_ups = []
     for i, p in enumerate(passes):
         with_clean_ups.append(p)
-        if p.loop == 0 and p.edge in edges_cleaned and i + 1 < len(passes):
+        if (
+            p.loop == 0
+            and p.edge in edges_cleaned
+            and i + 1 < len(passes)
+            and passes[i + 1].curve_in is None
+        ):
             with_clean_ups.append(p.reversed(cf, limits))
     return with_clean_ups
 
@@ -643,6 +806,12 @@ def headland_legs(
         if i + 1 == len(passes):
             legs += p.work_legs(p.end_t_max)
             break
+        curve = passes[i + 1].curve_in
+        if curve is not None:
+            arc_leg = Leg(SegmentKind.HEADLAND_PASS, curve.poses, hitch=True)
+            legs += [*replace(p, shift=None).work_legs(curve.leave_t), arc_leg]
+            i += 1
+            continue
         own = passes.pop(i + 1) if passes[i + 1].clean_up else None
         clean_up, notch_end = (own, None) if own is not None else waiting.pop(p.edge, (None, None))
         # a pass that shifts out ends earlier (the S back); where no turn fits from there it
