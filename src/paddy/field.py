@@ -1,15 +1,18 @@
 """The field: a walled paddy (its levee as a polygon) and its single entrance.
 
 Geometry is in the local `map` frame of a `Georeference` (ENU, metres). Constructors
-normalise the boundary (counter-clockwise, no duplicate or closing vertex) and refuse
-unusable input with a `FieldError` that names the problem and, where there is one, the
-vertex.
+normalise the boundary (counter-clockwise, no duplicate or closing vertex), condition a
+surveyed levee (`condition_boundary`: near-collinear vertices merged, the result inside the
+levee as surveyed) and refuse unusable input with a `FieldError` that names the problem and,
+where there is one, the vertex.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.resources
 import json
+import logging
 import math
 import re
 from collections.abc import Sequence
@@ -31,6 +34,14 @@ DUPLICATE_TOL_M = 1e-3
 """Consecutive vertices closer than this are one vertex."""
 ENTRANCE_TOL_M = 0.5
 """An entrance must lie within this distance of the levee."""
+SURVEY_TOLERANCE_M = 0.05
+"""Default merge tolerance of `condition_boundary`, metres. Suited to an RTK rover walked
+along the levee: its points lie 1-2 cm off the true line, so 5 cm covers the noise with a
+margin, while any bend of the levee deeper than 5 cm is kept."""
+CONTAINMENT_TOL_M = 1e-9
+"""How far (metres) a conditioned boundary may stand outside the raw levee: float rounding."""
+
+_log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -50,14 +61,38 @@ class Entrance:
 
 
 @dataclass(frozen=True)
+class BoundaryReport:
+    """What `condition_boundary` did to a surveyed levee."""
+
+    vertices_in: int
+    """Distinct vertices of the surveyed ring (duplicate and closing points not counted)."""
+    vertices_out: int
+    """Vertices of the conditioned boundary."""
+    max_shift_m: float
+    """Largest distance, metres, between the surveyed and the conditioned ring: shapely's
+    (discrete) `hausdorff_distance`, the farthest any vertex of either ring lies from the
+    other ring. 0 when the ring came through unchanged."""
+
+    def as_dict(self) -> dict[str, int | float]:
+        """The report as summary.json holds it: `vertices_in`, `vertices_out`, `max_shift_m`."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
 class Field:
     """A validated paddy field in the local `map` frame."""
 
     boundary: Polygon
-    """The levee: a simple polygon, counter-clockwise, in `map` metres."""
+    """The levee as planned on: a simple polygon, counter-clockwise, in `map` metres; built
+    by `from_vertices` it is the conditioned levee (`condition_boundary`), inside the raw one."""
     entrance: Entrance | None = None
     georef: Georeference | None = None
     name: str = "field"
+    raw_boundary: Polygon | None = None
+    """The levee as surveyed (counter-clockwise, duplicate and closing points dropped, not
+    conditioned), `map` metres; None for a field built directly from a polygon."""
+    boundary_report: BoundaryReport | None = None
+    """What conditioning did to the surveyed levee; None for a field built directly."""
 
     @classmethod
     def from_vertices(
@@ -67,24 +102,24 @@ class Field:
         entrance: Sequence[float] | None = None,
         georef: Georeference | None = None,
         name: str = "field",
+        tolerance_m: float = SURVEY_TOLERANCE_M,
     ) -> Field:
         """Build a field from boundary vertices given in the georeference's local frame.
 
-        `entrance` is a point (x, y) in the same frame; it is snapped onto the nearest edge.
+        The boundary is conditioned (`condition_boundary` with `tolerance_m`, metres; 0 keeps
+        every vertex). `entrance` is a point (x, y) in the same frame; it is snapped onto the
+        nearest edge of the conditioned boundary.
         """
         points = _clean_vertices(vertices)
         _refuse_degrees(points, georef)
-        polygon = Polygon(points)
-        if not polygon.is_valid:
-            reason = explain_validity(polygon)
-            raise FieldError(f"field boundary is not a simple polygon: {reason}")
-        if polygon.area < MIN_AREA_M2:
+        raw = _raw_levee(points)
+        if raw.area < MIN_AREA_M2:
             raise FieldError(
-                f"field area {polygon.area:.3g} m2 is below {MIN_AREA_M2:g} m2; "
+                f"field area {raw.area:.3g} m2 is below {MIN_AREA_M2:g} m2; "
                 "are the coordinates in metres?"
             )
-        polygon = shapely.geometry.polygon.orient(polygon, sign=1.0)
-        field = cls(polygon, None, georef, name)
+        polygon, report = _conditioned(raw, tolerance_m)
+        field = cls(polygon, None, georef, name, raw, report)
         if entrance is not None:
             field = field.with_entrance(entrance)
         return field
@@ -108,7 +143,7 @@ class Field:
             for k in range(len(verts))
         ]
         edge = int(np.argmin(edge_distances))
-        return Field(self.boundary, Entrance(snapped.x, snapped.y, edge), self.georef, self.name)
+        return dataclasses.replace(self, entrance=Entrance(snapped.x, snapped.y, edge))
 
     @property
     def vertices(self) -> np.ndarray:
@@ -154,6 +189,7 @@ class Field:
 
 
 def _clean_vertices(vertices: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """Vertices (n, 2) checked to be finite pairs, without duplicate or closing points."""
     try:
         points = np.asarray(vertices, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -165,17 +201,20 @@ def _clean_vertices(vertices: Sequence[Sequence[float]] | np.ndarray) -> np.ndar
     bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
     if bad.size:
         k = int(bad[0])
-        raise FieldError(f"vertex {k} {tuple(points[k])} is not finite")
-    keep = [0]
-    for k in range(1, len(points)):
-        if np.hypot(*(points[k] - points[keep[-1]])) > DUPLICATE_TOL_M:
-            keep.append(k)
-    points = points[keep]
-    if len(points) > 1 and np.hypot(*(points[-1] - points[0])) <= DUPLICATE_TOL_M:
-        points = points[:-1]
+        raise FieldError(f"vertex {k} {tuple(points[k].tolist())} is not finite")
+    points = _without_duplicates(points)
     if len(points) < 3:
         raise FieldError(f"a field needs at least 3 distinct vertices, got {len(points)}")
     return points
+
+
+def _raw_levee(points: np.ndarray) -> Polygon:
+    """The polygon of cleaned vertices, checked to be simple, oriented counter-clockwise."""
+    polygon = Polygon(points)
+    if not polygon.is_valid:
+        reason = explain_validity(polygon)
+        raise FieldError(f"field boundary is not a simple polygon: {reason}")
+    return shapely.geometry.polygon.orient(polygon, sign=1.0)
 
 
 def _refuse_degrees(points: np.ndarray, georef: Georeference | None) -> None:
@@ -187,9 +226,164 @@ def _refuse_degrees(points: np.ndarray, georef: Georeference | None) -> None:
     )
     if looks_like_degrees and float(span.max()) < 1.0:
         raise FieldError(
-            f"vertex 0 {tuple(absolute[0])} looks like degrees (lat/lon) but metres are expected; "
-            "give the field as WGS84 GeoJSON or in projected (TM/UTM) metres"
+            f"vertex 0 {tuple(absolute[0].tolist())} looks like degrees (lat/lon) but metres "
+            "are expected; give the field as WGS84 GeoJSON or in projected (TM/UTM) metres"
         )
+
+
+# --- boundary conditioning ---------------------------------------------------------------
+
+def condition_boundary(
+    ring: Sequence[Sequence[float]] | np.ndarray, *, tolerance_m: float = SURVEY_TOLERANCE_M
+) -> tuple[Polygon, BoundaryReport]:
+    """A surveyed levee `ring` ((n, 2) metres, e.g. `map`) conditioned for planning.
+
+    The ring may run either way round, repeat a point (consecutive points within
+    DUPLICATE_TOL_M) and close on its first point. Vertices lying within `tolerance_m`
+    (metres) of the chord that would replace them merge: survey noise along a straight
+    levee, exactly collinear points and dents no deeper than the tolerance go, so a surveyed
+    rectangle comes back as 4 corners; a bend deeper than the tolerance stays, so a really
+    concave field stays concave.
+
+    The result is an inner approximation: it never lies outside the raw levee (by more than
+    CONTAINMENT_TOL_M of float rounding). Douglas-Peucker (shapely `simplify`, topology
+    preserving) picks the corners; each edge is then the line fitted to the surveyed points
+    it replaces, moved inward parallel to itself until every one of those points lies on or
+    outside it, and consecutive lines meet at the new corners. Such rounds repeat until no
+    vertex lies within `tolerance_m` of its neighbours' chord; a round that would leave the
+    levee or break the polygon is not taken (the ring stays as the last round left it, with
+    a warning).
+
+    A ring with no vertex within `tolerance_m` of its neighbours' chord comes back as it is,
+    only oriented counter-clockwise, so conditioning is idempotent; `tolerance_m` 0 only
+    normalises. Returns the polygon (counter-clockwise) and its `BoundaryReport`.
+
+    Raises FieldError for a ring that is not a simple polygon of at least 3 finite vertices.
+    """
+    return _conditioned(_raw_levee(_clean_vertices(ring)), tolerance_m)
+
+
+def _conditioned(raw: Polygon, tolerance_m: float) -> tuple[Polygon, BoundaryReport]:
+    """`raw` (simple, counter-clockwise) conditioned with `tolerance_m`, and the report."""
+    if not (math.isfinite(tolerance_m) and tolerance_m >= 0.0):
+        raise FieldError(f"boundary tolerance {tolerance_m} m must be a finite value >= 0")
+    points = np.asarray(raw.exterior.coords)[:-1]
+    vertices_in = len(points)
+    conditioned = raw
+    while tolerance_m > 0.0 and not _is_clean(points, tolerance_m):
+        merged = _merge_step(points, tolerance_m)
+        if merged is None:
+            _log.warning(
+                "levee of %d vertices left with %d: merging within %g m would leave the "
+                "levee or break the polygon", vertices_in, len(points), tolerance_m,
+            )
+            break
+        points = merged
+        conditioned = Polygon(points)
+    shift = 0.0 if conditioned is raw else raw.exterior.hausdorff_distance(conditioned.exterior)
+    return conditioned, BoundaryReport(vertices_in, len(points), float(shift))
+
+
+def _is_clean(points: np.ndarray, tolerance_m: float) -> bool:
+    """Whether every vertex lies farther than `tolerance_m` from its neighbours' chord."""
+    chords = shapely.linestrings(
+        np.stack([np.roll(points, 1, axis=0), np.roll(points, -1, axis=0)], axis=1)
+    )
+    return bool(np.all(shapely.distance(shapely.points(points), chords) > tolerance_m))
+
+
+def _merge_step(points: np.ndarray, tolerance_m: float) -> np.ndarray | None:
+    """One round of merging on the ring `points` (counter-clockwise): its corners, each edge
+    moved inward onto the points it replaces, re-intersected. None where that fails."""
+    corners = _corner_indices(points, tolerance_m)
+    if len(corners) < 3:
+        return None
+    lines = [
+        _inner_line(points, _span(len(points), a, b))
+        for a, b in zip(corners, np.roll(corners, -1), strict=True)
+    ]
+    vertices = []
+    for k, corner in enumerate(corners):
+        (normal_in, offset_in, moved_in), (normal_out, offset_out, moved_out) = (
+            lines[k - 1], lines[k],
+        )
+        if not (moved_in or moved_out):
+            vertices.append(points[corner])  # both edges kept: the vertex stays bitwise
+            continue
+        system = np.array([normal_in, normal_out])
+        if abs(np.linalg.det(system)) < 1e-12:
+            return None
+        vertices.append(np.linalg.solve(system, np.array([offset_in, offset_out])))
+    merged = np.array(vertices)
+    chords = points[np.roll(corners, -1)] - points[corners]
+    if np.any(np.einsum("ij,ij->i", np.roll(merged, -1, axis=0) - merged, chords) <= 0.0):
+        return None  # an edge turned round: the lines meet on the wrong side
+    merged = _without_duplicates(merged)
+    polygon = Polygon(merged) if len(merged) >= 3 else Polygon()
+    inside = Polygon(points).buffer(CONTAINMENT_TOL_M)
+    if not (polygon.is_valid and polygon.exterior.is_ccw and inside.contains(polygon)):
+        return None
+    return merged
+
+
+def _corner_indices(points: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Indices (ascending) of the vertices kept: Douglas-Peucker, then near-collinear
+    vertices (the ring's start among them) merged one at a time, closest first."""
+    simplified = Polygon(points).simplify(tolerance_m, preserve_topology=True)
+    index = {xy: k for k, xy in enumerate(map(tuple, points.tolist()))}
+    try:
+        corners = sorted({index[xy] for xy in simplified.exterior.coords})
+    except (KeyError, AttributeError):
+        corners = list(range(len(points)))
+    n = len(points)
+
+    def deviation(j: int) -> float:
+        a, b = corners[j - 1], corners[(j + 1) % len(corners)]
+        chord = LineString([points[a], points[b]])
+        return float(shapely.distance(shapely.points(points[_span(n, a, b)]), chord).max())
+
+    deviations = [deviation(j) for j in range(len(corners))]
+    while len(corners) > 3:
+        j = int(np.argmin(deviations))
+        if deviations[j] > tolerance_m:
+            break
+        del corners[j], deviations[j]
+        for i in (j - 1, j % len(corners)):
+            deviations[i] = deviation(i)
+    return np.array(corners)
+
+
+def _span(n: int, start: int, end: int) -> np.ndarray:
+    """Indices of a ring of n vertices from `start` to `end` inclusive, counter-clockwise."""
+    return np.arange(start, end + 1) if start < end else np.r_[start:n, 0 : end + 1]
+
+
+def _inner_line(points: np.ndarray, span: np.ndarray) -> tuple[np.ndarray, float, bool]:
+    """The edge replacing the vertices `span` as a line normal . x = offset (normal pointing
+    into the field): fitted to them (total least squares), then moved inward until all lie on
+    or outside it. The flag says whether it differs from the chord (vertices were merged)."""
+    start, end = points[span[0]], points[span[-1]]
+    chord = end - start
+    if len(span) == 2:
+        direction = chord / np.hypot(*chord)
+    else:
+        cloud = points[span]
+        direction = np.linalg.svd(cloud - cloud.mean(axis=0))[2][0]
+        direction = direction if direction @ chord > 0.0 else -direction
+    normal = np.array([-direction[1], direction[0]])
+    return normal, float(np.max(points[span] @ normal)), len(span) > 2
+
+
+def _without_duplicates(points: np.ndarray) -> np.ndarray:
+    """`points` without consecutive duplicates (within DUPLICATE_TOL_M) and closing point."""
+    keep = [0]
+    for k in range(1, len(points)):
+        if np.hypot(*(points[k] - points[keep[-1]])) > DUPLICATE_TOL_M:
+            keep.append(k)
+    points = points[keep]
+    if len(points) > 1 and np.hypot(*(points[-1] - points[0])) <= DUPLICATE_TOL_M:
+        points = points[:-1]
+    return points
 
 
 # --- field files -------------------------------------------------------------------------
@@ -212,6 +406,7 @@ def read_field(
     crs: str | None = None,
     entrance: tuple[float, float] | None = None,
     name: str | None = None,
+    tolerance_m: float = SURVEY_TOLERANCE_M,
 ) -> Field:
     """Read a field file: WGS84 GeoJSON or the dissertation's projected text format.
 
@@ -226,6 +421,9 @@ def read_field(
     `entrance E N` and `crs EPSG:5186`. The local origin is the floor of the smallest
     easting and northing; `crs` (option first, then the file's line) may stay None, in which
     case lat/lon cannot be computed. `entrance` is then (E, N) in metres.
+
+    Either way the levee is conditioned (`condition_boundary` with `tolerance_m`, metres);
+    `Field.raw_boundary` keeps it as read.
 
     Raises FieldError naming the file and the offending line or vertex.
     """
@@ -251,13 +449,18 @@ def read_field(
                 obj = json.loads(text)
             except json.JSONDecodeError as exc:
                 raise FieldError(f"not valid JSON: {exc}") from exc
-            return _field_from_geojson(obj, entrance=entrance, name=name, fallback_name=path.stem)
+            return _field_from_geojson(
+                obj, entrance=entrance, name=name, fallback_name=path.stem,
+                tolerance_m=tolerance_m,
+            )
         if suffix in UNSUPPORTED_SUFFIXES or head == "<":
             raise FieldError(
                 f"unknown field format {suffix or head!r}; give GeoJSON (.geojson/.json) or "
                 "the projected text format (.txt, 'easting northing' per line)"
             )
-        return field_from_text(text, crs=crs, entrance=entrance, name=name or path.stem)
+        return field_from_text(
+            text, crs=crs, entrance=entrance, name=name or path.stem, tolerance_m=tolerance_m
+        )
     except FieldError as exc:
         raise FieldError(f"{path}: {exc}") from exc
 
@@ -268,8 +471,10 @@ def field_from_text(
     crs: str | None = None,
     entrance: tuple[float, float] | None = None,
     name: str = "field",
+    tolerance_m: float = SURVEY_TOLERANCE_M,
 ) -> Field:
-    """A field from the projected text format (see `read_field`); entrance as (E, N) metres."""
+    """A field from the projected text format (see `read_field`); entrance as (E, N) metres,
+    boundary conditioned with `tolerance_m` (metres)."""
     vertices: list[tuple[float, float]] = []
     lines: list[int] = []
     file_entrance: tuple[float, float] | None = None
@@ -310,7 +515,8 @@ def field_from_text(
     entrance_en = entrance if entrance is not None else file_entrance
     local_entrance = None if entrance_en is None else georef.to_local(np.array(entrance_en))
     return Field.from_vertices(
-        georef.to_local(points), entrance=local_entrance, georef=georef, name=name
+        georef.to_local(points), entrance=local_entrance, georef=georef, name=name,
+        tolerance_m=tolerance_m,
     )
 
 
@@ -319,12 +525,16 @@ def field_from_geojson(
     *,
     entrance: tuple[float, float] | None = None,
     name: str | None = None,
+    tolerance_m: float = SURVEY_TOLERANCE_M,
 ) -> Field:
-    """A field from an in-memory GeoJSON object (see `read_field`); entrance as (lon, lat).
+    """A field from an in-memory GeoJSON object (see `read_field`); entrance as (lon, lat),
+    boundary conditioned with `tolerance_m` (metres).
 
     The name is `name`, else the feature's `name` property, else "field".
     """
-    return _field_from_geojson(obj, entrance=entrance, name=name, fallback_name="field")
+    return _field_from_geojson(
+        obj, entrance=entrance, name=name, fallback_name="field", tolerance_m=tolerance_m
+    )
 
 
 def _field_from_geojson(
@@ -333,6 +543,7 @@ def _field_from_geojson(
     entrance: tuple[float, float] | None,
     name: str | None,
     fallback_name: str,
+    tolerance_m: float,
 ) -> Field:
     if not isinstance(obj, dict) or "type" not in obj:
         raise FieldError("GeoJSON must be an object with a 'type' member")
@@ -353,16 +564,21 @@ def _field_from_geojson(
         lon, lat = _lonlat(lonlat_entrance, "entrance")
         local_entrance = georef.from_lonlat(np.array([lon]), np.array([lat]))[0]
     label = name or str(properties.get("name") or fallback_name)
-    return Field.from_vertices(local, entrance=local_entrance, georef=georef, name=label)
+    return Field.from_vertices(
+        local, entrance=local_entrance, georef=georef, name=label, tolerance_m=tolerance_m
+    )
 
 
-def reference_field(name: str) -> Field:
-    """One of `REFERENCE_FIELDS`, loaded from the package's `data/` folder."""
+def reference_field(name: str, *, tolerance_m: float = SURVEY_TOLERANCE_M) -> Field:
+    """One of `REFERENCE_FIELDS`, loaded from the package's `data/` folder (clean polygons:
+    conditioning keeps their vertices as they are)."""
     if name not in REFERENCE_FIELDS:
         raise FieldError(f"unknown reference field {name!r}; known: {', '.join(REFERENCE_FIELDS)}")
     resource = importlib.resources.files("paddy") / "data" / f"{name}.txt"
     try:
-        return field_from_text(resource.read_text(encoding="utf-8"), name=name)
+        return field_from_text(
+            resource.read_text(encoding="utf-8"), name=name, tolerance_m=tolerance_m
+        )
     except FieldError as exc:
         raise FieldError(f"reference field {name}: {exc}") from exc
 
@@ -380,22 +596,30 @@ FIELD_SPEC_HELP = (
 
 
 def load_field(
-    spec: str | Path, *, crs: str | None = None, entrance: Sequence[float] | None = None
+    spec: str | Path,
+    *,
+    crs: str | None = None,
+    entrance: Sequence[float] | None = None,
+    tolerance_m: float = SURVEY_TOLERANCE_M,
 ) -> Field:
     """A field named on the command line: a file (`read_field`), 'default' or a reference
     field's name (an existing file of that name wins). `entrance` is in the file's
     coordinates (projected metres, or lon/lat for GeoJSON); a reference field's are
-    projected (EPSG:5186)."""
+    projected (EPSG:5186). The boundary is conditioned with `tolerance_m` (metres)."""
     name = str(spec)
     if name == "default" or (name in REFERENCE_FIELDS and not Path(name).exists()):
-        field = default_field() if name == "default" else reference_field(name)
+        field = reference_field(DEFAULT_FIELD if name == "default" else name,
+                                tolerance_m=tolerance_m)
         if entrance is None:
             return field
         point = np.asarray(entrance, dtype=float)[None, :]
         return field.with_entrance(
             field.georef.to_local(point)[0] if field.georef is not None else point[0]
         )
-    return read_field(spec, crs=crs, entrance=None if entrance is None else tuple(entrance))
+    return read_field(
+        spec, crs=crs, entrance=None if entrance is None else tuple(entrance),
+        tolerance_m=tolerance_m,
+    )
 
 
 _HEADER_WORDS = frozenset({"easting", "northing", "e", "n", "x", "y"})

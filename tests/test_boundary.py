@@ -1,0 +1,279 @@
+"""Boundary conditioning: a surveyed levee becomes the polygon the planner works on."""
+
+import math
+from importlib.resources import files
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapely.geometry import MultiPoint, Point, Polygon
+from shapely.geometry.polygon import orient
+
+from paddy.errors import FieldError, PlanningError
+from paddy.field import (
+    REFERENCE_FIELDS,
+    SURVEY_TOLERANCE_M,
+    BoundaryReport,
+    Field,
+    condition_boundary,
+    field_from_geojson,
+    field_from_text,
+    reference_field,
+)
+from paddy.geo import Georeference
+from paddy.planning.tillage import TillageConfig, plan_tillage
+
+RECTANGLE = [(0.0, 0.0), (60.0, 0.0), (60.0, 50.0), (0.0, 50.0)]
+"""The true corners of a 60 x 50 m paddy, counter-clockwise, metres."""
+L_SHAPE = [(0.0, 0.0), (60.0, 0.0), (60.0, 20.0), (30.0, 20.0), (30.0, 50.0), (0.0, 50.0)]
+"""A really concave field: its inner corner at (30, 20) is 270 deg."""
+
+
+def surveyed(
+    corners, *, seed: int, spacing_m=(2.0, 3.0), noise_m=(0.01, 0.02)
+) -> np.ndarray:
+    """An RTK walk along the levee `corners` (counter-clockwise): a point every `spacing_m`
+    metres along each edge, starting at its corner, each `noise_m` metres off in a random
+    direction."""
+    rng = np.random.default_rng(seed)
+    corners = np.asarray(corners, dtype=float)
+    walk = []
+    for start, end in zip(corners, np.roll(corners, -1, axis=0), strict=True):
+        length = math.dist(start, end)
+        along = 0.0
+        while along < length - 1.0:
+            walk.append(start + (end - start) * along / length)
+            along += rng.uniform(*spacing_m)
+    walk = np.array(walk)
+    bearing = rng.uniform(0.0, 2.0 * math.pi, len(walk))
+    offset = rng.uniform(*noise_m, len(walk))
+    return walk + offset[:, None] * np.column_stack([np.cos(bearing), np.sin(bearing)])
+
+
+def as_recorded(walk: np.ndarray, *, clockwise: bool) -> np.ndarray:
+    """The walk as a rover file holds it: either way round, one point logged twice (0.4 mm
+    apart) and the first point repeated at the end."""
+    walk = walk[::-1] if clockwise else walk
+    return np.vstack([walk[:5], walk[4] + [0.0004, 0.0], walk[5:], walk[:1]])
+
+
+def vertices(polygon: Polygon) -> np.ndarray:
+    return np.asarray(polygon.exterior.coords)[:-1]
+
+
+def interior_angles_deg(polygon: Polygon) -> np.ndarray:
+    return np.degrees(Field(polygon).interior_angles())
+
+
+def assert_inner_approximation(raw_ring, polygon: Polygon) -> None:
+    """`polygon` is a simple counter-clockwise polygon on or inside the raw levee."""
+    raw = Polygon(raw_ring)
+    assert polygon.is_valid and polygon.exterior.is_ccw
+    assert raw.buffer(1e-9).contains(polygon)
+
+
+def assert_passes_through(polygon: Polygon) -> None:
+    """Conditioning `polygon` again, or its mirror image (as the tillage planner's clockwise
+    frame builds it), changes no coordinate."""
+    again, report = condition_boundary(vertices(polygon))
+    assert np.array_equal(vertices(again), vertices(polygon))
+    assert report == BoundaryReport(len(vertices(polygon)), len(vertices(polygon)), 0.0)
+    mirrored = vertices(polygon) * [-1.0, 1.0]
+    expected = vertices(orient(Polygon(mirrored), sign=1.0))
+    assert np.array_equal(Field.from_vertices(mirrored).vertices, expected)
+
+
+# --- a surveyed rectangle ----------------------------------------------------------------
+
+@pytest.mark.parametrize("clockwise", [False, True], ids=["ccw", "cw"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_surveyed_rectangle_conditions_to_its_four_corners(seed, clockwise):
+    walk = surveyed(RECTANGLE, seed=seed)
+    polygon, report = condition_boundary(as_recorded(walk, clockwise=clockwise))
+    corners = vertices(polygon)
+    assert len(corners) == 4
+    # each edge ends up at most 2 cm (the noise) inside its true line, plus the fitted
+    # line's tilt: a corner moves about 2 cm * sqrt(2) = 2.8 cm inward
+    errors = [min(math.dist(true, corner) for corner in corners) for true in RECTANGLE]
+    assert max(errors) < 0.04
+    assert interior_angles_deg(polygon) == pytest.approx([90.0] * 4, abs=0.1)
+    assert Field(polygon).is_convex()
+    assert_inner_approximation(walk, polygon)
+    assert report.vertices_in == len(walk)  # the duplicate and the closing point not counted
+    assert report.vertices_out == 4
+    # raw points 2 cm outside a line 2 cm inside the true edge, plus the corners
+    assert 0.02 < report.max_shift_m < SURVEY_TOLERANCE_M
+    assert_passes_through(polygon)
+
+
+def test_surveyed_rectangle_file_gives_a_convex_field_with_its_report_and_raw_levee():
+    walk = surveyed(RECTANGLE, seed=3)
+    origin = np.array([212900.0, 410200.0])
+    text = "crs EPSG:5186\n" + "".join(f"{e:.4f} {n:.4f}\n" for e, n in walk + origin)
+    field = field_from_text(text + "entrance 212920 410200\n", name="surveyed")
+    assert len(field.vertices) == 4 and field.is_convex()
+    assert field.boundary_report.vertices_in == len(walk)
+    assert field.boundary_report.vertices_out == 4
+    assert len(field.raw_boundary.exterior.coords) - 1 == len(walk)
+    assert field.raw_boundary.buffer(1e-9).contains(field.boundary)
+    # the entrance snaps onto the conditioned south edge, a few cm from where it was given
+    edge = field.entrance.edge
+    ends_en = field.georef.to_projected(field.vertices[[edge, (edge + 1) % 4]])
+    assert ends_en[:, 1] == pytest.approx([410200.0] * 2, abs=0.05)
+    assert field.boundary.exterior.distance(Point(field.entrance.xy)) < 1e-9
+    assert math.dist(field.georef.to_projected(field.entrance.xy), (212920.0, 410200.0)) < 0.05
+
+
+def test_surveyed_rectangle_as_geojson_conditions_the_same_way():
+    georef = Georeference.centred_on(127.144, 36.289)
+    lon, lat = georef.to_lonlat(surveyed(RECTANGLE, seed=4) - [30.0, 25.0])
+    ring = [[x, y] for x, y in zip(lon, lat, strict=True)]
+    field = field_from_geojson({"type": "Polygon", "coordinates": [[*ring, ring[0]]]})
+    assert len(field.vertices) == 4 and field.is_convex()
+    assert field.area_m2 == pytest.approx(3000.0, rel=0.005)
+
+
+# --- what merges and what stays ----------------------------------------------------------
+
+def test_an_exactly_collinear_vertex_is_removed():
+    polygon, report = condition_boundary([(0, 0), (30, 0), (60, 0), (60, 50), (0, 50)])
+    assert report == BoundaryReport(vertices_in=5, vertices_out=4, max_shift_m=0.0)
+    assert sorted(map(tuple, vertices(polygon).round(9).tolist())) == sorted(RECTANGLE)
+
+
+@pytest.mark.parametrize(
+    ("offset_m", "kept"),
+    [
+        (-0.10, True),  # 10 cm out of the south edge: a bend beyond the tolerance
+        (0.10, True),  # 10 cm into the field: a real (small) dent
+        (-0.04, False),  # within the 5 cm tolerance: merged into the straight edge
+        (0.04, False),
+    ],
+)
+def test_a_vertex_off_a_straight_edge_stays_only_beyond_the_tolerance(offset_m, kept):
+    ring = [(0.0, 0.0), (30.0, offset_m), *RECTANGLE[1:]]
+    polygon, report = condition_boundary(ring)
+    assert_inner_approximation(ring, polygon)
+    if kept:
+        assert np.array_equal(vertices(polygon), np.array(ring))
+    else:
+        assert report.vertices_out == 4
+        # the merged edge lies on the chord (bulge out) or 4 cm in (dent in): inside
+        assert report.max_shift_m == pytest.approx(abs(offset_m), abs=1e-9)
+
+
+def test_a_noise_dent_disappears_but_a_real_inner_corner_stays():
+    walk = surveyed(L_SHAPE, seed=5)
+    polygon, report = condition_boundary(walk)
+    assert report.vertices_out == 6
+    angles = sorted(interior_angles_deg(polygon))
+    assert angles == pytest.approx([90.0] * 5 + [270.0], abs=0.2)
+    assert_inner_approximation(walk, polygon)
+    assert_passes_through(polygon)
+
+
+def test_a_real_concave_field_is_still_refused_by_the_tillage_planner():
+    field = Field.from_vertices(surveyed(L_SHAPE, seed=6), name="ell")
+    assert not field.is_convex()
+    with pytest.raises(PlanningError, match=r"field 'ell' is concave \(interior angle 27\d"):
+        plan_tillage(field, TillageConfig())
+
+
+def test_a_dense_circle_keeps_its_roundness():
+    bearing = np.linspace(0.0, 2.0 * math.pi, 400, endpoint=False)
+    circle = 40.0 * np.column_stack([np.cos(bearing), np.sin(bearing)])
+    polygon, report = condition_boundary(circle)
+    assert report.vertices_in == 400 and report.vertices_out < 100
+    # chords 5 cm deep (the tolerance) cut about 2/3 * 0.05 m * 251 m = 8 m2 of 5027 m2
+    assert polygon.area == pytest.approx(Polygon(circle).area, rel=0.005)
+    assert Field(polygon).is_convex()
+    assert_inner_approximation(circle, polygon)
+    assert_passes_through(polygon)
+
+
+def test_zero_tolerance_only_normalises():
+    recorded = as_recorded(surveyed(RECTANGLE, seed=7), clockwise=True)
+    field = Field.from_vertices(recorded, tolerance_m=0.0)
+    distinct = len(recorded) - 2  # the duplicate and the closing point
+    assert field.boundary_report == BoundaryReport(distinct, distinct, 0.0)
+    assert field.boundary.exterior.is_ccw
+    assert np.array_equal(field.vertices, vertices(field.raw_boundary))
+
+
+# --- behaviour kept ----------------------------------------------------------------------
+
+def data_file_vertices(name: str) -> np.ndarray:
+    """A reference field's vertices read straight from its data file, in the local frame
+    (origin: floor of the smallest coordinates), oriented counter-clockwise."""
+    text = (files("paddy") / "data" / f"{name}.txt").read_text(encoding="utf-8")
+    rows = [line.split("#", 1)[0].split() for line in text.splitlines()]
+    en = np.array([[float(e), float(n)] for e, n, *_ in (r for r in rows if len(r) == 2)
+                   if e not in ("crs", "entrance")])
+    local = en - np.floor(en.min(axis=0))
+    return vertices(orient(Polygon(local), sign=1.0))
+
+
+@pytest.mark.parametrize("name", REFERENCE_FIELDS)
+def test_reference_fields_keep_their_vertices_bitwise(name):
+    field = reference_field(name)
+    assert np.array_equal(field.vertices, data_file_vertices(name))
+    assert field.boundary_report == BoundaryReport(len(field.vertices), len(field.vertices), 0.0)
+    assert np.array_equal(vertices(field.raw_boundary), field.vertices)
+    assert_passes_through(field.boundary)
+
+
+def test_report_as_dict_is_what_summary_json_holds():
+    report = BoundaryReport(vertices_in=87, vertices_out=4, max_shift_m=0.031)
+    assert report.as_dict() == {"vertices_in": 87, "vertices_out": 4, "max_shift_m": 0.031}
+
+
+@pytest.mark.parametrize(
+    ("ring", "message"),
+    [
+        ([(0, 0), (60, 0), (60, 50), (30, 0), (0, 50)],
+         r"not a simple polygon: Ring Self-intersection\[30 0\]"),
+        ([(0, 0), (60, 0), (float("nan"), 50), (0, 50)], r"vertex 2 \(nan, 50.0\) is not finite"),
+        ([(0, 0), (60, 0)], "at least 3 distinct vertices, got 2"),
+    ],
+)
+def test_unusable_rings_are_refused_quoting_the_given_coordinates(ring, message):
+    with pytest.raises(FieldError, match=message):
+        condition_boundary(ring)
+
+
+@pytest.mark.parametrize("tolerance_m", [-0.01, math.nan])
+def test_a_negative_or_nan_tolerance_is_refused(tolerance_m):
+    with pytest.raises(FieldError, match=r"boundary tolerance .* must be a finite value >= 0"):
+        condition_boundary(RECTANGLE, tolerance_m=tolerance_m)
+
+
+# --- property: random convex fields, surveyed -------------------------------------------
+
+@st.composite
+def surveyed_convex_fields(draw):
+    """A random convex field of 3-8 corners, 20-160 m across, walked with 0.3-4 m spacing
+    and up to 2 cm of noise, either way round: (raw ring, true corners)."""
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    n = draw(st.integers(3, 8))
+    bearing = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
+    radius = rng.uniform(10.0, 80.0, n)
+    hull = MultiPoint(radius[:, None] * np.column_stack([np.cos(bearing), np.sin(bearing)]))
+    hull = orient(hull.convex_hull, sign=1.0)
+    corners = vertices(hull) if isinstance(hull, Polygon) else np.array(RECTANGLE)
+    spacing = (draw(st.floats(0.3, 2.0)), draw(st.floats(2.0, 4.0)))
+    walk = surveyed(corners, seed=seed, spacing_m=spacing, noise_m=(0.0, 0.02))
+    return (walk[::-1] if draw(st.booleans()) else walk), corners
+
+
+@settings(max_examples=60, deadline=None)
+@given(surveyed_convex_fields())
+def test_conditioning_a_surveyed_convex_field_is_valid_inside_and_idempotent(case):
+    ring, corners = case
+    polygon, report = condition_boundary(ring)
+    assert_inner_approximation(ring, polygon)
+    assert report.vertices_out <= len(corners)
+    assert shapely.area(polygon) > 0.95 * Polygon(corners).area
+    assert_passes_through(polygon)
