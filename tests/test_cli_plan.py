@@ -6,6 +6,7 @@ import json
 import pytest
 
 from paddy.cli import main
+from paddy.commands.plan import OUTPUTS
 from paddy.route import CSV_COLUMNS, read_csv
 
 SUMMARY_KEYS = {
@@ -45,7 +46,8 @@ def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
     code = main(["plan", str(field), "--crs", "EPSG:5186", "--pattern", "C", "--out", str(out)])
     assert code == 0
     with (out / "route.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
+        *rows, end = csv.DictReader(fh)
+    assert end["index"] == f"# end rows={len(rows)}"
     assert all(212000 < float(r["x"]) < 212060 and 410000 < float(r["y"]) < 410050 for r in rows)
     assert rows[0]["lat"] and rows[0]["lon"]
     assert {r["hitch"] for r in rows} == {"0", "1"}
@@ -61,6 +63,8 @@ def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
         (["default", "--implement-width", "60"], "does not fit"),
         (["default", "--overlap", "0.05", "--headland-passes", "0"], "headland_passes must be"),
         (["default", "--pattern", "X", "--sequence", "ga"], "X drives the tracks one way"),
+        (["default", "--sequence", "ga", "--seed", "-1"], "--seed must be >= 0, got -1"),
+        (["default", "--crs", "EPSG:4326"], "CRS 'EPSG:4326' (WGS 84) is geographic"),
     ],
 )
 def test_bad_input_exits_2_with_a_one_line_error(tmp_path, capsys, arguments, message):
@@ -135,3 +139,106 @@ def test_shift_out_works_the_outermost_passes_nearer_the_levee_for_more_coverage
         summaries[bool(flags)] = json.loads((out / "summary.json").read_text())
     # off by default: the closed loop needs the clearance on the straights too
     assert summaries[True]["coverage_pct"] > summaries[False]["coverage_pct"] + 0.15
+
+
+# --- entry and exit in the figures (issue 10) -------------------------------------------------
+
+
+def test_entry_and_exit_time_and_distance_are_in_the_summary_geojson_and_printed_line(
+    tmp_path, paddy
+):
+    out = tmp_path / "out"
+    run = paddy("plan", "default", "--pattern", "C", "--entry-exit", "--out", out)
+    assert run.code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    time, distance = summary["predicted_time_s"], summary["predicted_distance_m"]
+    assert time["entry"] > 0 and time["exit"] > 0 and distance["entry"] > 0
+    ms = 0.001  # each figure is rounded to ms (mm)
+    assert time["entry_exit"] == pytest.approx(time["entry"] + time["exit"], abs=2 * ms)
+    groups = ("inner_work", "headland_turning", "outer_work", "entry_exit")
+    assert time["total"] == pytest.approx(sum(time[g] for g in groups), abs=4 * ms)
+    assert distance["total"] == pytest.approx(sum(distance[g] for g in groups), abs=4 * ms)
+    # the figures are the route's own: read back, it predicts the same
+    route = read_csv(out / "route.csv")
+    assert route.predicted()["time_s"]["total"] == pytest.approx(time["total"], abs=0.01)
+    geojson = json.loads((out / "route.geojson").read_text())
+    assert geojson["properties"]["predicted_time_s"] == time
+    assert f"{time['total']:.0f} s (entry {time['entry']:.0f} s / {distance['entry']:.0f} m, " \
+           f"exit {time['exit']:.0f} s / {distance['exit']:.0f} m)" in run.out
+    # route.csv ends with its row count, which the summary gives too
+    assert (out / "route.csv").read_text().splitlines()[-1] == f"# end rows={len(route)}"
+    assert summary["waypoints"] == len(route)
+
+
+# --- the output folder ---------------------------------------------------------------------------
+
+
+def test_a_failed_plan_into_a_used_folder_leaves_none_of_the_previous_runs_files(tmp_path, paddy):
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in (*OUTPUTS, "notes.txt"):
+        (out / name).write_text("from the previous run")
+    paddy("plan", "default", "--implement-width", "-1", "--out", out).assert_refused(
+        "plan", "implement_width_m must be a positive number"
+    )
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+def test_the_help_of_out_says_which_files_are_removed(capsys):
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "route.csv, route.geojson, summary.json, plan.png" in text
+    assert "removed from it first, and again if the plan fails" in text
+
+
+@pytest.mark.parametrize("under", ["a_file", "a_file/out"])
+def test_an_out_that_cannot_be_a_folder_is_refused_in_one_line(tmp_path, paddy, under):
+    (tmp_path / "a_file").write_text("")
+    paddy("plan", "default", "--out", tmp_path / under).assert_refused("plan", "output folder")
+
+
+# --- fields as typed: CRS and entrance ---------------------------------------------------------
+
+SQUARE_EN = "212000 410000\n212060 410000\n212060 410050\n212000 410050\n"
+"""A 60 x 50 m field in projected metres (EPSG:5186)."""
+
+
+def test_a_text_fields_crs_line_that_is_geographic_is_refused_naming_the_file(tmp_path, paddy):
+    field = tmp_path / "field.txt"
+    field.write_text("crs EPSG:4326\n" + SQUARE_EN)
+    paddy("plan", field, "--out", tmp_path / "out").assert_refused(
+        "plan", f"{field}: CRS 'EPSG:4326' (WGS 84) is geographic (lon/lat degrees)"
+    )
+
+
+def test_an_entrance_off_the_levee_is_reported_in_the_projected_coordinates_typed(
+    tmp_path, paddy
+):
+    field = tmp_path / "field.txt"
+    field.write_text("crs EPSG:5186\n" + SQUARE_EN)
+    run = paddy("plan", field, "--entrance", "212030", "409995", "--out", tmp_path / "out")
+    # 5 m south of the levee's south edge (y = 410000), whose nearest point is straight north
+    run.assert_refused("plan", "--entrance (212030, 409995) (E N) is 5.00 m from the levee "
+                               "of field; it must lie on the levee (within 0.5 m): the nearest "
+                               "levee point is (212030.00, 410000.00)")
+    assert "(30.00, -5.00)" not in run.err  # not the local map frame
+
+
+def test_an_entrance_off_the_levee_of_a_geojson_field_is_reported_in_lon_lat(tmp_path, paddy):
+    from pathlib import Path
+
+    geojson = Path(__file__).parent / "fixtures" / "pentagon.geojson"
+    run = paddy("plan", geojson, "--entrance", "127.0", "36.0", "--out", tmp_path / "out")
+    run.assert_refused("plan", "--entrance (127, 36) (lon lat) is ")
+    assert "the nearest levee point is (127.14" in run.err
+
+
+@pytest.mark.xfail(strict=True, reason="needs paddy.field.field_from_text to refuse a second "
+                                       "'entrance' line (field.py, see the issue 10 report)")
+def test_a_second_entrance_line_in_a_text_field_is_an_error_not_an_override(tmp_path, paddy):
+    field = tmp_path / "field.txt"
+    field.write_text(SQUARE_EN + "entrance 212030 410000\nentrance 212060 410025\n")
+    paddy("plan", field, "--out", tmp_path / "out").assert_refused(
+        "plan", "line 6: a second 'entrance' line (the first is line 5)"
+    )

@@ -2,8 +2,12 @@
 
 A thin shell: each subcommand lives in its own module under `paddy.commands`, parses its
 arguments, calls one core function and prints. Modules are imported only when their
-subcommand runs, so `paddy plan` never pays for torch. Any `PaddyError` becomes a one-line
-message on stderr and exit status 2.
+subcommand runs, so `paddy plan` never pays for torch.
+
+Exit status: 0 done; 2 bad input: a command-line usage error (argparse), or any
+`PaddyError` (a field, route, configuration or output folder the command cannot use), which
+becomes one line on stderr, `paddy COMMAND: error: MESSAGE`; 3 `paddy simulate` drove the
+route but did not finish it or crossed the levee (its files are written); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -45,8 +49,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(_load(args._module).run(args) or 0)
     except PaddyError as exc:
-        print(f"paddy {args.command}: error: {exc}", file=sys.stderr)
+        message = " ".join(line.strip() for line in str(exc).splitlines())  # one line, always
+        print(f"paddy {args.command}: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"paddy {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

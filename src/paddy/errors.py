@@ -23,7 +23,11 @@ class FieldError(PaddyError):
 
 
 class ConfigError(PaddyError):
-    """A configuration is impossible, e.g. an implement wider than the field allows."""
+    """A configuration is impossible.
+
+    Example scenarios: an implement wider than the field allows, a negative seed, an output
+    folder that cannot be created or written (`paddy.outputs`).
+    """
 
 
 class PlanningError(PaddyError):
@@ -31,7 +35,11 @@ class PlanningError(PaddyError):
 
 
 class RouteError(PaddyError):
-    """A route file or message is malformed."""
+    """A route file or message is malformed, or the route cannot be driven.
+
+    Example scenarios: a route.csv cut short (no `# end rows=N` line), a value that is not
+    a number, a hitch flag other than 0 or 1, consecutive waypoints 100 m apart.
+    """
 
 
 class DeviceError(PaddyError):

@@ -26,7 +26,12 @@ class Georeference:
     origin_n: float
     """Northing of the local origin in the projected CRS, metres."""
     crs: str | None = None
-    """Projected CRS (e.g. 'EPSG:5186' or a PROJ string); None: lat/lon cannot be given."""
+    """Projected CRS (e.g. 'EPSG:5186' or a PROJ string); None: lat/lon cannot be given.
+    A geographic (degrees) or geocentric CRS is refused (`projected_crs`)."""
+
+    def __post_init__(self) -> None:
+        if self.crs is not None:
+            projected_crs(self.crs)
 
     @classmethod
     def centred_on(cls, lon: float, lat: float) -> Georeference:
@@ -39,7 +44,9 @@ class Georeference:
         if self.crs is None:
             raise FieldError("the field has no CRS, so lat/lon cannot be computed")
         try:
-            return Transformer.from_crs(CRS.from_user_input(self.crs), "EPSG:4326", always_xy=True)
+            return Transformer.from_crs(projected_crs(self.crs), "EPSG:4326", always_xy=True)
+        except FieldError:
+            raise
         except Exception as exc:  # pyproj raises CRSError and ProjError
             raise FieldError(f"unusable CRS {self.crs!r}: {exc}") from exc
 
@@ -67,3 +74,20 @@ class Georeference:
             np.asarray(lon, dtype=float), np.asarray(lat, dtype=float), direction="INVERSE"
         )
         return self.to_local(np.column_stack([e, n]))
+
+
+def projected_crs(name: str) -> CRS:
+    """The CRS `name` (an EPSG code, WKT or PROJ string), refused with a FieldError when
+    pyproj cannot read it or when it is not in metres on a map: a geographic CRS such as
+    EPSG:4326 takes lon/lat degrees, which the local metric frame cannot be offset from."""
+    try:
+        crs = CRS.from_user_input(name)
+    except Exception as exc:  # pyproj.exceptions.CRSError
+        raise FieldError(f"unusable CRS {name!r}: {exc}") from exc
+    if crs.is_geographic or crs.is_geocentric:
+        kind = "geographic (lon/lat degrees)" if crs.is_geographic else "geocentric"
+        raise FieldError(
+            f"CRS {name!r} ({crs.name}) is {kind}: a projected text field is in metres, so "
+            "give its projected CRS (e.g. EPSG:5186), or give a WGS84 field as GeoJSON"
+        )
+    return crs

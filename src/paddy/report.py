@@ -1,5 +1,5 @@
 """Figures of a plan: the route over the field (Fig. 17/41 style) and traffic-intensity maps
-(Fig. 42/46), written as PNG files.
+(Fig. 42/46), written as PNG files (each whole or not at all, `paddy.outputs.atomic_path`).
 
 Drawn with matplotlib's object API on an Agg canvas (no pyplot, no global backend switch),
 in the local `map` frame (metres, ENU).
@@ -17,6 +17,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from paddy.outputs import atomic_path
 from paddy.route import SegmentKind
 
 if TYPE_CHECKING:
@@ -95,7 +96,8 @@ def plot_plan(
     ax.legend(handles=_legend(set(kinds), field, operating_limit_m, reverse.any()),
               loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     _finish(ax, title or _plan_title(field, route))
-    fig.savefig(Path(path), bbox_inches="tight")
+    with atomic_path(path) as temp:
+        fig.savefig(temp, bbox_inches="tight")
 
 
 def plot_traffic(raster: CoverageRaster, path: str | Path, *, title: str | None = None) -> None:
@@ -109,7 +111,8 @@ def plot_traffic(raster: CoverageRaster, path: str | Path, *, title: str | None 
     summary = (f"covered {report.covered_pct:.2f} %, skipped {report.skipped_m2:.1f} m2, "
                f"outside {report.outside_m2:.1f} m2, max intensity {report.max_intensity}")
     _finish(ax, f"{title or raster.field.name}\n{summary}")
-    fig.savefig(Path(path), bbox_inches="tight")
+    with atomic_path(path) as temp:
+        fig.savefig(temp, bbox_inches="tight")
 
 
 def _runs(

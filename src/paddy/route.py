@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import csv
 import enum
+import io
 import json
 import math
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -24,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from paddy.errors import RouteError
+from paddy.outputs import atomic_open, write_text_atomic
 
 if TYPE_CHECKING:
     from paddy.geo import Georeference
@@ -75,6 +77,13 @@ GROUPS = ("inner_work", "headland_turning", "outer_work", "entry_exit")
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
+MAX_STEP_M = 20.0
+"""Longest step between consecutive waypoints of a drivable route, metres. The planners
+space waypoints 0.3 m on arcs (`paddy.planning.turns.ARC_STEP_M`) and at most 10 m on
+straights (`STRAIGHT_STEP_M` there, `STRAIGHT_WAYPOINT_M` in `entry_exit`); the plan
+diagnostics' continuity check allows twice that (`check_route(max_gap_m=20)`). A longer
+step is a lost row or a wrong coordinate, which the tracker would drive as a straight line
+across whatever lies between."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -185,6 +194,26 @@ class Route:
                 time[key] += float(duration)
         return {"distance_m": distance, "time_s": time}
 
+    def with_predicted(self) -> Route:
+        """This route with `info['predicted_time_s']` and `info['predicted_distance_m']`
+        (`predicted`, rounded to ms and mm) worked out from its own waypoints.
+
+        The planners fill them in for the coverage route; the entry and exit paths joined
+        to it later (`Route.then`) keep that info, so their time and distance are missing
+        until this is called.
+        """
+        predicted = self.predicted()
+        return self.with_info(
+            predicted_time_s={k: round(v, 3) for k, v in predicted["time_s"].items()},
+            predicted_distance_m={k: round(v, 3) for k, v in predicted["distance_m"].items()},
+        )
+
+    def jumps(self, max_step_m: float | None = None) -> np.ndarray:
+        """Indices i of the waypoints farther than `max_step_m` (default `MAX_STEP_M`) from
+        waypoint i-1: steps no planned route takes (see `MAX_STEP_M`)."""
+        limit = MAX_STEP_M if max_step_m is None else max_step_m
+        return np.flatnonzero(self.segment_lengths() > limit)
+
 
 def _same_place(a: Waypoint, b: Waypoint) -> bool:
     return math.hypot(a.x - b.x, a.y - b.y) < 1e-6 and a.reverse == b.reverse
@@ -201,10 +230,23 @@ x/y are in the input's projected coordinates where the field came projected (the
 offset added back), otherwise in the local `map` frame."""
 
 
+END_LINE = "# end rows="
+"""route.csv's last line is `# end rows=N`, N the number of waypoint rows above it: a file
+cut short (a copy or a run that stopped part way) has no such line or another count, and
+`read_csv` refuses it. Files written before the line existed are refused too (plan again)."""
+FLAG_COLUMNS = ("hitch", "wings", "reverse")
+"""Columns that hold 0 or 1."""
+NUMBER_COLUMNS = ("x", "y", "lbo", "speed_kmh", "heading")
+"""Columns that hold a number."""
+REQUIRED_COLUMNS = (*NUMBER_COLUMNS, *FLAG_COLUMNS, "segment")
+"""Columns `read_csv` needs (the others are for people and GIS tools)."""
+
+
 def write_csv(
     route: Route, path: Path, *, implement: Implement, georef: Georeference | None = None
 ) -> None:
-    """Write `route.csv` (one row per waypoint, hitch 1 = down, speed in km/h)."""
+    """Write `route.csv` (one row per waypoint, hitch 1 = down, speed in km/h), then the
+    `END_LINE`; the file appears whole or not at all (`paddy.outputs.atomic_open`)."""
     xy = route.xy
     heads = route.headings
     tractor = xy + implement.offset_m * np.column_stack([np.cos(heads), np.sin(heads)])
@@ -214,7 +256,7 @@ def write_csv(
         out_xy, out_tractor = georef.to_projected(xy), georef.to_projected(tractor)
         if georef.has_crs:
             lon, lat = georef.to_lonlat(xy)
-    with Path(path).open("w", newline="") as fh:
+    with atomic_open(path, newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(CSV_COLUMNS)
         for i, w in enumerate(route.waypoints):
@@ -226,40 +268,105 @@ def write_csv(
                 int(w.hitch), int(w.wings), int(w.reverse), w.kind.value,
                 f"{out_tractor[i, 0]:.4f}", f"{out_tractor[i, 1]:.4f}", f"{w.heading:.6f}",
             ])
+        writer.writerow([f"{END_LINE}{len(route)}"])
 
 
 def read_csv(path: Path, *, georef: Georeference | None = None) -> Route:
-    """Read a `route.csv` written by `write_csv` back into a local-frame route."""
-    rows = _read_rows(Path(path))
-    xy = np.array([(float(r["x"]), float(r["y"])) for r in rows])
+    """Read a `route.csv` written by `write_csv` back into a local-frame route.
+
+    Refuses, with a `RouteError` naming the file (and the line), anything `write_csv` would
+    not have written: not UTF-8 text, missing columns, no `END_LINE` or a wrong count on it,
+    a row with too few or too many fields, an `index` out of sequence, a value that is not a
+    number, a hitch/wings/reverse other than 0 or 1, an unknown segment kind, fewer than 2
+    waypoints.
+    """
+    path = Path(path)
+    parsed = []
+    for line, row in _read_rows(path):
+        where = f"{path} line {line}"
+        numbers = {}
+        for name in NUMBER_COLUMNS:
+            try:
+                numbers[name] = float(row[name])
+            except ValueError:
+                raise RouteError(f"{where}: {name} {row[name]!r} is not a number") from None
+        for name in FLAG_COLUMNS:
+            if row[name] not in ("0", "1"):
+                raise RouteError(f"{where}: {name} {row[name]!r} must be 0 or 1")
+        try:
+            kind = SegmentKind(row["segment"])
+        except ValueError:
+            known = ", ".join(k.value for k in SegmentKind)
+            raise RouteError(f"{where}: segment {row['segment']!r} is not one of {known}") from None
+        parsed.append((where, numbers, kind, {name: row[name] == "1" for name in FLAG_COLUMNS}))
+    if len(parsed) < 2:
+        raise RouteError(f"{path}: a route needs at least 2 waypoint rows, got {len(parsed)}")
+    xy = np.array([(numbers["x"], numbers["y"]) for _, numbers, _, _ in parsed])
     if georef is not None:
         xy = georef.to_local(xy)
     waypoints = []
-    for (x, y), row in zip(xy, rows, strict=True):
+    for (x, y), (where, numbers, kind, flags) in zip(xy, parsed, strict=True):
         try:
             waypoints.append(Waypoint(
-                x=float(x), y=float(y), heading=float(row["heading"]),
-                kind=SegmentKind(row["segment"]), speed_mps=float(row["speed_kmh"]) * KMH,
-                lbo_m=float(row["lbo"]), hitch=row["hitch"] == "1", wings=row["wings"] == "1",
-                reverse=row["reverse"] == "1",
+                x=float(x), y=float(y), heading=numbers["heading"], kind=kind,
+                speed_mps=numbers["speed_kmh"] * KMH, lbo_m=numbers["lbo"], **flags,
             ))
-        except (KeyError, ValueError) as exc:
-            raise RouteError(f"{path}: row {row.get('index', '?')} is malformed: {exc}") from exc
+        except RouteError as exc:
+            raise RouteError(f"{where}: {exc}") from None
     return Route(tuple(waypoints))
 
 
-def _read_rows(path: Path) -> Sequence[dict[str, str]]:
+def _read_rows(path: Path) -> list[tuple[int, dict[str, str]]]:
+    """(line number, row) of each waypoint row, the file checked whole (see `read_csv`)."""
     try:
-        with path.open(newline="") as fh:
-            reader = csv.DictReader(fh)
-            missing = {"x", "y", "heading", "segment", "speed_kmh", "lbo", "hitch"} - set(
-                reader.fieldnames or ()
-            )
-            if missing:
-                raise RouteError(f"{path}: missing columns {sorted(missing)}")
-            return list(reader)
+        raw = path.read_bytes()
     except OSError as exc:
-        raise RouteError(f"cannot read route {path}: {exc}") from exc
+        raise RouteError(f"cannot read route {path}: {exc.strerror or exc}") from exc
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise RouteError(f"{path}: not a route.csv (not UTF-8 text)") from None
+    if "\x00" in text:
+        raise RouteError(f"{path}: not a route.csv (binary data)")
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        table = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
+    except csv.Error as exc:
+        raise RouteError(f"{path} line {reader.line_num}: {exc}") from None
+    if not table:
+        raise RouteError(f"{path}: empty file, not a route.csv")
+    header = [name.strip() for name in table[0][1]]
+    missing = [name for name in REQUIRED_COLUMNS if name not in header]
+    if missing:
+        raise RouteError(f"{path}: missing columns {missing}")
+    last_line, last = table[-1]
+    end = last[0].strip() if len(last) == 1 else ""
+    if not end.startswith(END_LINE):
+        raise RouteError(
+            f"{path}: no '{END_LINE}N' line at its end: the file is cut short, or older "
+            "than that line (plan it again)"
+        )
+    rows = table[1:-1]
+    count = end.removeprefix(END_LINE)
+    if count != str(len(rows)):
+        raise RouteError(
+            f"{path} line {last_line}: says {count} rows, the file has {len(rows)}: "
+            "rows were lost or added"
+        )
+    checked = []
+    for position, (line, cells) in enumerate(rows):
+        if len(cells) != len(header):
+            raise RouteError(
+                f"{path} line {line}: {len(cells)} fields where the header has {len(header)}"
+            )
+        row = {name: cell.strip() for name, cell in zip(header, cells, strict=True)}
+        if "index" in row and row["index"] != str(position):
+            raise RouteError(
+                f"{path} line {line}: index {row['index']!r} where {position} was expected: "
+                "rows are missing or out of order"
+            )
+        checked.append((line, row))
+    return checked
 
 
 def to_geojson(route: Route, georef: Georeference | None = None) -> dict[str, Any]:
@@ -295,4 +402,5 @@ def _run_key(w: Waypoint) -> tuple[SegmentKind, bool, bool, bool]:
 
 
 def write_geojson(route: Route, path: Path, georef: Georeference | None = None) -> None:
-    Path(path).write_text(json.dumps(to_geojson(route, georef), indent=1))
+    """Write `to_geojson`; the file appears whole or not at all."""
+    write_text_atomic(path, json.dumps(to_geojson(route, georef), indent=1))

@@ -275,6 +275,7 @@ def test_plan_cli_writes_the_traffic_maps_and_their_figures(tmp_path):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["operation"] == "puddling" and summary["sequence"] == "gathering"
     assert summary["traffic"]["puddling"]["covered_pct"] >= 98.5
-    header, *rows = (tmp_path / "route.csv").read_text().splitlines()
+    header, *rows, end = (tmp_path / "route.csv").read_text().splitlines()
+    assert end == f"# end rows={len(rows)}"
     wings = header.split(",").index("wings")
     assert {row.split(",")[wings] for row in rows} == {"0", "1"}

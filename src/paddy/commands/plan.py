@@ -1,8 +1,11 @@
 """`paddy plan FIELD --operation tillage --pattern C --out DIR`: plan a coverage route.
 
-Writes DIR/route.csv (`paddy.route.CSV_COLUMNS`), DIR/route.geojson, DIR/summary.json
-(planner facts, predicted time and distance per segment kind and group, ideal-following
-coverage) and DIR/plan.png. FIELD is a field file (`paddy.field.read_field`) or `default`
+Writes DIR/route.csv (`paddy.route.CSV_COLUMNS`, ending in `# end rows=N`), DIR/route.geojson,
+DIR/summary.json (planner facts, predicted time and distance per segment kind and group,
+entry and exit included, the waypoint count, ideal-following coverage) and DIR/plan.png;
+puddling adds DIR/traffic_puddling.png and DIR/traffic_leveling.png (`OUTPUTS`). Each file
+appears whole or not at all, and a failed plan leaves none of them in DIR
+(`paddy.outputs.OutputFolder`). FIELD is a field file (`paddy.field.read_field`) or `default`
 (the embedded pentagon). Planning goes through `paddy.planning.request.plan`, the entry
 point the planner service uses too; `IMPLEMENTS` names each operation's implement.
 """
@@ -15,11 +18,17 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-from paddy.errors import ConfigError
-from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.errors import ConfigError, FieldError
+from paddy.field import ENTRANCE_TOL_M, FIELD_SPEC_HELP, GEOJSON_SUFFIXES, Field, load_field
+from paddy.geo import projected_crs
+from paddy.outputs import OutputFolder, write_text_atomic
 from paddy.planning.request import Operation, PlanRequest, plan
-from paddy.route import KMH, Route, write_csv, write_geojson
+from paddy.route import KMH, Route, SegmentKind, write_csv, write_geojson
 from paddy.vehicle import Implement
+
+OUTPUTS = ("route.csv", "route.geojson", "summary.json", "plan.png",
+           "traffic_puddling.png", "traffic_leveling.png")
+"""Every file `paddy plan` writes into --out (the traffic maps for puddling only)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -81,7 +90,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar=("E", "N"),
         help="entrance on the levee (projected metres, or lon lat for GeoJSON)",
     )
-    parser.add_argument("--crs", default=None, help="CRS of a projected text field, e.g. EPSG:5186")
+    parser.add_argument("--crs", default=None,
+                        help="projected CRS of a text field in metres, e.g. EPSG:5186")
     parser.add_argument(
         "--entry-exit",
         action="store_true",
@@ -94,42 +104,108 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="track order of puddling (default ga) and of tillage with the C pattern "
              "(default gathering)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the genetic algorithm")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the genetic algorithm (>= 0)")
     parser.add_argument("--w1", type=float, default=1.0, help="eq. 4.6 weight of d_start")
     parser.add_argument("--w2", type=float, default=1.0, help="eq. 4.6 weight of d_end")
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR",
+        help=f"output folder, created if missing; the files this command writes "
+             f"({', '.join(OUTPUTS)}) are removed from it first, and again if the plan fails, "
+             f"so none are left from an earlier run; other files stay",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    field = _field(args)
-    request = _request(args)
-    route = plan(field, request)
-    implement = IMPLEMENTS[request.operation](request)
-    out: Path = args.out
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create output folder {out}: {exc.strerror or exc}") from exc
-    write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
-    write_geojson(route, out / "route.geojson", field.georef)
-    summary = _summary(field, route, implement)
-    if request.operation is Operation.PUDDLING:
-        summary["traffic"] = _traffic_maps(field, route, request, out)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    _plot(
-        field, route, out / "plan.png", width_m=implement.width_m, overlap_m=request.overlap_init_m
-    )
+    inputs = [args.field] if Path(args.field).is_file() else []
+    with OutputFolder(args.out, OUTPUTS, inputs=inputs) as out:
+        if args.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+        field = _field(args)
+        request = _request(args)
+        route = plan(field, request).with_predicted()  # with the entry and exit paths
+        implement = IMPLEMENTS[request.operation](request)
+        write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
+        write_geojson(route, out / "route.geojson", field.georef)
+        summary = _summary(field, route, implement)
+        if request.operation is Operation.PUDDLING:
+            summary["traffic"] = _traffic_maps(field, route, request, out)
+        write_text_atomic(out / "summary.json", json.dumps(summary, indent=1))
+        _plot(field, route, out / "plan.png", width_m=implement.width_m,
+              overlap_m=request.overlap_init_m)
     print(
         f"planned {args.operation} of {field.name} ({summary['field_area_m2']:.1f} m2): "
         f"n_h {summary['n_h']}, n_i {summary['n_i']}, {len(route)} waypoints, "
-        f"{summary['predicted_time_s']['total']:.0f} s, "
-        f"coverage {summary['coverage_pct']:.2f} % -> {out}"
+        f"{summary['predicted_time_s']['total']:.0f} s{_entry_exit_text(summary)}, "
+        f"coverage {summary['coverage_pct']:.2f} % -> {args.out}"
     )
     return 0
 
 
+def _entry_exit_text(summary: dict) -> str:
+    """' (entry 95 s / 53 m, exit 80 s / 44 m)' when the route has them, else ''."""
+    time, distance = summary["predicted_time_s"], summary["predicted_distance_m"]
+    parts = [f"{kind.value} {time[kind.value]:.0f} s / {distance[kind.value]:.0f} m"
+             for kind in (SegmentKind.ENTRY, SegmentKind.EXIT) if distance[kind.value] > 0.0]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def _field(args: argparse.Namespace) -> Field:
-    return load_field(args.field, crs=args.crs, entrance=args.entrance)
+    """The field of FIELD, --crs and --entrance; an entrance off the levee is reported in
+    the coordinates given (projected E N, or lon lat for GeoJSON), not the local frame."""
+    if args.crs is not None:
+        projected_crs(args.crs)
+    try:
+        return load_field(args.field, crs=args.crs, entrance=args.entrance)
+    except FieldError as exc:
+        if args.entrance is None:
+            raise
+        try:  # was it the entrance? (the field alone loads)
+            field = load_field(args.field, crs=args.crs)
+        except FieldError:
+            raise exc from None
+        raise FieldError(_entrance_problem(args.field, field, args.entrance) or str(exc)) from exc
+
+
+def _entrance_problem(spec: str, field: Field, given: list[float]) -> str | None:
+    """Why `given` (as typed: E N, or lon lat for a GeoJSON file) is no entrance of `field`,
+    in the coordinates typed; None when it is not the distance from the levee."""
+    from shapely.geometry import Point
+
+    shown = f"({given[0]:g}, {given[1]:g})"
+    if not all(math.isfinite(v) for v in given):
+        return f"--entrance {shown} is not a finite point"
+    georef = field.georef
+    if georef is None:
+        return None
+    lonlat = Path(spec).suffix.lower() in GEOJSON_SUFFIXES or _starts_with_brace(spec)
+    if lonlat and not (abs(given[0]) <= 180.0 and abs(given[1]) <= 90.0):
+        return None  # read_field's own message says it is no lon/lat
+    local = (georef.from_lonlat([given[0]], [given[1]]) if lonlat else georef.to_local([given]))[0]
+    ring = field.boundary.exterior
+    distance = ring.distance(Point(*local))
+    if distance <= ENTRANCE_TOL_M:
+        return None
+    nearest = ring.interpolate(ring.project(Point(*local)))
+    if lonlat:
+        lon, lat = georef.to_lonlat([[nearest.x, nearest.y]])
+        near, form = f"({lon[0]:.7f}, {lat[0]:.7f})", "lon lat"
+    else:
+        e, n = georef.to_projected([[nearest.x, nearest.y]])[0]
+        near, form = f"({e:.2f}, {n:.2f})", "E N"
+    return (
+        f"--entrance {shown} ({form}) is {distance:.2f} m from the levee of {field.name}; it "
+        f"must lie on the levee (within {ENTRANCE_TOL_M} m): the nearest levee point is {near}"
+    )
+
+
+def _starts_with_brace(spec: str) -> bool:
+    """Whether the file `spec` looks like JSON (what `read_field` takes for GeoJSON)."""
+    try:
+        with Path(spec).open("rb") as fh:
+            return fh.read(64).lstrip(b"\xef\xbb\xbf").lstrip().startswith(b"{")
+    except OSError:
+        return False
 
 
 def _request(args: argparse.Namespace) -> PlanRequest:
@@ -181,7 +257,7 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
     }
 
 
-def _traffic_maps(field: Field, route: Route, request: PlanRequest, out: Path) -> dict:
+def _traffic_maps(field: Field, route: Route, request: PlanRequest, out: OutputFolder) -> dict:
     """traffic_puddling.png / traffic_leveling.png and their coverage figures."""
     from paddy.planning.puddling import route_traffic
     from paddy.report import plot_traffic

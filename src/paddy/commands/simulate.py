@@ -8,24 +8,40 @@ field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
 tillage with the C pattern, or puddling with `--implement harrow`
 (`paddy.planning.request.plan`), which also gives coverage and boundary figures.
+
+Each file appears whole or not at all, and a failed run leaves none of them in DIR
+(`paddy.outputs.OutputFolder`). A route.csv is refused (exit 2) when `paddy.route.read_csv`
+refuses it or when consecutive waypoints are more than `paddy.route.MAX_STEP_M` apart. Exit
+status: 0 when the tracker finished the route inside the levee, `EXIT_RUN_FAILED` (3) when it
+did not finish (SAFE_STOP, time limit) or the tractor or implement crossed the levee; the
+files are written in both cases.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
-from paddy.errors import ConfigError
+import numpy as np
+
+from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.outputs import OutputFolder
 from paddy.planning.puddling import PuddlingConfig, winged_rotary
-from paddy.route import KMH, Route, read_csv
+from paddy.planning.turns import STRAIGHT_STEP_M
+from paddy.route import KMH, MAX_STEP_M, Route, read_csv
 from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
 from paddy.vehicle import ROTARY_CULTIVATOR
 
+EXIT_RUN_FAILED = 3
+"""Exit status of a run that did not finish the route or crossed the levee."""
+OUTPUTS = ("route.csv", "trajectory.csv", "metrics.json", "report.png")
+"""Every file `paddy simulate` writes into --out (`paddy.sim.plots.write_run`)."""
 IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": winged_rotary(PuddlingConfig())}
 """--implement choices: the tillage rotary cultivator; for puddling, the point the puddling
 route follows (the rotary's centre) with the harrow's unfolded wings as its span."""
@@ -46,45 +62,86 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--lookahead", type=float, default=TrackerConfig.lookahead_m, metavar="M",
                         help="fixed look-ahead distance from the implement")
     parser.add_argument("--noiseless", action="store_true", help="perfect GNSS/INS")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (>= 0)")
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR",
+        help=f"output folder, created if missing; the files this command writes "
+             f"({', '.join(OUTPUTS)}) are removed from it first (not ROUTE_OR_FIELD itself), "
+             f"and again if the run fails, so none are left from an earlier run; other files "
+             f"stay",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    tracker_config = TrackerConfig(lookahead_m=args.lookahead,
-                                   implement=IMPLEMENTS[args.implement])
-    route_field = None
-    if args.field is not None:
-        route_field = load_field(args.field)
-    field, route = load_route(args.source, work_kmh=args.speed_kmh, turn_kmh=args.turn_speed_kmh,
-                              config=tracker_config, field=route_field)
-    sensors = GnssInsConfig()
-    sim_config = SimConfig(
-        vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], implement=tracker_config.implement),
-        sensors=sensors.noiseless() if args.noiseless else sensors,
-    )
-    out: Path = args.out
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create output folder {out}: {exc.strerror or exc}") from exc
-    result = simulate(route, tracker_config=tracker_config, sim_config=sim_config,
-                      seed=args.seed, field=field)
-    metrics = {"source": args.source, "soil": args.soil, "seed": args.seed,
-               "lookahead_m": args.lookahead, **result.metrics()}
-    from paddy.sim.plots import write_run  # matplotlib only when a run is drawn
+    inputs = [p for p in (args.source, args.field) if p is not None and Path(p).is_file()]
+    with OutputFolder(args.out, OUTPUTS, inputs=inputs) as out:
+        if args.seed < 0:
+            raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+        tracker_config = TrackerConfig(lookahead_m=args.lookahead,
+                                       implement=IMPLEMENTS[args.implement])
+        route_field = None
+        if args.field is not None:
+            route_field = load_field(args.field)
+        field, route = load_route(args.source, work_kmh=args.speed_kmh,
+                                  turn_kmh=args.turn_speed_kmh, config=tracker_config,
+                                  field=route_field)
+        refuse_jumps(route, args.source)
+        sensors = GnssInsConfig()
+        sim_config = SimConfig(
+            vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], implement=tracker_config.implement),
+            sensors=sensors.noiseless() if args.noiseless else sensors,
+        )
+        result = simulate(route, tracker_config=tracker_config, sim_config=sim_config,
+                          seed=args.seed, field=field)
+        metrics = {"source": args.source, "soil": args.soil, "seed": args.seed,
+                   "lookahead_m": args.lookahead, **result.metrics()}
+        from paddy.sim.plots import write_run  # matplotlib only when a run is drawn
 
-    write_run(result, out, metrics, title=f"{Path(args.source).name}, {args.soil} soil",
-              georef=None if field is None else field.georef)
+        write_run(result, out.path, metrics, title=f"{Path(args.source).name}, {args.soil} soil",
+                  georef=None if field is None else field.georef)
     covered = "" if metrics["skipped_pct"] is None else f", skipped {metrics['skipped_pct']:.2f} %"
     print(
         f"simulated {len(route)} waypoints in {metrics['time_s']:.0f} s "
         f"({metrics['final_state']}: {metrics['reason']}): lateral RMSE "
         f"{100 * metrics['lateral_rmse_m']:.1f} cm, heading RMSE "
         f"{metrics['heading_rmse_deg']:.2f} deg{covered}, "
-        f"{metrics['realtime_factor']:.0f}x real time -> {out}"
+        f"{metrics['realtime_factor']:.0f}x real time -> {args.out}"
     )
+    failure = run_failure(metrics)
+    if failure:
+        print(f"paddy simulate: {failure}; files written to {args.out}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     return 0
+
+
+def run_failure(metrics: dict) -> str | None:
+    """Why the run counts as failed (`EXIT_RUN_FAILED`), or None: the tracker did not
+    finish the route, or the outlines crossed the levee (`boundary_violations` > 0)."""
+    problems = []
+    if not metrics["finished"]:
+        problems.append(f"the run ended in {metrics['final_state']} ({metrics['reason']})")
+    if metrics["boundary_violations"]:
+        problems.append(
+            f"{metrics['boundary_violations']} boundary violations (up to "
+            f"{100 * metrics['boundary_max_depth_m']:.1f} cm over the levee)"
+        )
+    return " and ".join(problems) or None
+
+
+def refuse_jumps(route: Route, source: str) -> None:
+    """Raise RouteError when consecutive waypoints are more than `MAX_STEP_M` apart."""
+    jumps = route.jumps()
+    if not jumps.size:
+        return
+    i = int(jumps[0])
+    lengths = route.segment_lengths()
+    raise RouteError(
+        f"{source}: waypoint {i} is {lengths[i]:.1f} m from waypoint {i - 1} ({jumps.size} "
+        f"such steps); planned routes step at most {STRAIGHT_STEP_M:g} m (on straights), this "
+        f"one {float(np.median(lengths[1:])):.2f} m in the median, and more than "
+        f"{MAX_STEP_M:g} m is no drive between two waypoints: a row is missing or a "
+        f"coordinate is wrong"
+    )
 
 
 def load_route(

@@ -15,6 +15,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from paddy.geo import Georeference
+from paddy.outputs import atomic_path, write_text_atomic
 from paddy.route import write_csv
 from paddy.sim.scenario import SimResult, write_trajectory_csv
 
@@ -63,16 +64,18 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
         + f", {m['time_s']:.0f} s",
         fontsize=10,
     )
-    figure.savefig(path, dpi=110)
+    with atomic_path(path) as temp:
+        figure.savefig(temp, dpi=110)
 
 
 def write_run(
     result: SimResult, out: Path, metrics: dict, *, title: str, georef: Georeference | None = None
 ) -> None:
-    """The files of a run in `out`: route.csv (the route followed; projected x/y with
-    `georef`), trajectory.csv, metrics.json and report.png."""
+    """The files of a run in `out`: route.csv (the route followed; projected
+    x/y with `georef`), trajectory.csv, metrics.json and report.png, each whole or not at all
+    (`paddy.outputs.atomic_path`)."""
     write_csv(result.route, out / "route.csv", implement=result.vehicle_config.implement,
               georef=georef)
     write_trajectory_csv(result, out / "trajectory.csv")
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=1))
     plot_run(result, out / "report.png", title=title)

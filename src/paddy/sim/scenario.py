@@ -22,6 +22,7 @@ import shapely
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.outputs import atomic_open
 from paddy.planning.diagnostics import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.sensors import GnssIns, GnssInsConfig
@@ -487,9 +488,10 @@ def c_turn_route(
 
 
 def write_trajectory_csv(result: SimResult, path: Path) -> None:
-    """trajectory.csv: one row per sensor period, `TRAJECTORY_COLUMNS`."""
+    """trajectory.csv: one row per sensor period, `TRAJECTORY_COLUMNS`; the file appears
+    whole or not at all (`paddy.outputs.atomic_open`)."""
     integer = {"hitch", "wings", "waypoint", "state"}
-    with Path(path).open("w", newline="") as fh:
+    with atomic_open(path, newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(TRAJECTORY_COLUMNS)
         columns = [result.columns[name] for name in TRAJECTORY_COLUMNS]
