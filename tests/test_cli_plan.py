@@ -219,9 +219,9 @@ def test_an_entrance_off_the_levee_is_reported_in_the_projected_coordinates_type
     field.write_text("crs EPSG:5186\n" + SQUARE_EN)
     run = paddy("plan", field, "--entrance", "212030", "409995", "--out", tmp_path / "out")
     # 5 m south of the levee's south edge (y = 410000), whose nearest point is straight north
-    run.assert_refused("plan", "--entrance (212030, 409995) (E N) is 5.00 m from the levee "
-                               "of field; it must lie on the levee (within 0.5 m): the nearest "
-                               "levee point is (212030.00, 410000.00)")
+    run.assert_refused("plan", "entrance E/N (212030.00, 409995.00) is 5.00 m from the levee "
+                               "(nearest levee point E/N (212030.00, 410000.00)); it must lie "
+                               "on the boundary (within 0.5 m)")
     assert "(30.00, -5.00)" not in run.err  # not the local map frame
 
 
@@ -230,12 +230,10 @@ def test_an_entrance_off_the_levee_of_a_geojson_field_is_reported_in_lon_lat(tmp
 
     geojson = Path(__file__).parent / "fixtures" / "pentagon.geojson"
     run = paddy("plan", geojson, "--entrance", "127.0", "36.0", "--out", tmp_path / "out")
-    run.assert_refused("plan", "--entrance (127, 36) (lon lat) is ")
-    assert "the nearest levee point is (127.14" in run.err
+    run.assert_refused("plan", "entrance lon/lat (127.0000000, 36.0000000) is ")
+    assert "nearest levee point lon/lat (127.14" in run.err
 
 
-@pytest.mark.xfail(strict=True, reason="needs paddy.field.field_from_text to refuse a second "
-                                       "'entrance' line (field.py, see the issue 10 report)")
 def test_a_second_entrance_line_in_a_text_field_is_an_error_not_an_override(tmp_path, paddy):
     field = tmp_path / "field.txt"
     field.write_text(SQUARE_EN + "entrance 212030 410000\nentrance 212060 410025\n")

@@ -132,9 +132,11 @@ class Field:
         ring = self.boundary.exterior
         distance = ring.distance(Point(x, y))
         if distance > ENTRANCE_TOL_M:
+            nearest = ring.interpolate(ring.project(Point(x, y)))
             raise FieldError(
-                f"entrance ({x:.2f}, {y:.2f}) is {distance:.2f} m from the levee; "
-                f"it must lie on the boundary (within {ENTRANCE_TOL_M} m)"
+                f"entrance {self.describe((x, y))} is {distance:.2f} m from the levee "
+                f"(nearest levee point {self.describe((nearest.x, nearest.y))}); it must lie "
+                f"on the boundary (within {ENTRANCE_TOL_M} m)"
             )
         snapped = ring.interpolate(ring.project(Point(x, y)))
         verts = self.vertices
@@ -144,6 +146,13 @@ class Field:
         ]
         edge = int(np.argmin(edge_distances))
         return dataclasses.replace(self, entrance=Entrance(snapped.x, snapped.y, edge))
+
+    def describe(self, xy: Sequence[float]) -> str:
+        """A `map` point in the coordinates the field was given in (`Georeference.describe`),
+        for messages."""
+        if self.georef is None:
+            return f"({float(xy[0]):.2f}, {float(xy[1]):.2f})"
+        return self.georef.describe(np.asarray(xy, dtype=float))
 
     @property
     def vertices(self) -> np.ndarray:
@@ -478,6 +487,7 @@ def field_from_text(
     vertices: list[tuple[float, float]] = []
     lines: list[int] = []
     file_entrance: tuple[float, float] | None = None
+    entrance_line = 0
     file_crs: str | None = None
     for number, raw_line in enumerate(text.splitlines(), start=1):
         tokens = [t for t in re.split(r"[\s,;]+", raw_line.split("#", 1)[0].strip()) if t]
@@ -487,9 +497,17 @@ def field_from_text(
         if keyword == "crs":
             if len(tokens) != 2:
                 raise FieldError(f"line {number}: expected 'crs NAME', got {raw_line.strip()!r}")
+            if file_crs is not None:
+                raise FieldError(f"line {number}: a second 'crs' line; give the CRS once")
             file_crs = tokens[1]
         elif keyword == "entrance":
+            if file_entrance is not None:
+                raise FieldError(
+                    f"line {number}: a second 'entrance' line (the first is line "
+                    f"{entrance_line}); a field has one entrance"
+                )
             file_entrance = _text_pair(tokens[1:], number, raw_line, "entrance E N")
+            entrance_line = number
         elif not vertices and all(t.lower() in _HEADER_WORDS for t in tokens):
             continue  # a CSV header such as "easting,northing"
         else:

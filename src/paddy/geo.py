@@ -29,6 +29,9 @@ class Georeference:
     """Projected CRS (e.g. 'EPSG:5186' or a PROJ string); None: lat/lon cannot be given.
     A geographic (degrees) or geocentric CRS is refused (`projected_crs`)."""
 
+    lonlat_input: bool = False
+    """The field was given in WGS84 lon/lat (GeoJSON): messages quote lon/lat."""
+
     def __post_init__(self) -> None:
         if self.crs is not None:
             projected_crs(self.crs)
@@ -37,7 +40,7 @@ class Georeference:
     def centred_on(cls, lon: float, lat: float) -> Georeference:
         """A transverse Mercator frame tangent at (lon, lat): east/north metres, scale 1."""
         proj = f"+proj=tmerc +lat_0={lat:.9f} +lon_0={lon:.9f} +k=1 +x_0=0 +y_0=0 +ellps=WGS84"
-        return cls(0.0, 0.0, proj)
+        return cls(0.0, 0.0, proj, lonlat_input=True)
 
     @cached_property
     def _to_wgs84(self) -> Transformer:
@@ -53,6 +56,15 @@ class Georeference:
     @property
     def has_crs(self) -> bool:
         return self.crs is not None
+
+    def describe(self, xy: np.ndarray) -> str:
+        """A local point (x, y) as the user gave it: 'lon/lat (..)' for a WGS84 field,
+        'E/N (..)' in the projected CRS otherwise."""
+        if self.lonlat_input:
+            lon, lat = self.to_lonlat(np.asarray(xy, dtype=float).reshape(1, 2))
+            return f"lon/lat ({float(lon[0]):.7f}, {float(lat[0]):.7f})"
+        e, n = self.to_projected(np.asarray(xy, dtype=float))
+        return f"E/N ({e:.2f}, {n:.2f})"
 
     def to_projected(self, xy: np.ndarray) -> np.ndarray:
         """Local (n, 2) -> projected CRS coordinates (n, 2)."""

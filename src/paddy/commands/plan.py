@@ -18,8 +18,8 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-from paddy.errors import ConfigError, FieldError
-from paddy.field import ENTRANCE_TOL_M, FIELD_SPEC_HELP, GEOJSON_SUFFIXES, Field, load_field
+from paddy.errors import ConfigError
+from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.geo import projected_crs
 from paddy.outputs import OutputFolder, write_text_atomic
 from paddy.planning.request import Operation, PlanRequest, plan
@@ -151,62 +151,11 @@ def _entry_exit_text(summary: dict) -> str:
 
 
 def _field(args: argparse.Namespace) -> Field:
-    """The field of FIELD, --crs and --entrance; an entrance off the levee is reported in
-    the coordinates given (projected E N, or lon lat for GeoJSON), not the local frame."""
+    """The field of FIELD, --crs and --entrance (`load_field`: messages quote the
+    coordinates given, projected E/N or lon/lat)."""
     if args.crs is not None:
         projected_crs(args.crs)
-    try:
-        return load_field(args.field, crs=args.crs, entrance=args.entrance)
-    except FieldError as exc:
-        if args.entrance is None:
-            raise
-        try:  # was it the entrance? (the field alone loads)
-            field = load_field(args.field, crs=args.crs)
-        except FieldError:
-            raise exc from None
-        raise FieldError(_entrance_problem(args.field, field, args.entrance) or str(exc)) from exc
-
-
-def _entrance_problem(spec: str, field: Field, given: list[float]) -> str | None:
-    """Why `given` (as typed: E N, or lon lat for a GeoJSON file) is no entrance of `field`,
-    in the coordinates typed; None when it is not the distance from the levee."""
-    from shapely.geometry import Point
-
-    shown = f"({given[0]:g}, {given[1]:g})"
-    if not all(math.isfinite(v) for v in given):
-        return f"--entrance {shown} is not a finite point"
-    georef = field.georef
-    if georef is None:
-        return None
-    lonlat = Path(spec).suffix.lower() in GEOJSON_SUFFIXES or _starts_with_brace(spec)
-    if lonlat and not (abs(given[0]) <= 180.0 and abs(given[1]) <= 90.0):
-        return None  # read_field's own message says it is no lon/lat
-    local = (georef.from_lonlat([given[0]], [given[1]]) if lonlat else georef.to_local([given]))[0]
-    ring = field.boundary.exterior
-    distance = ring.distance(Point(*local))
-    if distance <= ENTRANCE_TOL_M:
-        return None
-    nearest = ring.interpolate(ring.project(Point(*local)))
-    if lonlat:
-        lon, lat = georef.to_lonlat([[nearest.x, nearest.y]])
-        near, form = f"({lon[0]:.7f}, {lat[0]:.7f})", "lon lat"
-    else:
-        e, n = georef.to_projected([[nearest.x, nearest.y]])[0]
-        near, form = f"({e:.2f}, {n:.2f})", "E N"
-    return (
-        f"--entrance {shown} ({form}) is {distance:.2f} m from the levee of {field.name}; it "
-        f"must lie on the levee (within {ENTRANCE_TOL_M} m): the nearest levee point is {near}"
-    )
-
-
-def _starts_with_brace(spec: str) -> bool:
-    """Whether the file `spec` looks like JSON (what `read_field` takes for GeoJSON)."""
-    try:
-        with Path(spec).open("rb") as fh:
-            return fh.read(64).lstrip(b"\xef\xbb\xbf").lstrip().startswith(b"{")
-    except OSError:
-        return False
-
+    return load_field(args.field, crs=args.crs, entrance=args.entrance)
 
 def _request(args: argparse.Namespace) -> PlanRequest:
     return PlanRequest(
@@ -254,6 +203,7 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
         "skipped_pct": round(coverage.skipped_pct, 3),
         "skipped_m2": round(coverage.skipped_m2, 3),
         "outside_m2": round(coverage.outside_m2, 3),
+        **({} if field.boundary_report is None else {"boundary": field.boundary_report.as_dict()}),
     }
 
 
