@@ -34,6 +34,21 @@ class PlanningError(PaddyError):
     """A planner could not produce a route that passes its diagnostics."""
 
 
+class PlanningTimeoutError(PlanningError):
+    """A plan ran past its time budget (`paddy.planning.budget.PlanBudget`).
+
+    Example scenarios: a minimum turning radius of 1000 m that leaves the corner clean-up
+    search nothing to find, the exact track order of a field with hundreds of tracks.
+    """
+
+    def __init__(self, budget_s: float) -> None:
+        super().__init__(f"planning exceeded its time budget of {budget_s:g} s")
+        self.budget_s = budget_s
+
+    def __reduce__(self) -> tuple[type, tuple[float]]:
+        return type(self), (self.budget_s,)  # pickles (a worker process sends it back)
+
+
 class RouteError(PaddyError):
     """A route file or message is malformed, or the route cannot be driven.
 

@@ -72,10 +72,13 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError, require_numbers
 from paddy.field import ENTRANCE_TOL_M, Entrance, Field
+from paddy.planning import budget
 from paddy.planning.diagnostics import arc_radii, densified_poses
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
+ASTAR_CHECK_EVERY = 4095
+"""A* checks the plan's time budget once per 4096 expanded cells (a mask: 2^k - 1)."""
 STRAIGHT_COST = 10
 """A* cost of a horizontal or vertical move (Figure 52 (a))."""
 DIAGONAL_COST = 14
@@ -308,6 +311,7 @@ def astar(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) ->
     heappush, heappop = heapq.heappush, heapq.heappop
     unreached = 1 << 62
     expanded = 0
+    check = budget.check
     while heap:
         n = heappop(heap) & mask
         if closed[n]:
@@ -316,6 +320,8 @@ def astar(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]) ->
             break
         closed[n] = 1
         expanded += 1
+        if not expanded & ASTAR_CHECK_EVERY:
+            check()
         gn = g[n]
         for offset, cost in offsets:
             m = n + offset
@@ -345,6 +351,7 @@ def lops(points: np.ndarray, grid: SearchGrid) -> np.ndarray:
     A -> C (C the node after B) crosses only free cells; keeps the end points."""
     kept = [0]
     for i in range(1, len(points) - 1):
+        budget.check()
         if not grid.segment_free(points[kept[-1]], points[i + 1]):
             kept.append(i)
     kept.append(len(points) - 1)
@@ -507,6 +514,7 @@ def plan_path(
         config.u_obstacles and u_at_goal) else None
     _check_u_fits(space, (start, start_u), (goal, goal_u), config)
     placed = [u for u in (start_u, goal_u) if u is not None]
+    budget.progress("A* search", 0.0)
     grid = _build_grid(field, space, placed, config)
     s_cell, g_cell = _snap(grid, start, "start"), _snap(grid, goal, "goal")
     # A* floods every cell with f below the optimum, so start it at the end whose U forces
@@ -528,6 +536,7 @@ def plan_path(
     inner = smooth[(start_u is None):len(smooth) - (goal_u is None)]
     points = np.vstack([start.xy, inner, goal.xy])
     wp_lops = len(smooth_lops) + (start_u is not None) + (goal_u is not None)
+    budget.progress("drivable path", 0.5)
     driving = time.perf_counter()
     rig = Rig(field, space, config)
     path = drive(rig, points, start, goal, config, reverse_at_start=reverse_at_start,
@@ -598,9 +607,12 @@ def complete_route(
     """
     first, last = coverage[0], coverage[-1]
     plans = []
-    for plan, pose in ((entry_path, Pose2D(first.x, first.y, first.heading)),
-                       (exit_path, Pose2D(last.x, last.y, last.heading))):
-        plans.append(_with_fewer_u(plan, field, pose, config, fallback=without_u_if_too_narrow))
+    for k, (name, plan, pose) in enumerate((
+            ("entry path", entry_path, Pose2D(first.x, first.y, first.heading)),
+            ("exit path", exit_path, Pose2D(last.x, last.y, last.heading)))):
+        with budget.span(name, 0.5 * k, 0.5 * (k + 1)):
+            plans.append(_with_fewer_u(plan, field, pose, config,
+                                       fallback=without_u_if_too_narrow))
     entry, leave = plans
     joined = Route(entry.route.waypoints, dict(coverage.info)).then(coverage).then(leave.route)
     return joined.with_info(entry=entry.stats(), exit=leave.stats())
@@ -1115,6 +1127,7 @@ def _chain(nodes: list[Pose2D],
     i = 0
     while i < len(nodes) - 1:
         for j in range(len(nodes) - 1, i, -1):
+            budget.check()
             word = hop(nodes[i], nodes[j])
             if word is not None:
                 pieces += word

@@ -45,8 +45,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import shapely
 
-from paddy.errors import ConfigError, PlanningError
+from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
+from paddy.planning import budget
 from paddy.planning.diagnostics import (
     INSIDE_TOL_M,
     ConvexField,
@@ -190,9 +191,13 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
     )
     failure: PlanningError | None = None
     for n_h in counts:
+        budget.check()
+        budget.progress(f"n_h = {n_h}", 0.0)
         try:
             stages = _cleaned(field, _plan_with(field, config, n_h), config)
             route = _route_of(field, stages, config)
+        except PlanningTimeoutError:
+            raise
         except PlanningError as exc:
             failure = exc
             continue
@@ -321,6 +326,7 @@ def _outermost_round(
     the last pass ends where that turn allows. Returns (round, connection legs)."""
     failure: PlanningError | None = None
     for start_edge in edges:
+        budget.check()
         outer = headland_passes(cf, np.array([offset_m]), start_edge, limits)
         if not outer:
             raise PlanningError("the field has no room for the outermost headland round")
@@ -330,6 +336,8 @@ def _outermost_round(
                 cf, limits, (last.origin, last.direction, last.t_start + MIN_PASS_M, last.t_max),
                 entry, SegmentKind.CONNECTION,
             )
+        except PlanningTimeoutError:
+            raise
         except PlanningError as exc:
             failure = exc
             continue
@@ -373,6 +381,7 @@ def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
     base = sum(leg.length_m for leg in stages.outermost)
     options: list[tuple[float, int]] = []  # (extra m, edge)
     for edge in {p.edge for p in stages.round.passes[:-1]}:
+        budget.check()
         legs, fitted = _round_legs(cf, limits, stages.round, config, (edge,))
         if fitted:
             options.append((sum(leg.length_m for leg in legs) - base, edge))
@@ -380,6 +389,8 @@ def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
     chosen: list[int] = []
     cleaned = stages
     while options and _leveling_pct(field, cleaned, config) < target:
+        budget.check()
+        budget.progress("corner clean-ups", len(chosen) / (len(chosen) + len(options)))
         chosen.append(options.pop(0)[1])
         legs, fitted = _round_legs(cf, limits, stages.round, config, chosen)
         cleaned = replace(stages, outermost=legs, cleanups=fitted)

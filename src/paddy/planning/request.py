@@ -16,6 +16,8 @@ from typing import ClassVar
 
 from paddy.errors import ConfigError, require_numbers
 from paddy.field import Field
+from paddy.planning import budget
+from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit import EntryExitConfig, complete_route
 from paddy.planning.puddling import PuddlingConfig, plan_puddling
 from paddy.planning.sequence import TrackOrderer, orderer_named
@@ -179,14 +181,29 @@ class PlanRequest:
         )
 
 
-def plan(field: Field, request: PlanRequest) -> Route:
-    """The route for `request` on `field`: coverage, then entry and exit when asked."""
-    if request.operation is Operation.TILLAGE:
-        route = plan_tillage(field, request.tillage_config())
-    else:
-        route = plan_puddling(field, request.puddling_config())
+def plan(field: Field, request: PlanRequest, *, time_budget_s: float | None = None) -> Route:
+    """The route for `request` on `field`: coverage, then entry and exit when asked.
+
+    With `time_budget_s`, the plan stops with `PlanningTimeoutError` ("planning exceeded its time
+    budget of ... s") once that many seconds have passed (`paddy.planning.budget`); inside a
+    caller's `PlanBudget` the caller's deadline holds as well. Progress reports: the
+    coverage route from 0 to 0.9 (to 1 without entry and exit), the entry and exit paths
+    after it.
+    """
+    if time_budget_s is not None:
+        with PlanBudget(time_budget_s):
+            return plan(field, request)
+    budget.check()
+    coverage_share = 0.9 if request.entry_exit else 1.0
+    with budget.span(request.operation.value, 0.0, coverage_share):
+        if request.operation is Operation.TILLAGE:
+            route = plan_tillage(field, request.tillage_config())
+        else:
+            route = plan_puddling(field, request.puddling_config())
     if request.entry_exit:
-        route = complete_route(
-            field, route, request.entry_exit_config(), without_u_if_too_narrow=True
-        )
+        with budget.span("entry and exit paths", coverage_share, 1.0):
+            route = complete_route(
+                field, route, request.entry_exit_config(), without_u_if_too_narrow=True
+            )
+    budget.progress("planned", 1.0)
     return route

@@ -36,7 +36,8 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Polygon
 
-from paddy.errors import ConfigError, PlanningError
+from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
+from paddy.planning import budget
 from paddy.planning.diagnostics import ConvexField, pose_clearance
 from paddy.planning.headland import ManoeuvreLimits, connection_start
 from paddy.planning.tracks import InnerTrack, TrackLayout
@@ -48,6 +49,10 @@ PENALTY_FACTOR = 1.0e4
 more than any feasible order of a paddy field, so one infeasible turn never pays off."""
 EXACT_MAX_BLOCK = 15
 """Largest block (tracks of one parity) that `ExactOrder` solves by Held-Karp DP."""
+EXACT_MAX_SEARCH_BLOCK = 40
+"""Largest block `ExactOrder` takes on at all: its local search, where Held-Karp does not
+reach, grows with about n^2.5 (24 tracks ~20 s, 40 ~90 s on a loaded 2-core machine; the
+reference fields have at most 24), and a larger field (ten_ha: 128) is refused at once."""
 _FEASIBLE_TOL_M = 1e-9
 OR_OPT_LENGTHS = (1, 2, 3)
 NEIGHBOURHOOD_WINDOW = 15
@@ -266,6 +271,7 @@ def tabulate_turn_lengths(
         feasible &= np.abs(index[:, None] - index[None, :]) <= max_index_gap
     for side, i, j in itertools.product((0, 1), range(n), range(n)):
         if feasible[i, j]:
+            budget.check()
             length = length_of(i, j, bool(side))
             if length is None:
                 blocked[side, i, j] = True
@@ -583,6 +589,7 @@ def neighbourhood(problem: SequenceProblem, *, window: int = NEIGHBOURHOOD_WINDO
     identity = np.arange(n)
     moves: list[np.ndarray] = []
     for where in problem.block_slices:
+        budget.check()
         lo, hi = where.start, where.stop
         for a, b in itertools.combinations(range(lo, hi), 2):
             if b - a > window:
@@ -617,6 +624,7 @@ def local_search(
     current = np.asarray(order, dtype=np.intp)
     cost = float(problem.best_costs(current[None])[0][0])
     for _ in range(max_rounds):
+        budget.check()
         candidates = current[moves]
         costs, _ = problem.best_costs(candidates)
         k = int(np.argmin(costs))
@@ -640,6 +648,7 @@ def greedy_orders(problem: SequenceProblem) -> np.ndarray:
     first_block = problem.blocks[0]
     orders = []
     for first, first_forward in itertools.product(first_block, (False, True)):
+        budget.check()
         tracks = [first]
         remaining = [list(b) for b in problem.blocks]
         remaining[0].remove(first)
@@ -712,6 +721,8 @@ class GeneticOrder:
         fitness = problem.best_costs(population)[0]
         kick_every = math.ceil(problem.n / KICK_SCALE_TRACKS)
         for generation in range(self.generations):
+            budget.check()
+            budget.progress("GA track order", generation / max(1, self.generations))
             rank = np.argsort(fitness, kind="stable")
             elite = population[rank[: self.elite]]
             children = self._offspring(problem, population, fitness, rng)
@@ -794,15 +805,29 @@ def _swap_mutation(
 class ExactOrder:
     """Best-known order: Held-Karp DP over (visited set, last track) block by block, both
     first directions, when every block has at most `max_block` tracks (exact optimum of
-    eq. 4.6); otherwise a multi-start local search (greedy, gathering and `restarts` random
-    starts, each followed by `kicks` perturbation rounds)."""
+    eq. 4.6; 2^15 x 15 states at the default); otherwise, and not exact, a multi-start local
+    search (greedy, gathering and `restarts` random starts, each followed by `kicks`
+    perturbation rounds). `TrackOrder.info["method"]` says which ran. Both stop at the
+    plan's time budget (`paddy.planning.budget`); a block over `max_search_block` tracks is
+    refused with a `PlanningError` that names the GA instead."""
 
     max_block: int = EXACT_MAX_BLOCK
+    max_search_block: int = EXACT_MAX_SEARCH_BLOCK
     restarts: int = 20
     kicks: int = 30
     seed: int = 0
 
+    def fits(self, problem: SequenceProblem) -> bool:
+        """Every block has at most `max_search_block` tracks."""
+        return max(len(b) for b in problem.blocks) <= self.max_search_block
+
     def order(self, problem: SequenceProblem) -> TrackOrder:
+        if not self.fits(problem):
+            raise PlanningError(
+                f"the exact track order takes blocks of at most {self.max_search_block} tracks "
+                f"(its search would run for many minutes); this field has "
+                f"{max(len(b) for b in problem.blocks)}: use the ga order"
+            )
         if max(len(b) for b in problem.blocks) <= self.max_block:
             tracks, first_forward = held_karp(problem)
             return problem.evaluate(tracks, first_forward=first_forward, method="held_karp")
@@ -817,7 +842,8 @@ class ExactOrder:
             problem.random_orders(rng, self.restarts),
         ])
         best, best_cost = starts[0], math.inf
-        for start in starts:
+        for k, start in enumerate(starts):
+            budget.progress("best-known track order (local search)", k / len(starts))
             current, cost = local_search(problem, start, moves=moves)
             for _ in range(self.kicks):
                 candidate = kick(current, moves, rng, strength=3)
@@ -894,6 +920,7 @@ def _held_karp_block(
     masks = np.arange(full)
     popcount = np.bitwise_count(masks)
     for size in range(2, m + 1):
+        budget.check()
         layer = masks[popcount == size]
         step = problem.turn[side[size - 2]][np.ix_(tracks, tracks)]  # (last l, next j)
         prev = layer[:, None] & ~bits[None, :]  # (c, j): the set before j joined
@@ -947,11 +974,14 @@ def blocked_exits(
     out = np.zeros((2, len(tracks)), dtype=bool)
     for k, track in enumerate(tracks):
         for forward in (False, True):
+            budget.check()
             heading = track.direction if forward else track.direction + math.pi
             u = np.array([math.cos(heading), math.sin(heading)])
             exit_xy = np.asarray(track.end if forward else track.start) + limits.offset_m * u
             try:
                 connection_start(field, np.array([*exit_xy, heading]), limits)
+            except PlanningTimeoutError:
+                raise
             except PlanningError:
                 out[int(forward), k] = True
     return out
@@ -1035,10 +1065,12 @@ def order_tracks(
 
 def solve(problem: SequenceProblem, orderer: TrackOrderer) -> TrackOrder:
     """`orderer.order(problem)`; the GA falls back on the best-known search when its order
-    keeps an infeasible turn and that search finds fewer."""
+    keeps an infeasible turn, the problem is small enough for that search
+    (`EXACT_MAX_SEARCH_BLOCK`) and it finds fewer."""
     result = orderer.order(problem)
-    if result.infeasible_transitions and isinstance(orderer, GeneticOrder):
-        fallback = ExactOrder(seed=orderer.seed).order(problem)
+    exact = ExactOrder(seed=getattr(orderer, "seed", 0))
+    if result.infeasible_transitions and isinstance(orderer, GeneticOrder) and exact.fits(problem):
+        fallback = exact.order(problem)
         if fallback.infeasible_transitions < result.infeasible_transitions:
             return fallback
     return result
