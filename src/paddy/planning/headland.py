@@ -133,10 +133,13 @@ edge short of the corner by about r^2 (tan(delta/2) - delta/2), r ~ R + w/2 its 
 0.16 m2 at 30 deg and 5.6 m2 at 90 deg for R 4 m, w 2.2 m, where a corner turn costs some
 25 m of manoeuvre (about a minute). Up to 30 deg the arc loses less than a corner turn's
 time would till; surveyed, curved and kinked levees turn by a few degrees a vertex."""
-CURVE_EXTRA_OFFSET_M = (0.0, 0.02, 0.05, 0.1)
-"""Extra offsets tried for the passes of a curved stretch whose arcs swing an outline
-corner over the levee at their eq. 3.4 offsets; the least that fits is taken
-(`follow_curves`)."""
+CURVE_OFFSET_STEP_M = 0.025
+"""Step by which the passes at a bend of a curved stretch move in where their arc swings an
+outline corner over the levee at their eq. 3.4 offsets (`follow_curves`); neighbours differ
+by one step at most, so that the crossings of their lines stay in order at bends of a few
+degrees (a step moves a crossing by step / sin(turn): 0.3 m at 5 deg)."""
+CURVE_MAX_EXTRA_M = 0.5
+"""Farthest a pass of a curved stretch moves in (a strip that wide stays untilled)."""
 
 
 def operating_limit_m(width_m: float, overlap_init_m: float) -> float:
@@ -398,12 +401,11 @@ def _joinable(cf: ConvexField, a: HeadlandPass, b: HeadlandPass) -> bool:
 
 def _curve_pass(
     cf: ConvexField, p: HeadlandPass, extra_m: float, limits: ManoeuvreLimits
-) -> HeadlandPass | None:
-    """Pass `p` on a curved stretch: `extra_m` farther from its edge, no shift out."""
+) -> HeadlandPass:
+    """Pass `p` on a curved stretch: `extra_m` farther from its edge, no shift out (its
+    straight may be short or empty at a tight bend: the arcs into and out of it drive it)."""
     origin = p.origin + extra_m * cf.normals[p.edge]
     t0, t1 = line_extent(cf, origin, p.direction, limits)
-    if t1 - t0 < MIN_PASS_M:
-        return None
     return replace(
         p, offset_m=p.offset_m + extra_m, origin=origin, t_start=t0, t_max=t1,
         work_offset_m=None, shift=None,
@@ -416,10 +418,10 @@ def follow_curves(
     """`passes` (no clean-ups) with every run of passes that meet at gentle vertices joined
     by forward arcs (`CurveJoin`), each pass then starting where the arc into it ends.
 
-    A run is moved in by the least of `CURVE_EXTRA_OFFSET_M` at which every arc of it fits
-    (an arc swings the implement's rear and the tractor's front out by about
-    c^2 / (2 (rho + w/2)), c their distance from the rear axle); where none does, the arcs
-    that fit at the passes' own offsets are taken and corner turns join the rest. Each arc
+    The passes at a bend whose arc swings an outline corner over the levee (the implement's
+    rear and the tractor's front swing out by about c^2 / (2 (rho + w/2)), c their distance
+    from the rear axle) move in step by step (`_joined_run`); where that does not help,
+    corner turns join what the arcs cannot. Each arc
     may use half of each line it joins, between the crossings with its neighbours' lines.
     """
     joined = [False] + [_joinable(cf, a, b) for a, b in itertools.pairwise(passes)]
@@ -438,16 +440,34 @@ def follow_curves(
 def _joined_run(
     cf: ConvexField, passes: list[HeadlandPass], k: int, end: int, limits: ManoeuvreLimits
 ) -> list[HeadlandPass]:
-    """Passes k..end-1 (each joinable to the next) joined by arcs (`follow_curves`)."""
-    for extra in CURVE_EXTRA_OFFSET_M:
-        run = [_curve_pass(cf, p, extra, limits) for p in passes[k:end]]
-        if any(p is None for p in run):
+    """Passes k..end-1 (each joinable to the next) joined by arcs (`follow_curves`).
+
+    Every pass starts at its own offset; both passes of an arc that does not fit move one
+    `CURVE_OFFSET_STEP_M` further in, and their neighbours follow to stay within a step,
+    until every arc fits or a pass would pass `CURVE_MAX_EXTRA_M`: the moves stay local to
+    the tight bends.
+    """
+    original = passes[k:end]
+    top = round(CURVE_MAX_EXTRA_M / CURVE_OFFSET_STEP_M)
+    level = np.zeros(len(original), dtype=int)
+    run = [_curve_pass(cf, p, 0.0, limits) for p in original]
+    joins = _run_joins(cf, run, limits)
+    while not all(joins):
+        wanted = level.copy()
+        for i, curve in enumerate(joins):
+            if curve is None:
+                wanted[i : i + 2] = level[i : i + 2] + 1
+        for i in range(1, len(wanted)):  # neighbours within one step
+            wanted[i] = max(wanted[i], wanted[i - 1] - 1)
+        for i in range(len(wanted) - 2, -1, -1):
+            wanted[i] = max(wanted[i], wanted[i + 1] - 1)
+        if wanted.max() > top:
             break
-        joins = _run_joins(cf, run, limits)  # type: ignore[arg-type]
-        if all(j is not None for j in joins):
-            return _with_joins(run, joins)  # type: ignore[arg-type]
-    run = list(passes[k:end])
-    return _with_joins(run, _run_joins(cf, run, limits))
+        for j in np.flatnonzero(wanted != level):
+            run[j] = _curve_pass(cf, original[j], wanted[j] * CURVE_OFFSET_STEP_M, limits)
+        level = wanted
+        joins = _run_joins(cf, run, limits)
+    return _with_joins(run, joins)
 
 
 def _run_joins(
@@ -462,6 +482,28 @@ def _run_joins(
         on = (crossings[i + 1][0] if i + 1 < len(crossings) else b.t_max) - s_cross
         joins.append(CurveJoin.fitting(cf, limits, a, b, (0.5 * back, 0.5 * on)))
     return joins
+
+
+def _without_short_ends(
+    cf: ConvexField, passes: list[HeadlandPass], limits: ManoeuvreLimits
+) -> list[HeadlandPass]:
+    """`passes` without those shorter than `MIN_PASS_M` that are not driven by arcs into
+    and out of them (a pass after a dropped one starts unjoined, where it was reached)."""
+    passes = list(passes)
+    while True:
+        short = [
+            i for i, p in enumerate(passes)
+            if p.t_max - p.t_start < MIN_PASS_M
+            and not (p.curve_in and i + 1 < len(passes) and passes[i + 1].curve_in)
+        ]
+        if not short:
+            return passes
+        i = short[0]
+        if i + 1 < len(passes) and passes[i + 1].curve_in is not None:
+            after = passes[i + 1]
+            t0, _ = line_extent(cf, after.origin, after.direction, limits)
+            passes[i + 1] = replace(after, t_start=t0, curve_in=None)
+        del passes[i]
 
 
 def _with_joins(run: list[HeadlandPass], joins: list[CurveJoin | None]) -> list[HeadlandPass]:
@@ -529,9 +571,14 @@ def headland_passes(
     *,
     clean_ups: bool | Collection[int] = False,
     outermost_work_offset_m: float | None = None,
+    overrun: int = 0,
 ) -> list[HeadlandPass]:
     """Passes of every round (outermost first), edges counter-clockwise from `first_edge`;
     passes that meet at gentle vertices are joined by forward arcs (`follow_curves`).
+
+    With `overrun` k the first round drives on over its first k passes again and the
+    others start k edges later: the rounds then change at another vertex
+    (`round_change_overruns`).
 
     With `clean_ups` (True: every edge; else the edges named) the outermost passes but the
     last of all are followed by their clean-ups (`HeadlandPass.reversed`), tried by
@@ -542,16 +589,15 @@ def headland_passes(
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
     passes = []
     for loop, offset in enumerate(offsets):
-        for k in range(n):
-            e = (first_edge + k) % n
+        for k in range(n + overrun if loop == 0 else n):
+            e = (first_edge + k + (overrun if loop > 0 else 0)) % n
             u = edges[e] / np.hypot(*edges[e])
             origin = cf.vertices[e] + offset * cf.normals[e]
             t0, t1 = line_extent(cf, origin, u, limits)
-            if t1 - t0 >= MIN_PASS_M:
-                work = outermost_work_offset_m if loop == 0 else None
-                p = HeadlandPass(loop, e, float(offset), origin, u, t0, t1, work_offset_m=work)
-                passes.append(p.with_shift_out(cf, limits))
-    passes = follow_curves(cf, passes, limits)
+            work = outermost_work_offset_m if loop == 0 else None
+            p = HeadlandPass(loop, e, float(offset), origin, u, t0, t1, work_offset_m=work)
+            passes.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
+    passes = _without_short_ends(cf, follow_curves(cf, passes, limits), limits)
     if clean_ups is False:
         return passes
     edges_cleaned = range(n) if clean_ups is True else frozenset(clean_ups)
@@ -566,6 +612,39 @@ def headland_passes(
         ):
             with_clean_ups.append(p.reversed(cf, limits))
     return with_clean_ups
+
+
+ROUND_CHANGE_WINDOW_M = 15.0
+"""Levee length either side of a vertex over which a round change's reversing corner turn
+needs the levee straight (about its alignment plus reversing approach)."""
+ROUND_CHANGE_TRIES = 3
+"""Vertices tried for the change from round to round (`round_change_overruns`)."""
+
+
+def round_change_overruns(cf: ConvexField, first_edge: int) -> list[int]:
+    """`headland_passes(overrun=...)` values to try, best first: 0 (the rounds change
+    where they start), then the edges to the vertices a reversing corner turn suits best
+    on a curved levee: real corners (turn > `CURVE_MAX_TURN_DEG`) first, then those with
+    the least heading change within `ROUND_CHANGE_WINDOW_M` along the levee.
+    At most `ROUND_CHANGE_TRIES`; only 0 where the start is a real corner.
+    """
+    v = cf.vertices
+    n = len(v)
+    edges = np.roll(v, -1, axis=0) - v
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    headings = np.arctan2(edges[:, 1], edges[:, 0])
+    turns = np.abs(np.angle(np.exp(1j * (headings - np.roll(headings, 1)))))  # at vertex k
+    gentle = turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+    if not gentle[first_edge]:
+        return [0]
+    # heading change within the window either side of each vertex (the levee's bend there)
+    at = np.r_[0.0, np.cumsum(lengths)[:-1]]  # distance along the levee to vertex k
+    apart = np.abs(at[:, None] - at[None, :])
+    apart = np.minimum(apart, lengths.sum() - apart)
+    bend = (turns[None, :] * (apart <= ROUND_CHANGE_WINDOW_M)).sum(axis=1)
+    score = np.where(gentle, bend, -1.0)
+    order = [int((k - first_edge) % n) for k in np.argsort(score, kind="stable")]
+    return [0, *[k for k in order if k != 0][: ROUND_CHANGE_TRIES - 1]]
 
 
 def corner_turn(

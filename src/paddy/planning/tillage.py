@@ -57,6 +57,7 @@ from paddy.planning.headland import (
     headland_legs,
     headland_offsets,
     headland_passes,
+    round_change_overruns,
 )
 from paddy.planning.sequence import TrackOrderer, inner_track_problem
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
@@ -74,6 +75,10 @@ from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 ANGLE_SWEEP_STEP_DEG = 15.0
 """Coarse sweep step of the driving-angle search, besides every edge direction."""
+ROUNDS_ONLY_START_EDGES = 6
+"""Start edges a plan of headland rounds only tries, per rounding and round count: each
+failing try is a slow corner-turn search, and a field of many short edges (a curved levee)
+would otherwise try them all."""
 
 
 HEADLAND_ONLY_NOTE = (
@@ -624,10 +629,20 @@ def _plan_with(
         legs += turn_out
     else:
         first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
-    passes = headland_passes(
-        cf, offsets, first_edge, limits, outermost_work_offset_m=config.outermost_work_offset_m
-    )
-    legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
+    failure: PlanningError | None = None
+    for overrun in round_change_overruns(cf, first_edge):
+        passes = headland_passes(
+            cf, offsets, first_edge, limits, overrun=overrun,
+            outermost_work_offset_m=config.outermost_work_offset_m,
+        )
+        try:
+            legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
+            break
+        except PlanningError as exc:
+            failure = exc
+    else:
+        assert failure is not None
+        raise failure
     if not legs:
         raise PlanningError(f"field {field.name!r} leaves no room for any pass")
     return legs, layout
@@ -694,13 +709,15 @@ def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
 
 
 def _shortest_edges_first(field: Field) -> list[int]:
-    """Edge indices by length, shortest first: where rounds-only planning starts.
+    """The `ROUNDS_ONLY_START_EDGES` shortest edges, shortest first: where rounds-only
+    planning starts.
 
     The first pass needs no corner turn into it, and reversing onto an outermost pass
     (module docstring of `paddy.planning.headland`) is hardest along a short edge.
     """
     edges = field.edge_vectors()
-    return [int(e) for e in np.argsort(np.hypot(edges[:, 0], edges[:, 1]), kind="stable")]
+    order = np.argsort(np.hypot(edges[:, 0], edges[:, 1]), kind="stable")
+    return [int(e) for e in order[:ROUNDS_ONLY_START_EDGES]]
 
 
 def _duration(legs: list[Leg], config: TillageConfig) -> float:
