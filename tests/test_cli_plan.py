@@ -240,3 +240,12 @@ def test_a_second_entrance_line_in_a_text_field_is_an_error_not_an_override(tmp_
     paddy("plan", field, "--out", tmp_path / "out").assert_refused(
         "plan", "line 6: a second 'entrance' line (the first is line 5)"
     )
+
+
+def test_a_plan_past_its_time_budget_stops_with_one_line_and_leaves_no_files(tmp_path, paddy):
+    # R = 1000 m leaves the corner-turn searches nothing to find: minutes without a budget
+    out = tmp_path / "out"
+    run = paddy("plan", "default", "--min-turn-radius", "1000", "--time-budget", "1",
+                "--out", out)
+    run.assert_refused("plan", "planning exceeded its time budget of 1 s")
+    assert not any(out.iterdir())

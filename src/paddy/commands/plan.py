@@ -26,6 +26,8 @@ from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.route import KMH, Route, SegmentKind, write_csv, write_geojson
 from paddy.vehicle import Implement
 
+DEFAULT_TIME_BUDGET_S = 120.0
+"""Default of `--time-budget`: the 10 ha reference field plans in a few seconds."""
 OUTPUTS = ("route.csv", "route.geojson", "summary.json", "plan.png",
            "traffic_puddling.png", "traffic_leveling.png")
 """Every file `paddy plan` writes into --out (the traffic maps for puddling only)."""
@@ -106,6 +108,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the genetic algorithm (>= 0)")
+    parser.add_argument(
+        "--time-budget", type=float, default=DEFAULT_TIME_BUDGET_S, metavar="S",
+        help=f"stop planning with an error after S seconds (> 0; default "
+             f"{DEFAULT_TIME_BUDGET_S:g})",
+    )
     parser.add_argument("--w1", type=float, default=1.0, help="eq. 4.6 weight of d_start")
     parser.add_argument("--w2", type=float, default=1.0, help="eq. 4.6 weight of d_end")
     parser.add_argument(
@@ -123,7 +130,8 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
         field = _field(args)
         request = _request(args)
-        route = plan(field, request).with_predicted()  # with the entry and exit paths
+        # with the entry and exit paths
+        route = plan(field, request, time_budget_s=args.time_budget).with_predicted()
         implement = IMPLEMENTS[request.operation](request)
         write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
         write_geojson(route, out / "route.geojson", field.georef)

@@ -99,6 +99,7 @@ from functools import cached_property
 import numpy as np
 
 from paddy.errors import PlanningError
+from paddy.planning import budget
 from paddy.planning.diagnostics import ConvexField, point_clearance
 from paddy.planning.turns import Leg, arc, join, mirror, straight, to_frame, transform
 from paddy.route import SegmentKind
@@ -453,6 +454,7 @@ def _joined_run(
     run = [_curve_pass(cf, p, 0.0, limits) for p in original]
     joins = _run_joins(cf, run, limits)
     while not all(joins):
+        budget.check()
         wanted = level.copy()
         for i, curve in enumerate(joins):
             if curve is None:
@@ -670,6 +672,7 @@ def corner_turn(
     heading = math.atan2(u[1], u[0])
 
     def turn_at(t: float) -> list[Leg] | None:
+        budget.check()
         return _turn_from(cf, limits, np.array([*(origin + t * u), heading]), target, kind)
 
     found = _latest_turn(turn_at, t_lo, t_hi)

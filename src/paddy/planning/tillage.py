@@ -48,6 +48,7 @@ from shapely import Polygon
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
+from paddy.planning import budget
 from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.headland import (
     ManoeuvreLimits,
@@ -374,7 +375,8 @@ def _quickest(
     """The quickest of `best` and the plans at `angles` (`_plan_angle`), and the last
     failure."""
     failure: PlanningError | None = None
-    for angle in angles:
+    for k, angle in enumerate(angles):
+        budget.progress("driving angles", k / len(angles))
         try:
             plan = _plan_angle(field, config, angle)
         except PlanningError as exc:
@@ -482,6 +484,7 @@ def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
     )
     failure: PlanningError | None = None
     for n_h in counts:
+        budget.check()
         best: _Plan | None = None
         inner = _inner_legs(field, config, angle, n_h)
         for clockwise in _roundings(field, inner[0]):
@@ -631,6 +634,7 @@ def _plan_with(
         first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
     failure: PlanningError | None = None
     for overrun in round_change_overruns(cf, first_edge):
+        budget.check()
         passes = headland_passes(
             cf, offsets, first_edge, limits, overrun=overrun,
             outermost_work_offset_m=config.outermost_work_offset_m,
@@ -686,6 +690,7 @@ def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
             frame_field = _mirrored(field) if clockwise else field
             cf = ConvexField(frame_field.vertices)
             for first_edge in _shortest_edges_first(frame_field):
+                budget.check()
                 passes = headland_passes(
                     cf, offsets, first_edge, limits, clean_ups=config.corner_clean_ups,
                     outermost_work_offset_m=config.outermost_work_offset_m,
