@@ -7,6 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(diagnostic_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RouteWaypoint.msg"
@@ -17,7 +18,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrackingStatus.msg"
   "srv/PlanCoverage.srv"
   "srv/PlanEntryExit.srv"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs diagnostic_msgs
+  "action/PlanCoverage.action"
+  DEPENDENCIES action_msgs builtin_interfaces std_msgs geometry_msgs diagnostic_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

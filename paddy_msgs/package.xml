@@ -3,7 +3,7 @@
 <package format="3">
   <name>paddy_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the Paddy autonomous paddy-field tractor: routes, field boundaries, vehicle commands, tracking status, planning services.</description>
+  <description>Interfaces of the Paddy autonomous paddy-field tractor: routes, field boundaries, vehicle commands, tracking status, planning services and the coverage-planning action.</description>
   <maintainer email="paddy-dev@example.com">Paddy developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,7 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>diagnostic_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

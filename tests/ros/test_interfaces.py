@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import (
     FieldBoundary,
     Route,
@@ -37,6 +38,7 @@ def _filled(msg_type):
 MESSAGES = [
     FieldBoundary, Route, RouteSummary, RouteWaypoint, TrackingStatus, VehicleCommand,
     PlanCoverage.Request, PlanCoverage.Response, PlanEntryExit.Request, PlanEntryExit.Response,
+    PlanCoverageAction.Goal, PlanCoverageAction.Result, PlanCoverageAction.Feedback,
 ]
 
 
@@ -65,3 +67,16 @@ def test_segment_constants_match_the_core_segment_kinds():
 
     for kind in SegmentKind:
         assert getattr(RouteWaypoint, kind.name) == kind.code
+
+
+def test_the_coverage_action_carries_the_service_request_and_response_fields():
+    # the goal is the request, field for field; the result is the response, then its extras
+    goal = PlanCoverageAction.Goal.get_fields_and_field_types()
+    assert goal == PlanCoverage.Request.get_fields_and_field_types()
+    result = PlanCoverageAction.Result.get_fields_and_field_types()
+    response = PlanCoverage.Response.get_fields_and_field_types()
+    assert list(result.items())[: len(response)] == list(response.items())
+    assert list(result)[len(response):] == ["planning_time", "error_code"]
+    assert PlanCoverageAction.Feedback.get_fields_and_field_types() == {
+        "stage": "string", "progress": "float", "elapsed": "builtin_interfaces/Duration",
+    }
