@@ -4,7 +4,8 @@ A core config is a frozen dataclass whose `__post_init__` judges its values
 (`paddy.errors.ConfigError`). `ConfigParameters` declares one ROS parameter per field
 (nested dataclasses flattened as `implement.width_m`), with the field's docstring as the
 parameter description, builds the config from them, and refuses a `ros2 param set` that the
-config would refuse.
+config would refuse. A field's `metadata` may add to its descriptor: `range` (from, to) and
+`read_only` (`ros2 param describe` shows them; rclpy itself then refuses what they exclude).
 """
 
 from __future__ import annotations
@@ -22,8 +23,14 @@ from functools import cache
 from typing import Any
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -85,6 +92,39 @@ def parameter_spec(cls: type, config: Any, prefix: str = "") -> ParameterSpec:
     return out
 
 
+def field_metadata(cls: type, prefix: str = "") -> dict[str, Any]:
+    """Flattened parameter name -> the field's `metadata` (only fields that have some)."""
+    hints = typing.get_type_hints(cls)
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        leaf, _ = _leaf_type(hints[f.name])
+        if dataclasses.is_dataclass(leaf):
+            out.update(field_metadata(leaf, f"{prefix}{f.name}."))
+        elif f.metadata:
+            out[f"{prefix}{f.name}"] = f.metadata
+    return out
+
+
+def descriptor_of(doc: str, leaf: type, optional: bool, metadata: Any) -> ParameterDescriptor:
+    """The parameter's descriptor: the docstring, and a range and read-only flag from the
+    field's metadata."""
+    # Dynamic typing: a YAML `1` for a float must not kill the node at start-up; the
+    # config build converts, and refuses what does not fit, with a message.
+    descriptor = ParameterDescriptor(
+        description=doc + (" (NaN/empty = automatic)" if optional else ""),
+        dynamic_typing=True, read_only=bool(metadata.get("read_only", False)),
+    )
+    if "range" in metadata:
+        low, high = metadata["range"]
+        if leaf is int:
+            descriptor.integer_range = [IntegerRange(from_value=low, to_value=high, step=1)]
+        else:
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
+            ]
+    return descriptor
+
+
 def _to_ros(value: Any, leaf: type) -> Any:
     if isinstance(value, enum.Enum):
         return str(value.value)
@@ -140,14 +180,17 @@ class ConfigParameters:
         self._node, self._cls, self._prefix = node, cls, prefix
         self._default = default if default is not None else cls()
         self._spec = parameter_spec(cls, self._default)
-        for name, (value, doc, _leaf, optional) in self._spec.items():
-            # Dynamic typing: a YAML `1` for a float must not kill the node at start-up; the
-            # config build below converts, and refuses what does not fit, with a message.
-            descriptor = ParameterDescriptor(
-                description=doc + (" (NaN/empty = automatic)" if optional else ""),
-                dynamic_typing=True,
-            )
-            node.declare_parameter(prefix + name, value, descriptor)
+        metadata = field_metadata(cls)
+        for name, (value, doc, leaf, optional) in self._spec.items():
+            descriptor = descriptor_of(doc, leaf, optional, metadata.get(name, {}))
+            try:
+                node.declare_parameter(prefix + name, value, descriptor)
+            except InvalidParameterValueException as exc:  # outside the descriptor's range
+                node.get_logger().error(
+                    f"invalid {cls.__name__} parameter {prefix + name}, using its default "
+                    f"{value!r} instead: {exc}"
+                )
+                node.declare_parameter(prefix + name, value, descriptor, ignore_override=True)
         self.config = self._build_or_default()
         self._listeners: list[Callable[[Any], None]] = []
         node.add_on_set_parameters_callback(self._check)
@@ -193,13 +236,28 @@ class ConfigParameters:
         return SetParametersResult(successful=True)
 
 
-def run(node_class: Callable[[], Node], args: list[str] | None = None) -> int:
-    """The standard rclpy main(): spin until SIGINT or shutdown, then clean up; exit 0."""
+SHUTDOWN_WAIT_S = 0.5
+"""How long `run` waits for the callbacks of a multi-threaded executor to end at shutdown."""
+
+
+def run(
+    node_class: Callable[[], Node], args: list[str] | None = None, *,
+    executor: Callable[[Node], Executor] | None = None,
+) -> int:
+    """The standard rclpy main(): spin until SIGINT/SIGTERM or shutdown, then clean up; exit 0.
+    `executor(node)` gives the executor to spin (default: rclpy's single-threaded one); its
+    callbacks still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed."""
     rclpy.init(args=args)
     node = None
+    spinner: Executor | None = None
     try:
         node = node_class()
-        rclpy.spin(node)
+        if executor is None:
+            rclpy.spin(node)
+        else:
+            spinner = executor(node)
+            spinner.add_node(node)
+            spinner.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -211,5 +269,7 @@ def run(node_class: Callable[[], Node], args: list[str] | None = None) -> int:
         if node is not None:
             node.get_logger().info("shutting down")
             node.destroy_node()
+        if spinner is not None:
+            spinner.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         rclpy.try_shutdown()
     return 0
