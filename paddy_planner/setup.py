@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="Paddy developers",
     maintainer_email="paddy-dev@example.com",
-    description="Coverage and entry-exit route planning service",
+    description="Coverage and entry-exit route planning: action and services",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

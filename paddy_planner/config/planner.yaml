@@ -11,3 +11,6 @@ planner:
     work_speed_mps: 1.1111      # 4 km/h
     turn_speed_mps: 0.5556      # 2 km/h
     lbo_m: 0.1
+    # the node's own limits (PlannerLimits)
+    plan_time_budget_s: 60.0    # longest one plan may take; then "planning exceeded its time budget"
+    max_parallel_plans: 2       # plans at once, one worker process each (read only)

@@ -45,3 +45,21 @@ def call(node: Node, client, request, timeout_s: float = 30.0):
     future = client.call_async(request)
     assert spin_until(node, future.done, timeout_s), f"no response from {client.srv_name}"
     return future.result()
+
+
+def send_goal(node: Node, client, goal, feedback: list | None = None, timeout_s: float = 30.0):
+    """Send an action goal and spin until it is accepted; returns its ClientGoalHandle.
+    Feedback messages are appended to `feedback`."""
+    callback = None if feedback is None else (lambda message: feedback.append(message.feedback))
+    future = client.send_goal_async(goal, feedback_callback=callback)
+    assert spin_until(node, future.done, timeout_s), f"no answer to a goal of {client._action_name}"
+    handle = future.result()
+    assert handle.accepted, "goal rejected"
+    return handle
+
+
+def result_of(node: Node, handle, timeout_s: float = 30.0):
+    """Spin until the goal's result arrives; returns the GetResult response (status, result)."""
+    future = handle.get_result_async()
+    assert spin_until(node, future.done, timeout_s), "no result for the goal"
+    return future.result()

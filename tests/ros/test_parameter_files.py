@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 from paddy_bridge.node import parameter_spec
+from paddy_planner.planner_node import PlannerLimits
 
 from paddy.devices.watchdog import WatchdogConfig
 from paddy.planning.request import PlanRequest
@@ -17,11 +18,11 @@ from paddy.tracking.tracker import TrackerConfig
 
 ROOT = Path(__file__).resolve().parents[2]
 FILES = [
-    # (parameter file, node name, prefix of the config's parameters, config class)
-    ("paddy_tracker/config/tracker.yaml", "tracker", "", TrackerConfig),
-    ("paddy_drivers/config/cmd_watchdog.yaml", "cmd_watchdog", "", WatchdogConfig),
-    ("paddy_planner/config/planner.yaml", "planner", "", PlanRequest),
-    ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", GnssInsConfig),
+    # (parameter file, node name, prefix of the configs' parameters, config classes)
+    ("paddy_tracker/config/tracker.yaml", "tracker", "", (TrackerConfig,)),
+    ("paddy_drivers/config/cmd_watchdog.yaml", "cmd_watchdog", "", (WatchdogConfig,)),
+    ("paddy_planner/config/planner.yaml", "planner", "", (PlanRequest, PlannerLimits)),
+    ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", (GnssInsConfig,)),
 ]
 
 
@@ -35,14 +36,18 @@ def _flat(tree: dict, prefix: str = "") -> dict:
     return out
 
 
-@pytest.mark.parametrize(("path", "node", "prefix", "config"), FILES, ids=[f[1] for f in FILES])
-def test_parameter_file_values_are_the_core_defaults(path, node, prefix, config):
+@pytest.mark.parametrize(("path", "node", "prefix", "configs"), FILES, ids=[f[1] for f in FILES])
+def test_parameter_file_values_are_the_core_defaults(path, node, prefix, configs):
     values = _flat(yaml.safe_load((ROOT / path).read_text())[node]["ros__parameters"])
-    defaults = {prefix + name: spec[0] for name, spec in parameter_spec(config, config()).items()}
+    defaults = {
+        prefix + name: spec[0]
+        for config in configs for name, spec in parameter_spec(config, config()).items()
+    }
     mine = {name: value for name, value in values.items() if name.startswith(prefix)}
-    assert mine, f"{path} sets none of {config.__name__}'s parameters"
+    names = " or ".join(config.__name__ for config in configs)
+    assert mine, f"{path} sets none of {names}'s parameters"
     for name, value in mine.items():
-        assert name in defaults, f"{path}: {name} is not a {config.__name__} parameter"
+        assert name in defaults, f"{path}: {name} is not a {names} parameter"
         default = defaults[name]
         if isinstance(default, float):
             assert math.isclose(value, default, rel_tol=1e-3), f"{path}: {name}"

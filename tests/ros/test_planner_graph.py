@@ -1,18 +1,28 @@
-"""The planner node as a process: serves plans, refuses bad requests and keeps serving."""
+"""The planner node as a process: serves plans, refuses bad requests and keeps serving; a
+plan past its time budget, a cancelled goal or a shutdown never delays anyone."""
 
 from __future__ import annotations
 
+import signal
+import time
+from pathlib import Path
+
 import pytest
+from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import Point
 from paddy_bridge.convert import field_to_msg, route_from_msg
+from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import FieldBoundary, Route
 from paddy_msgs.srv import PlanCoverage
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+from rclpy.action import ActionClient
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from paddy.field import default_field
 from paddy.planning.request import PlanRequest, plan
 
-from .graph import call, node_action, spin_until
+from .graph import call, node_action, result_of, send_goal, spin_until
 
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -111,3 +121,196 @@ def test_entry_exit_service_replans_from_a_pose_to_the_entrance_and_refuses_nons
     request.segment = RouteWaypoint.INNER_TRACK
     refused = call(client, service, request)
     assert not refused.success and "ENTRY or EXIT" in refused.message
+
+
+# --- the action, the time budget, cancel and shutdown ------------------------------------------
+
+SLOW = {"min_turn_radius": 1000.0}
+"""The issue's request: minutes in the corner clean-up search (a 1000 m radius fits nowhere)."""
+Result = PlanCoverageAction.Result
+
+
+def _goal(**fields) -> PlanCoverageAction.Goal:
+    goal = PlanCoverageAction.Goal(field=field_to_msg(default_field()))
+    for name, value in fields.items():
+        setattr(goal, name, value)
+    return goal
+
+
+def _diagnostic(answer, key: str) -> float:
+    values = {kv.key: kv.value for kv in answer.diagnostics[0].values}
+    return float(values[key])
+
+
+def _seconds(duration) -> float:
+    return duration.sec + 1e-9 * duration.nanosec
+
+
+def _start_planner(client, start_graph, **params):
+    graph = start_graph(node_action("paddy_planner", "planner", params=params or None))
+    service = client.create_client(PlanCoverage, "plan_coverage")
+    action = ActionClient(client, PlanCoverageAction, "compute_coverage_path")
+    assert spin_until(client, lambda: service.service_is_ready() and action.server_is_ready(),
+                      timeout_s=20.0)
+    return graph, service, action
+
+
+def _running(client, goal_handle, feedback: list) -> None:
+    """Wait until the goal's plan runs (its first feedback)."""
+    assert spin_until(client, lambda: bool(feedback), timeout_s=10.0), "no feedback"
+    assert goal_handle.status in (GoalStatus.STATUS_EXECUTING, GoalStatus.STATUS_ACCEPTED)
+
+
+def test_a_plan_past_its_budget_aborts_with_the_reason_and_never_delays_the_next_caller(
+    client, start_graph
+):
+    graph, service, action = _start_planner(client, start_graph, plan_time_budget_s=3.0)
+    feedback: list = []
+    sent = time.monotonic()
+    slow = send_goal(client, action, _goal(**SLOW), feedback)
+    _running(client, slow, feedback)
+    # a valid request while the slow plan runs: answered in its own planning time
+    began = time.monotonic()
+    good = call(client, service, _request(field_to_msg(default_field())))
+    waited = time.monotonic() - began
+    assert good.success, good.message
+    planning_s = _diagnostic(good, "worker_s")  # worker start to answer, as the node measured
+    print(f"\nvalid request while a slow plan runs: answered in {waited:.3f} s, of which "
+          f"{planning_s:.3f} s in its worker (plan_ms {_diagnostic(good, 'plan_ms'):.0f}, "
+          f"service_s {_diagnostic(good, 'service_s'):.3f})")
+    assert waited <= planning_s + 1.0  # the issue: within a second of its own planning time
+    # the slow goal aborts at its budget, saying so
+    result = result_of(client, slow, timeout_s=15.0)
+    ended = time.monotonic() - sent
+    assert result.status == GoalStatus.STATUS_ABORTED
+    assert result.result.error_code == Result.TIMEOUT
+    assert result.result.message == "planning exceeded its time budget of 3 s"
+    assert not result.result.success
+    assert 3.0 <= _seconds(result.result.planning_time) <= 3.0 + 1.0
+    print(f"slow goal: aborted {ended:.3f} s after it was sent, planning_time "
+          f"{_seconds(result.result.planning_time):.3f} s; {len(feedback)} feedback messages")
+    assert feedback[-1].stage and 0.0 <= feedback[-1].progress <= 1.0
+    assert _seconds(feedback[-1].elapsed) > 0.0
+    # the service says the same of a plan past the budget, and the node keeps serving
+    refused = call(client, service, _request(field_to_msg(default_field()), **SLOW))
+    assert not refused.success
+    assert refused.message == "planning exceeded its time budget of 3 s"
+    again = result_of(client, send_goal(client, action, _goal()))
+    assert again.status == GoalStatus.STATUS_SUCCEEDED and again.result.success
+    assert again.result.error_code == Result.NONE and again.result.route.waypoints
+    assert not graph.failed()
+
+
+def test_a_cancelled_goal_ends_canceled_at_once_and_the_next_goal_is_served(client, start_graph):
+    graph, _, action = _start_planner(client, start_graph)
+    feedback: list = []
+    slow = send_goal(client, action, _goal(**SLOW), feedback)
+    _running(client, slow, feedback)
+    began = time.monotonic()
+    cancel = slow.cancel_goal_async()
+    assert spin_until(client, cancel.done)
+    assert len(cancel.result().goals_canceling) == 1
+    result = result_of(client, slow, timeout_s=10.0)
+    took = time.monotonic() - began
+    print(f"\ncancel to CANCELED result: {took:.3f} s")
+    assert result.status == GoalStatus.STATUS_CANCELED
+    assert result.result.error_code == Result.CANCELED and not result.result.success
+    assert took < 2.0
+    served = result_of(client, send_goal(client, action, _goal(pattern="X")))
+    assert served.status == GoalStatus.STATUS_SUCCEEDED, served.result.message
+    assert route_from_msg(served.result.route).info["pattern"] == "X"
+    assert not graph.failed()
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is `pid` (from /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state in ("Z", "X")
+
+
+def test_sigterm_while_a_plan_runs_exits_0_at_once_and_kills_the_worker(client, start_graph):
+    graph, _, action = _start_planner(client, start_graph)
+    feedback: list = []
+    slow = send_goal(client, action, _goal(**SLOW), feedback)
+    _running(client, slow, feedback)
+    node = graph.processes["planner"]
+    workers = [w for server in _children(node.pid) for w in _children(server)]
+    assert workers, "no worker process under the planner's fork server"
+    began = time.monotonic()
+    node.send_signal(signal.SIGTERM)
+    code = node.wait(10.0)
+    took = time.monotonic() - began
+    print(f"\nSIGTERM with a plan running: exit {code} after {took:.3f} s")
+    assert code == 0
+    assert took < 2.0  # the issue asks for 1 s; the margin is for a loaded CI machine
+    deadline = time.monotonic() + 2.0
+    while not all(_gone(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert all(_gone(w) for w in workers), f"worker processes {workers} outlived the node"
+    assert "Traceback" not in graph.logs["planner"].read_text()
+
+
+def _set(client, name: str, value: ParameterValue):
+    service = client.create_client(SetParameters, "planner/set_parameters")
+    assert spin_until(client, service.service_is_ready)
+    request = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
+    return call(client, service, request).results[0]
+
+
+def _double(value: float) -> ParameterValue:
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+
+
+def test_an_invalid_time_budget_is_refused_with_the_reason_and_the_old_one_kept(
+    client, start_graph
+):
+    graph, _, _ = _start_planner(client, start_graph)
+    describe = client.create_client(DescribeParameters, "planner/describe_parameters")
+    assert spin_until(client, describe.service_is_ready)
+    described = call(client, describe, DescribeParameters.Request(
+        names=["plan_time_budget_s", "max_parallel_plans"])).descriptors
+    budget_range = described[0].floating_point_range[0]
+    assert (budget_range.from_value, budget_range.to_value) == (0.1, 3600.0)
+    assert "time budget" in described[0].description and described[1].read_only
+    for value, words in [
+        (_double(-1.0), "out of range"),  # rclpy, from the descriptor's range
+        (_double(1e5), "out of range"),
+        (ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=0),
+         "must lie in [0.1, 3600], got 0.0"),  # an integer passes rclpy's range: the config's
+        (ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="soon"), "soon"),
+    ]:
+        result = _set(client, "plan_time_budget_s", value)
+        assert not result.successful and "plan_time_budget_s" in result.reason, value
+        assert words in result.reason
+    get = client.create_client(GetParameters, "planner/get_parameters")
+    kept = call(client, get, GetParameters.Request(names=["plan_time_budget_s"])).values[0]
+    assert kept.double_value == 60.0  # refused, not replaced
+    assert not _set(client, "max_parallel_plans", ParameterValue(
+        type=ParameterType.PARAMETER_INTEGER, integer_value=4)).successful  # read only
+    assert _set(client, "plan_time_budget_s", _double(30.0)).successful
+    assert not graph.failed()
+
+
+def test_a_planner_started_with_an_impossible_budget_logs_why_and_plans_on_the_default(
+    client, start_graph
+):
+    graph, service, _ = _start_planner(client, start_graph, plan_time_budget_s=-5.0)
+    text = graph.logs["planner"].read_text()
+    assert "plan_time_budget_s" in text and "using its default 60.0" in text
+    assert "time budget 60 s" in text
+    assert call(client, service, _request(field_to_msg(default_field()))).success
