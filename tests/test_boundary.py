@@ -5,7 +5,6 @@ from importlib.resources import files
 
 import numpy as np
 import pytest
-import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
@@ -13,6 +12,7 @@ from shapely.geometry.polygon import orient
 
 from paddy.errors import FieldError, PlanningError
 from paddy.field import (
+    MIN_AREA_M2,
     REFERENCE_FIELDS,
     SURVEY_TOLERANCE_M,
     BoundaryReport,
@@ -181,6 +181,33 @@ def test_a_real_concave_field_is_still_refused_by_the_tillage_planner():
         plan_tillage(field, TillageConfig())
 
 
+GENTLE_BEND = [(-1.92, -77.35), (68.57, -20.87), (5.96, 13.24), (-4.41, 18.4), (-49.6, -18.14)]
+"""A pentagon whose levee bends by only 2.1 deg at (5.96, 13.24) (interior angle 177.9 deg):
+one the generator of the property test below turned up, corners rounded to cm."""
+
+
+def test_a_gentle_bend_that_the_noise_split_in_two_comes_back_as_one_corner():
+    walk = surveyed(GENTLE_BEND, seed=57, noise_m=(0.0, 0.02))
+    polygon, report = condition_boundary(walk)
+    # Douglas-Peucker kept a point 1.2 m before and one 2.8 m after the bend; removing
+    # either alone cuts the bend deeper than 5 cm, the surveyed point at the bend does not
+    assert report.vertices_out == 5
+    assert interior_angles_deg(polygon) == pytest.approx(
+        np.degrees(Field(Polygon(GENTLE_BEND)).interior_angles()), abs=0.2
+    )
+    assert_inner_approximation(walk, polygon)
+    assert_passes_through(polygon)
+
+
+def test_a_walk_that_crosses_itself_at_a_sliver_tip_is_refused_not_conditioned():
+    # the old property strategy's falsifying example: a 133 m2 sliver with a 1.4 deg tip at
+    # (-22.79, 49.59), where 2 cm of noise crosses the two sides of the walk
+    sliver = [(18.356, -57.102), (-22.794, 49.589), (10.21, -42.442)]
+    walk = surveyed(sliver, seed=25524, spacing_m=(0.3046875, 3.0), noise_m=(0.0, 0.02))
+    with pytest.raises(FieldError, match=r"not a simple polygon: Self-intersection\[-22\.52"):
+        condition_boundary(walk)
+
+
 def test_a_dense_circle_keeps_its_roundness():
     bearing = np.linspace(0.0, 2.0 * math.pi, 400, endpoint=False)
     circle = 40.0 * np.column_stack([np.cos(bearing), np.sin(bearing)])
@@ -251,29 +278,48 @@ def test_a_negative_or_nan_tolerance_is_refused(tolerance_m):
 
 # --- property: random convex fields, surveyed -------------------------------------------
 
+NOISE_M = 0.02
+"""Largest survey noise the property strategy draws, metres."""
+MIN_CORNER_DEG = 30.0
+"""Sharpest corner the property strategy draws: no paddy has a sliver tip, and at one of a
+degree or two 2 cm of noise makes the walk cross itself (a ring refused, not conditioned)."""
+
+
 @st.composite
 def surveyed_convex_fields(draw):
-    """A random convex field of 3-8 corners, 20-160 m across, walked with 0.3-4 m spacing
-    and up to 2 cm of noise, either way round: (raw ring, true corners)."""
+    """A random convex paddy of 3-8 corners, 20-160 m across, at least 2 * MIN_AREA_M2 (its
+    inner approximation must still be a field) with no corner sharper than MIN_CORNER_DEG,
+    walked with 0.3-4 m spacing and up to NOISE_M of noise, either way round: (raw ring,
+    true corners)."""
     seed = draw(st.integers(0, 2**32 - 1))
     rng = np.random.default_rng(seed)
     n = draw(st.integers(3, 8))
-    bearing = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
-    radius = rng.uniform(10.0, 80.0, n)
-    hull = MultiPoint(radius[:, None] * np.column_stack([np.cos(bearing), np.sin(bearing)]))
-    hull = orient(hull.convex_hull, sign=1.0)
-    corners = vertices(hull) if isinstance(hull, Polygon) else np.array(RECTANGLE)
+    corners = np.array(RECTANGLE)
+    for _ in range(100):  # corners drawn from the seed until they make a paddy
+        bearing = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
+        radius = rng.uniform(10.0, 80.0, n)
+        hull = MultiPoint(radius[:, None] * np.column_stack([np.cos(bearing), np.sin(bearing)]))
+        hull = hull.convex_hull
+        if isinstance(hull, Polygon) and hull.area >= 2.0 * MIN_AREA_M2:
+            hull = orient(hull, sign=1.0)
+            if interior_angles_deg(hull).min() >= MIN_CORNER_DEG:
+                corners = vertices(hull)
+                break
     spacing = (draw(st.floats(0.3, 2.0)), draw(st.floats(2.0, 4.0)))
-    walk = surveyed(corners, seed=seed, spacing_m=spacing, noise_m=(0.0, 0.02))
+    walk = surveyed(corners, seed=seed, spacing_m=spacing, noise_m=(0.0, NOISE_M))
     return (walk[::-1] if draw(st.booleans()) else walk), corners
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(surveyed_convex_fields())
 def test_conditioning_a_surveyed_convex_field_is_valid_inside_and_idempotent(case):
     ring, corners = case
+    assert Polygon(ring).is_valid  # the strategy's promise: a simple levee walk
     polygon, report = condition_boundary(ring)
     assert_inner_approximation(ring, polygon)
     assert report.vertices_out <= len(corners)
-    assert shapely.area(polygon) > 0.95 * Polygon(corners).area
+    # what an inner approximation may lose is a strip along the levee: each edge lies at
+    # most the noise inside its true line, a merged dent at most the tolerance more
+    field = Polygon(corners)
+    assert field.area - polygon.area <= field.length * (NOISE_M + SURVEY_TOLERANCE_M)
     assert_passes_through(polygon)

@@ -256,12 +256,14 @@ def condition_boundary(
 
     The result is an inner approximation: it never lies outside the raw levee (by more than
     CONTAINMENT_TOL_M of float rounding). Douglas-Peucker (shapely `simplify`, topology
-    preserving) picks the corners; each edge is then the line fitted to the surveyed points
-    it replaces, moved inward parallel to itself until every one of those points lies on or
-    outside it, and consecutive lines meet at the new corners. Such rounds repeat until no
-    vertex lies within `tolerance_m` of its neighbours' chord; a round that would leave the
-    levee or break the polygon is not taken (the ring stays as the last round left it, with
-    a warning).
+    preserving) picks the corners, and where it has kept two for one gentle bend, one
+    surveyed point replaces them if every point lies within `tolerance_m` of the two chords
+    through it. Each edge is then the line fitted to the surveyed points it replaces, moved
+    inward parallel to itself until every one of those points lies on or outside it, and
+    consecutive lines meet at the new corners. Such rounds repeat until no vertex lies
+    within `tolerance_m` of its neighbours' chord; a round that would leave the levee or
+    break the polygon is not taken (the ring stays as the last round left it, with a
+    warning).
 
     A ring with no vertex within `tolerance_m` of its neighbours' chord comes back as it is,
     only oriented counter-clockwise, so conditioning is idempotent; `tolerance_m` 0 only
@@ -337,19 +339,17 @@ def _merge_step(points: np.ndarray, tolerance_m: float) -> np.ndarray | None:
 
 def _corner_indices(points: np.ndarray, tolerance_m: float) -> np.ndarray:
     """Indices (ascending) of the vertices kept: Douglas-Peucker, then near-collinear
-    vertices (the ring's start among them) merged one at a time, closest first."""
+    vertices (the ring's start among them) merged one at a time, closest first, then
+    gentle bends kept as two corners brought back to one (`_collapse_bends`)."""
     simplified = Polygon(points).simplify(tolerance_m, preserve_topology=True)
     index = {xy: k for k, xy in enumerate(map(tuple, points.tolist()))}
     try:
         corners = sorted({index[xy] for xy in simplified.exterior.coords})
     except (KeyError, AttributeError):
         corners = list(range(len(points)))
-    n = len(points)
 
     def deviation(j: int) -> float:
-        a, b = corners[j - 1], corners[(j + 1) % len(corners)]
-        chord = LineString([points[a], points[b]])
-        return float(shapely.distance(shapely.points(points[_span(n, a, b)]), chord).max())
+        return _chord_deviation(points, corners[j - 1], corners[(j + 1) % len(corners)])
 
     deviations = [deviation(j) for j in range(len(corners))]
     while len(corners) > 3:
@@ -359,7 +359,82 @@ def _corner_indices(points: np.ndarray, tolerance_m: float) -> np.ndarray:
         del corners[j], deviations[j]
         for i in (j - 1, j % len(corners)):
             deviations[i] = deviation(i)
-    return np.array(corners)
+    return np.array(_collapse_bends(points, corners, tolerance_m))
+
+
+def _collapse_bends(points: np.ndarray, corners: list[int], tolerance_m: float) -> list[int]:
+    """`corners` (ascending indices into the ring `points`) with each pair of neighbours that
+    one vertex between them can replace, replaced by it: the vertex k that keeps every vertex
+    from the corner before the pair to the corner after it within `tolerance_m` (metres) of
+    the chords (before, k) and (k, after), the one with the smallest such distance.
+
+    A gentle bend (a few degrees) is where Douglas-Peucker, led by the survey noise, picks a
+    point a metre or two to one side of the bend and then needs a second one on the other
+    side; removing either one alone cuts the bend deeper than the tolerance, replacing both
+    by the point at the bend does not.
+    """
+    corners = list(corners)
+    j = 0
+    while len(corners) > 3 and j < len(corners):
+        m = len(corners)
+        before, first, second, after = (corners[(j + i) % m] for i in (-1, 0, 1, 2))
+        k = _bend_vertex(points, (before, first, second, after), tolerance_m)
+        if k is None:
+            j += 1
+            continue
+        corners = sorted({*corners} - {first, second} | {k})
+        j = max(corners.index(k) - 1, 0)  # the pairs beside the new corner are new
+    return corners
+
+
+def _bend_vertex(
+    points: np.ndarray, corners: tuple[int, int, int, int], tolerance_m: float
+) -> int | None:
+    """The vertex from `first` to `second` of the ring `points` that best replaces both, for
+    `corners` = (before, first, second, after) in counter-clockwise order: the one whose
+    chords from `before` and to `after` pass nearest to every vertex from `before` to
+    `after`, if that is within `tolerance_m` metres; else None."""
+    before, first, second, after = corners
+    n = len(points)
+    span = _span(n, before, after)
+    offset = len(_span(n, before, first)) - 1  # where `first` stands in span
+    candidates = span[offset : offset + len(_span(n, first, second))]
+    start, end = points[before], points[after]
+    # the two corners replaced must lie near the new chords: a cheap first sieve
+    sieve = np.maximum(
+        _segment_distances(points[[first]], start, points[candidates])[:, 0],
+        _segment_distances(points[[second]], points[candidates], end)[:, 0],
+    )
+    best, best_deviation = None, tolerance_m
+    for at in np.flatnonzero(sieve <= tolerance_m) + offset:  # the candidate's place in span
+        k = points[span[at]]
+        deviation = max(
+            float(_segment_distances(points[span[: at + 1]], start, k).max()),
+            float(_segment_distances(points[span[at:]], k, end).max()),
+        )
+        if deviation <= best_deviation:
+            best, best_deviation = int(span[at]), deviation
+    return best
+
+
+def _segment_distances(cloud: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Distances (c, s), metres, of the points `cloud` (s, 2) from the segments `start` ->
+    `end` (each (c, 2) or (2,), broadcast to c segments)."""
+    start, end = np.broadcast_arrays(np.atleast_2d(start), np.atleast_2d(end))
+    along = end - start  # (c, 2)
+    length2 = np.einsum("ij,ij->i", along, along)
+    rel = cloud[None, :, :] - start[:, None, :]  # (c, s, 2)
+    t = np.einsum("csi,ci->cs", rel, along) / np.where(length2 > 0.0, length2, 1.0)[:, None]
+    foot = np.clip(t, 0.0, 1.0)[:, :, None] * along[:, None, :]
+    return np.hypot(*np.moveaxis(rel - foot, -1, 0))
+
+
+def _chord_deviation(points: np.ndarray, start: int, end: int) -> float:
+    """Farthest distance, metres, of the ring vertices `start`..`end` (counter-clockwise)
+    from the chord `start` -> `end`."""
+    chord = LineString([points[start], points[end]])
+    run = points[_span(len(points), start, end)]
+    return float(shapely.distance(shapely.points(run), chord).max())
 
 
 def _span(n: int, start: int, end: int) -> np.ndarray:
