@@ -34,6 +34,7 @@ import math
 import sys
 import threading
 import time
+import traceback
 from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -213,8 +214,21 @@ class PlannerNode(Node):
         return field_, self._run("coverage plan", workers.plan_coverage, field_, request,
                                  stop=stop, on_progress=on_progress)
 
-    def _planned(self, field_: Field, outcome: Done, answer, began: float) -> None:
-        """Fill `answer` (service response or action result) with the route and publish it."""
+    def _planned(self, field_: Field, outcome: Done, answer, began: float) -> bool:
+        """Fill `answer` (service response or action result) with the route and publish it;
+        False (and `answer` a refusal) when that fails: a bug, logged, must not end the node."""
+        try:
+            self._fill(field_, outcome, answer, began)
+        except Exception as exc:
+            if self._stopping():  # publishing into a context that is gone: the shutdown
+                self._refuse(answer, "the planner is shutting down")
+                return False
+            self.get_logger().error(f"answering a plan failed: {exc!r}\n{traceback.format_exc()}")
+            self._refuse(answer, f"internal planner error: {exc!r}")
+            return False
+        return True
+
+    def _fill(self, field_: Field, outcome: Done, answer, began: float) -> None:
         route: Route = outcome.value
         header = self._header()
         answer.success = True
@@ -253,11 +267,12 @@ class PlannerNode(Node):
             goal.request, stop=lambda: goal.is_cancel_requested, on_progress=publish
         )
         result.planning_time = Duration(seconds=time.perf_counter() - began).to_msg()
-        if isinstance(outcome, Done):
-            self._planned(field_, outcome, result, began)
+        if isinstance(outcome, Done) and self._planned(field_, outcome, result, began):
             result.error_code = PlanCoverageAction.Result.NONE
             goal.succeed()
             return result
+        if isinstance(outcome, Done):  # planned, but answering failed (logged)
+            outcome = Failed("internal", result.message)
         self._refuse(result, outcome.message)
         result.error_code = ERROR_CODES.get(
             outcome.reason, PlanCoverageAction.Result.INTERNAL_ERROR
@@ -305,9 +320,15 @@ class PlannerNode(Node):
         if isinstance(outcome, Failed):
             response.success, response.message = False, outcome.message
             return response
+        try:
+            response.route = route_to_msg(outcome.value, header=self._header(),
+                                          georef=field_.georef)
+        except Exception as exc:  # a bug, logged: the node keeps serving
+            self.get_logger().error(f"answering a plan failed: {exc!r}\n{traceback.format_exc()}")
+            response.success, response.message = False, f"internal planner error: {exc!r}"
+            return response
         response.success = True
         response.message = f"{kind.value} path: {len(outcome.value)} waypoints"
-        response.route = route_to_msg(outcome.value, header=self._header(), georef=field_.georef)
         return response
 
     def _refuse(self, answer, message: str):
