@@ -2,7 +2,8 @@
 
 Each benchmark module under `paddy.bench` defines `add_arguments(parser)` and
 `run(args) -> list[dict]`; it raises `PaddyError` (exit 2) when a result is wrong, before
-any figure is printed.
+any figure is printed. One whose rows carry wrong results among expected ones (`fields`:
+a corpus where refusals are findings) defines `exit_status(rows)` instead, after printing.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "sequence": ("paddy.bench.sequence", "puddling track order (GA, gathering, exact) and traffic"),
     "tracking": ("paddy.bench.tracking", "tracker vs simulator on the reference fields"),
     "coverage": ("paddy.bench.coverage", "traffic-intensity raster against exact swept areas"),
+    "fields": ("paddy.bench.fields", "tillage X and C on a seeded corpus of realistic outlines"),
 }
 """Benchmark name -> (module, one-line help)."""
 
@@ -33,7 +35,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    rows = importlib.import_module(args._bench_module).run(args)
+    module = importlib.import_module(args._bench_module)
+    rows = module.run(args)
     if args.json:
         json.dump(rows, sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -42,4 +45,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"# {args.benchmark} on {platform.node()} ({machine})")
         for row in rows:
             print("  ".join(f"{k}={v}" for k, v in row.items()))
-    return 0
+    # a benchmark that reports wrong results among its rows names its exit status
+    return module.exit_status(rows) if hasattr(module, "exit_status") else 0
