@@ -128,10 +128,11 @@ def test_the_targets_fail_on_a_refusal_a_gap_a_slow_small_plan_and_a_route_outsi
     targets = {name: t["pass"] for name, t in summary["targets"].items()}
     assert targets == {
         "every_field_plans": False, "nothing_outside": False,
-        "coverage_within_0.5pp_of_bound": False, "surveyed_time_within_5pct_of_clean": False,
+        "coverage_within_0.5pp_of_bound": False, "surveyed_time_within_5pct_of_clean": None,
         "plan_p95_below_1s_up_to_1ha": False,
     }
     assert summary["refusals"] == {"is concave (...)": 1}
     assert summary["outside"] == ["clean-001 X"]
     assert fields.exit_status(rows) == 1 and fields.exit_status(rows[:2]) == 0
-    assert "FAIL  nothing_outside" in fields.format_summary(summary)
+    text = fields.format_summary(summary)
+    assert "FAIL  nothing_outside" in text and "n/a   surveyed_time" in text

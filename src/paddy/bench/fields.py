@@ -311,7 +311,9 @@ def reachable_area_m2(
 
 
 def summarise(rows: Sequence[dict]) -> dict[str, Any]:
-    """Summary figures and the issue's targets (module docstring) of the rows."""
+    """Summary figures and the issue's targets (module docstring) of the rows; a target's
+    `pass` is None where the rows hold nothing it applies to (no surveyed ring, no field up
+    to 1 ha)."""
     planned = [r for r in rows if r["ok"]]
     kinds = [k for k in KINDS if any(r["kind"] == k for r in rows)]
     per_kind = {}
@@ -346,11 +348,11 @@ def summarise(rows: Sequence[dict]) -> dict[str, Any]:
             "value": f"{within_gap}/{len(planned)} planned routes"
                      + (f", worst gap {max(gaps):.2f} pp" if gaps else "")},
         "surveyed_time_within_5pct_of_clean": {
-            "pass": bool(surveyed) and within_time == len(surveyed),
+            "pass": within_time == len(surveyed) if surveyed else None,
             "value": f"{within_time}/{len(surveyed)} surveyed routes "
                      f"({len(pairs)} planned with their clean pair)"},
         "plan_p95_below_1s_up_to_1ha": {
-            "pass": bool(small) and small_p95 < TARGET_PLAN_P95_MS,
+            "pass": small_p95 < TARGET_PLAN_P95_MS if small else None,
             "value": f"p95 {small_p95:.0f} ms (all attempts and planned only, the larger)"},
     }
     return {
@@ -408,7 +410,8 @@ def format_summary(summary: dict[str, Any]) -> str:
             lines.append(f"plan ms {name:<18} n {p['n']:>4}  p50 {p['p50']:>8.1f}  "
                          f"p95 {p['p95']:>8.1f}  max {p['max']:>8.1f}")
     lines.append("targets:")
-    lines += [f"  {'PASS' if t['pass'] else 'FAIL'}  {name}: {t['value']}"
+    verdict = {True: "PASS", False: "FAIL", None: "n/a "}
+    lines += [f"  {verdict[t['pass']]}  {name}: {t['value']}"
               for name, t in summary["targets"].items()]
     return "\n".join(lines)
 
