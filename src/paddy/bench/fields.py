@@ -20,9 +20,8 @@ A refused plan is a result, not an error; the exit status is 1 only when a plann
 leaves the levee.
 
 Each plan runs under a time budget (`--budget-s`): the cooperative deadline of
-`paddy.planning.budget.PlanBudget` where that module exists, and always a SIGALRM in the
-planning process that interrupts a plan still running `ALARM_GRACE_S` later (at the
-budget itself without the cooperative one). Such a plan is reported refused with
+`paddy.planning.budget.PlanBudget`, and a SIGALRM in the planning process that interrupts a
+plan still running `ALARM_GRACE_S` later. Such a plan is reported refused with
 `timed_out`. `--jobs N` plans N fields at once in worker processes; `plan_ms` is then
 measured while they share the cores.
 """
@@ -52,16 +51,12 @@ from shapely.geometry.polygon import orient
 from paddy.bench.corpus import KINDS, CorpusField, generate
 from paddy.errors import PaddyError
 from paddy.field import DUPLICATE_TOL_M, Field
+from paddy.planning.budget import PlanBudget
 from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.reach import HEADING_STEP_DEG, coverage_bound_pct
 from paddy.planning.request import PlanRequest, plan
 from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
-
-try:  # the cooperative deadline of the planners, once it has landed
-    from paddy.planning.budget import PlanBudget
-except ImportError:  # pragma: no cover - depends on the tree
-    PlanBudget = None
 
 PATTERNS = ("X", "C")
 ROW_KEYS = (
@@ -123,7 +118,7 @@ def run(args: argparse.Namespace) -> list[dict]:
     summary = summarise(rows)
     summary["run"] = {
         "count": args.count, "seed": args.seed, "kinds": list(args.kinds), "jobs": args.jobs,
-        "budget_s": args.budget_s, "cooperative_budget": PlanBudget is not None,
+        "budget_s": args.budget_s,
         "cell_m": args.cell, "wall_s": round(time.perf_counter() - started, 1),
         "machine": f"{platform.node()} ({platform.processor() or platform.machine()})",
     }
@@ -230,15 +225,15 @@ class BudgetExceeded(BaseException):
 
 @contextlib.contextmanager
 def time_budget(seconds: float) -> Iterator[None]:
-    """Run the block under `PlanBudget(seconds)` where it exists, and interrupt it with
-    `BudgetExceeded` by SIGALRM if it still runs `ALARM_GRACE_S` later (at `seconds`
-    without the cooperative budget). Off the main thread only the cooperative one works."""
-    cooperative = PlanBudget(seconds) if PlanBudget is not None else contextlib.nullcontext()
+    """Run the block under `PlanBudget(seconds)`, and interrupt it with `BudgetExceeded` by
+    SIGALRM if it still runs `ALARM_GRACE_S` later. Off the main thread only the cooperative
+    budget works."""
+    cooperative = PlanBudget(seconds)
     if threading.current_thread() is not threading.main_thread():
         with cooperative:
             yield
         return
-    hard_s = seconds + (ALARM_GRACE_S if PlanBudget is not None else 0.0)
+    hard_s = seconds + ALARM_GRACE_S
 
     def on_alarm(signum: int, frame: object) -> None:
         raise BudgetExceeded(hard_s)

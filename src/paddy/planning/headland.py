@@ -139,6 +139,8 @@ CURVE_OFFSET_STEP_M = 0.025
 outline corner over the levee at their eq. 3.4 offsets (`follow_curves`); neighbours differ
 by one step at most, so that the crossings of their lines stay in order at bends of a few
 degrees (a step moves a crossing by step / sin(turn): 0.3 m at 5 deg)."""
+CURVE_RUN_EXTRA_M = (0.0, 0.025, 0.05)
+"""Extra offsets tried first for a whole curved stretch (`follow_curves`)."""
 CURVE_MAX_EXTRA_M = 0.5
 """Farthest a pass of a curved stretch moves in (a strip that wide stays untilled)."""
 
@@ -356,14 +358,17 @@ class CurveJoin:
         a: HeadlandPass,
         b: HeadlandPass,
         room: tuple[float, float],
+        *,
+        max_turn_deg: float = CURVE_MAX_TURN_DEG,
     ) -> CurveJoin | None:
         """The arc from pass `a` onto pass `b`, tangent to both lines, of the largest radius
         whose tangent points lie within `room` = (how far back along `a`, how far on along
-        `b` from the lines' crossing, metres) and at least R; None where that radius is
-        below R or the outlines leave the levee on it."""
+        `b` from the lines' crossing, metres) and at least R; None where the lines turn by
+        more than `max_turn_deg` (or not left), that radius is below R or the outlines leave
+        the levee on it."""
         cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
         turn = math.atan2(cross, float(a.direction @ b.direction))
-        if not 0.0 < turn <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9:
+        if not 0.0 < turn <= math.radians(max_turn_deg) + 1e-9:
             return None
         t_cross, s_cross = _crossing(a, b)
         tangent = min(room)
@@ -443,12 +448,19 @@ def _joined_run(
 ) -> list[HeadlandPass]:
     """Passes k..end-1 (each joinable to the next) joined by arcs (`follow_curves`).
 
-    Every pass starts at its own offset; both passes of an arc that does not fit move one
-    `CURVE_OFFSET_STEP_M` further in, and their neighbours follow to stay within a step,
-    until every arc fits or a pass would pass `CURVE_MAX_EXTRA_M`: the moves stay local to
-    the tight bends.
+    The whole run moves in by the least of `CURVE_RUN_EXTRA_M` at which every arc fits (a
+    round change out of it, a reversing corner turn, needs the same room). Where none
+    does, every pass starts at its own offset; both passes of an arc that does not fit move
+    one `CURVE_OFFSET_STEP_M` further in, and their neighbours follow to stay within a step,
+    until every arc fits or a pass would pass `CURVE_MAX_EXTRA_M`: those moves stay local
+    to the tight bends.
     """
     original = passes[k:end]
+    for extra in CURVE_RUN_EXTRA_M:
+        run = [_curve_pass(cf, p, extra, limits) for p in original]
+        joins = _run_joins(cf, run, limits)
+        if all(joins):
+            return _with_joins(run, joins)
     top = round(CURVE_MAX_EXTRA_M / CURVE_OFFSET_STEP_M)
     level = np.zeros(len(original), dtype=int)
     run = [_curve_pass(cf, p, 0.0, limits) for p in original]
@@ -580,7 +592,9 @@ def headland_passes(
 
     With `overrun` k the first round drives on over its first k passes again and the
     others start k edges later: the rounds then change at another vertex
-    (`round_change_overruns`).
+    (`round_change_overruns`). Where a round change falls on a gentle vertex, the next round
+    starts up to `SPIRAL_MAX_SKIP` edges on, reached by a forward arc (`_spiral_in`), where
+    one fits; else a corner turn changes rounds there.
 
     With `clean_ups` (True: every edge; else the edges named) the outermost passes but the
     last of all are followed by their clean-ups (`HeadlandPass.reversed`), tried by
@@ -589,17 +603,36 @@ def headland_passes(
     """
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
-    passes = []
-    for loop, offset in enumerate(offsets):
-        for k in range(n + overrun if loop == 0 else n):
-            e = (first_edge + k + (overrun if loop > 0 else 0)) % n
+    headings = np.arctan2(edges[:, 1], edges[:, 0])
+    turns = np.angle(np.exp(1j * (headings - np.roll(headings, 1))))  # at vertex k, left > 0
+
+    def round_of(loop: int, start: int, count: int) -> list[HeadlandPass]:
+        passes = []
+        for k in range(count):
+            e = (start + k) % n
             u = edges[e] / np.hypot(*edges[e])
-            origin = cf.vertices[e] + offset * cf.normals[e]
+            origin = cf.vertices[e] + offsets[loop] * cf.normals[e]
             t0, t1 = line_extent(cf, origin, u, limits)
             work = outermost_work_offset_m if loop == 0 else None
-            p = HeadlandPass(loop, e, float(offset), origin, u, t0, t1, work_offset_m=work)
+            p = HeadlandPass(loop, e, float(offsets[loop]), origin, u, t0, t1, work_offset_m=work)
             passes.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
-    passes = _without_short_ends(cf, follow_curves(cf, passes, limits), limits)
+        return follow_curves(cf, passes, limits)
+
+    passes = round_of(0, first_edge, n + overrun)
+    start = first_edge + overrun
+    for loop in range(1, len(offsets)):
+        gentle = 0.0 < turns[start % n] <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+        for skip in range(1, SPIRAL_MAX_SKIP + 1) if gentle else ():
+            inner = round_of(loop, start + skip, n)
+            curve = _spiral_in(cf, limits, passes[-1], inner)
+            if curve is not None:
+                inner[0] = replace(inner[0], t_start=curve.join_t, curve_in=curve)
+                start += skip
+                break
+        else:
+            inner = round_of(loop, start, n)
+        passes += inner
+    passes = _without_short_ends(cf, passes, limits)
     if clean_ups is False:
         return passes
     edges_cleaned = range(n) if clean_ups is True else frozenset(clean_ups)
@@ -869,6 +902,7 @@ def headland_legs(
     legs: list[Leg] = []
     if approach is not None:
         passes[0], (t, turn) = _reach(cf, limits, approach, passes[0], SegmentKind.CONNECTION)
+        _rejoin_after(cf, limits, passes, 0)
         o, u, t_lo, _ = approach
         heading = math.atan2(u[1], u[0])
         if t - t_lo > 1e-9:
@@ -909,16 +943,57 @@ def headland_legs(
         )
         if cleaned is not None:
             work, passes[i + 1] = cleaned
+            _rejoin_after(cf, limits, passes, i + 1)
             legs += work
         else:
             p, passes[i + 1], (end, turn) = _reach_from_any(
                 cf, limits, options, passes[i + 1], cover_band_m
             )
+            _rejoin_after(cf, limits, passes, i + 1)
             legs += [*p.work_legs(end), *turn]
             if own is not None:
                 waiting[p.edge] = (own, p.implement_end(end, limits))
         i += 1
     return legs
+
+
+SPIRAL_MAX_SKIP = 6
+"""Most edges a round change on a curved levee spans (`_spiral_in`)."""
+
+
+def _spiral_in(
+    cf: ConvexField, limits: ManoeuvreLimits, last: HeadlandPass, inner: list[HeadlandPass]
+) -> CurveJoin | None:
+    """A forward arc from a round's last pass onto the first pass of the next round, which
+    starts some edges on (the spiral of a round change on a curved levee: the edges it
+    spans are worked at the end of that round); None where no arc of radius >= R fits
+    within the two passes' straights."""
+    b = inner[0]
+    t_cross, s_cross = _crossing(last, b)
+    after = inner[1].curve_in if len(inner) > 1 else None
+    on = (b.t_max if after is None else after.leave_t) - s_cross
+    return CurveJoin.fitting(cf, limits, last, b, (t_cross - last.t_start, on), max_turn_deg=90.0)
+
+
+def _rejoin_after(
+    cf: ConvexField, limits: ManoeuvreLimits, passes: list[HeadlandPass], k: int
+) -> None:
+    """After pass k was reached (and maybe moved in, `_reach`), the arc out of it into pass
+    k + 1 again leaves from its line (`CurveJoin.fitting` within half of each, as
+    `follow_curves` joins, up to where the arc after it starts); where none fits pass k + 1
+    starts unjoined and a corner turn reaches it."""
+    if k + 1 >= len(passes) or passes[k + 1].curve_in is None:
+        return
+    a, b = passes[k], passes[k + 1]
+    t_cross, s_cross = _crossing(a, b)
+    after = passes[k + 2].curve_in if k + 2 < len(passes) else None
+    on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
+    curve = CurveJoin.fitting(cf, limits, a, b, (0.5 * (t_cross - a.t_start), on))
+    if curve is None:
+        t0, _ = line_extent(cf, b.origin, b.direction, limits)
+        passes[k + 1] = replace(b, t_start=t0, curve_in=None)
+    else:
+        passes[k + 1] = replace(b, t_start=curve.join_t, curve_in=curve)
 
 
 def _reach_from_any(
