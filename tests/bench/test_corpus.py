@@ -62,7 +62,7 @@ def test_a_bad_request_is_refused_by_name(count, kinds, match):
 
 @pytest.mark.parametrize("item", BY_KIND["clean"], ids=lambda f: f.name)
 def test_a_clean_polygon_is_a_convex_paddy_of_3_to_12_corners_and_0_1_to_5_ha(item):
-    field = Field.from_vertices(item.vertices)
+    field = Field.from_vertices(item.vertices, tolerance_m=0.0)
     assert field.is_convex()
     assert 3 <= len(field.vertices) == len(item.vertices) <= 12
     assert 1_000.0 <= field.area_m2 <= 50_000.0
@@ -106,7 +106,7 @@ def test_a_surveyed_ring_is_its_clean_polygon_sampled_every_2_to_3_m_with_cm_noi
     # every corner walked; a valid ring of the same area to the noise
     assert Polygon(item.vertices).is_valid
     assert Polygon(item.vertices).area == pytest.approx(Polygon(clean.vertices).area, rel=1e-3)
-    Field.from_vertices(item.vertices)
+    Field.from_vertices(item.vertices, tolerance_m=0.0)
 
 
 def test_about_one_surveyed_ring_in_three_has_points_logged_twice():
@@ -120,7 +120,7 @@ def test_about_one_surveyed_ring_in_three_has_points_logged_twice():
 @pytest.mark.parametrize("item", BY_KIND["dense"], ids=lambda f: f.name)
 def test_a_dense_field_is_a_convex_circle_or_ellipse_of_40_to_400_vertices(item):
     assert 40 <= len(item.vertices) <= 400
-    field = Field.from_vertices(item.vertices)
+    field = Field.from_vertices(item.vertices, tolerance_m=0.0)
     assert field.is_convex() and len(field.vertices) == len(item.vertices)
     radii = np.hypot(*(item.vertices - item.vertices.mean(axis=0)).T)
     assert radii.min() >= 25.0 - 1e-6 and radii.max() <= 60.0 + 1e-6
@@ -152,5 +152,5 @@ def test_a_kinked_field_is_its_clean_polygon_with_one_vertex_outside_an_edge_mid
     edge = LineString([a, b])
     foot = np.asarray(edge.interpolate(edge.project(kink)).coords[0])
     np.testing.assert_allclose(foot, 0.5 * (a + b), atol=1e-6)
-    assert Field.from_vertices(item.vertices).is_convex()
+    assert Field.from_vertices(item.vertices, tolerance_m=0.0).is_convex()
     np.testing.assert_array_equal(item.reference, item.vertices)

@@ -382,8 +382,7 @@ def format_summary(summary: dict[str, Any]) -> str:
     lines = [
         f"# bench fields: {summary['fields']} fields, {summary['routes']} plans"
         + (f", seed {run['seed']}, {run['jobs']} job(s), budget {run['budget_s']:g} s"
-           f"{' (cooperative)' if run['cooperative_budget'] else ''}, "
-           f"{run['wall_s']} s on {run['machine']}" if run else ""),
+           f", {run['wall_s']} s on {run['machine']}" if run else ""),
         f"{'kind':<10}{'plans':>6}{'planned':>9}{'refused':>9}{'timed out':>11}",
     ]
     for kind, k in summary["per_kind"].items():
