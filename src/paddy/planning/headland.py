@@ -191,6 +191,12 @@ class ManoeuvreLimits:
     """Distance the implement centre keeps from the levee: 0.5 w (diagnostic 1, sec. 3.2)."""
 
     @cached_property
+    def key(self) -> tuple:
+        """A hashable identity of these limits (cache keys)."""
+        return (self.radius_m, self.lookahead_m, self.margin_m, self.body.tobytes(),
+                self.offset_m, self.centre_margin_m)
+
+    @cached_property
     def points(self) -> np.ndarray:
         """Body corners plus the implement centre (9, 2), rear-axle body frame."""
         return np.vstack([self.body, [[-self.offset_m, 0.0]]])
@@ -390,9 +396,10 @@ MAX_CURVE_RADIUS_M = 1.0e4
 
 def _crossing(a: HeadlandPass, b: HeadlandPass) -> tuple[float, float]:
     """Rear-axle t on `a` and on `b` where their (non-parallel) lines cross."""
-    matrix = np.column_stack([a.direction, -b.direction])
-    t, s = np.linalg.solve(matrix, b.origin - a.origin)
-    return float(t), float(s)
+    (ux, uy), (vx, vy) = a.direction, b.direction
+    dx, dy = b.origin - a.origin
+    cross = ux * vy - uy * vx  # Cramer's rule on t u - s v = d
+    return float((dx * vy - dy * vx) / cross), float((dx * uy - dy * ux) / cross)
 
 
 def _joinable(cf: ConvexField, a: HeadlandPass, b: HeadlandPass) -> bool:
@@ -606,8 +613,33 @@ def headland_passes(
     headings = np.arctan2(edges[:, 1], edges[:, 0])
     turns = np.angle(np.exp(1j * (headings - np.roll(headings, 1))))  # at vertex k, left > 0
 
+    gentle = (turns > 0.0) & (turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9)
+
+    closed = not np.any(~gentle)  # every vertex gentle (a circle): one run round the ring
+
     def round_of(loop: int, start: int, count: int) -> list[HeadlandPass]:
-        passes = []
+        """The `count` passes of round `loop` from edge `start` on (wrapping round)."""
+        if closed:  # its arcs depend on where the round starts
+            return list(joined(loop, start % n, count))
+        ring = joined(loop, int(np.flatnonzero(~gentle)[0]), n)
+        ring = sorted(ring, key=lambda p: p.edge)
+        passes = [ring[(start + k) % n] for k in range(count)]
+        first = passes[0]
+        if first.curve_in is not None:  # the round starts here: reached otherwise
+            t0, _ = line_extent(cf, first.origin, first.direction, limits)
+            passes[0] = replace(first, t_start=t0, curve_in=None)
+            if count > 1 and passes[1].curve_in is not None and passes[1].curve_in.leave_t < t0:
+                _rejoin_after(cf, limits, passes, 0)
+        return passes
+
+    def joined(loop: int, start: int, count: int) -> tuple[HeadlandPass, ...]:
+        """Round `loop`'s passes along `count` edges from `start`, each joined to the one
+        before it where their vertex is gentle (`follow_curves`), kept in `_ROUNDS`."""
+        key = (cf.vertices.tobytes(), float(offsets[loop]),
+               outermost_work_offset_m if loop == 0 else None, limits.key, start, count)
+        if key in _ROUNDS:
+            return _ROUNDS[key]
+        plain = []
         for k in range(count):
             e = (start + k) % n
             u = edges[e] / np.hypot(*edges[e])
@@ -615,14 +647,38 @@ def headland_passes(
             t0, t1 = line_extent(cf, origin, u, limits)
             work = outermost_work_offset_m if loop == 0 else None
             p = HeadlandPass(loop, e, float(offsets[loop]), origin, u, t0, t1, work_offset_m=work)
-            passes.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
-        return follow_curves(cf, passes, limits)
+            plain.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
+        if len(_ROUNDS) >= ROUND_CACHE_SIZE:
+            _ROUNDS.pop(next(iter(_ROUNDS)))
+        _ROUNDS[key] = tuple(follow_curves(cf, plain, limits))
+        return _ROUNDS[key]
+        plain = []
+        for e in range(n):
+            u = edges[e] / np.hypot(*edges[e])
+            origin = cf.vertices[e] + offsets[loop] * cf.normals[e]
+            t0, t1 = line_extent(cf, origin, u, limits)
+            work = outermost_work_offset_m if loop == 0 else None
+            p = HeadlandPass(loop, e, float(offsets[loop]), origin, u, t0, t1, work_offset_m=work)
+            plain.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
+        corners = np.flatnonzero(~gentle)
+        first = int(corners[0]) if corners.size else 0  # no run of arcs wraps past a corner
+        order = [(first + k) % n for k in range(n)]
+        closed = not corners.size  # every vertex gentle (a circle): the run closes the ring
+        joined = follow_curves(cf, [plain[e] for e in order + order[:1] * closed], limits)
+        ring = {p.edge: p for p in joined[:n]}
+        if closed and n > 2:  # the arc into the first pass, and the one out of it again
+            again = [joined[n], ring[order[1]], ring[order[2]]]
+            _join_after(cf, limits, again, 0)
+            ring[order[0]], ring[order[1]] = again[0], again[1]
+        if len(_ROUNDS) >= ROUND_CACHE_SIZE:
+            _ROUNDS.pop(next(iter(_ROUNDS)))
+        _ROUNDS[key] = tuple(ring[e] for e in range(n))
+        return _ROUNDS[key]
 
     passes = round_of(0, first_edge, n + overrun)
     start = first_edge + overrun
     for loop in range(1, len(offsets)):
-        gentle = 0.0 < turns[start % n] <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
-        for skip in range(1, SPIRAL_MAX_SKIP + 1) if gentle else ():
+        for skip in range(1, SPIRAL_MAX_SKIP + 1) if gentle[start % n] else ():
             inner = round_of(loop, start + skip, n)
             curve = _spiral_in(cf, limits, passes[-1], inner)
             if curve is not None:
@@ -957,6 +1013,11 @@ def headland_legs(
     return legs
 
 
+ROUND_CACHE_SIZE = 256
+"""Rounds `headland_passes` keeps joined (`follow_curves` is most of a curved field's plan
+time, and the n_h, rounding and round-change searches ask for the same rounds again)."""
+_ROUNDS: dict[tuple, tuple[HeadlandPass, ...]] = {}
+
 SPIRAL_MAX_SKIP = 6
 """Most edges a round change on a curved levee spans (`_spiral_in`)."""
 
@@ -982,8 +1043,14 @@ def _rejoin_after(
     k + 1 again leaves from its line (`CurveJoin.fitting` within half of each, as
     `follow_curves` joins, up to where the arc after it starts); where none fits pass k + 1
     starts unjoined and a corner turn reaches it."""
-    if k + 1 >= len(passes) or passes[k + 1].curve_in is None:
-        return
+    if k + 1 < len(passes) and passes[k + 1].curve_in is not None:
+        _join_after(cf, limits, passes, k)
+
+
+def _join_after(
+    cf: ConvexField, limits: ManoeuvreLimits, passes: list[HeadlandPass], k: int
+) -> None:
+    """Pass k + 1 joined to pass k by an arc (`_rejoin_after`), or unjoined where none fits."""
     a, b = passes[k], passes[k + 1]
     t_cross, s_cross = _crossing(a, b)
     after = passes[k + 2].curve_in if k + 2 < len(passes) else None
