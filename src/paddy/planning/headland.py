@@ -679,6 +679,11 @@ def headland_passes(
     start = first_edge + overrun
     for loop in range(1, len(offsets)):
         for skip in range(1, SPIRAL_MAX_SKIP + 1) if gentle[start % n] else ():
+            if closed:  # a quick look at the round joined from edge 0 first
+                ring = joined(loop, 0, n)
+                first, second = ring[(start + skip) % n], ring[(start + skip + 1) % n]
+                if _spiral_in(cf, limits, passes[-1], [first, second]) is None:
+                    continue
             inner = round_of(loop, start + skip, n)
             curve = _spiral_in(cf, limits, passes[-1], inner)
             if curve is not None:

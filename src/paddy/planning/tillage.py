@@ -76,6 +76,9 @@ from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 ANGLE_SWEEP_STEP_DEG = 15.0
 """Coarse sweep step of the driving-angle search, besides every edge direction."""
+FALLBACK_ANGLES = 3
+"""Driving angles (best-screened, `_screened_angles`) tried where the default angle plans at
+no n_h, before a plan of headland rounds only."""
 ROUNDS_ONLY_START_EDGES = 6
 """Start edges a plan of headland rounds only tries, per rounding and round count: each
 failing try is a slow corner-turn search, and a field of many short edges (a curved levee)
@@ -321,9 +324,15 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     )
     if not small:
         best, failure = _quickest(field, config, [angle])
-    if not small and config.search_driving_angle:
+    if not small and (config.search_driving_angle or best is None):
+        # the search, or where the default angle plans at no n_h (on a curved levee the
+        # connection or a round change may find no corner turn there): the best-screened
         n_h = best.n_h if best is not None else min_headland_passes(config)
-        best, other_failure = _quickest(field, config, _screened_angles(field, config, n_h), best)
+        searched = config if config.search_driving_angle else replace(
+            config, search_full_plans=FALLBACK_ANGLES
+        )
+        angles = _screened_angles(field, searched, n_h)
+        best, other_failure = _quickest(field, config, angles, best)
         failure = other_failure or failure
     if best is None and (small or config.headland_passes is None):
         # too small for inner tracks with their headland turns: concentric rounds only
