@@ -3,6 +3,7 @@
 import csv
 import json
 
+import numpy as np
 import pytest
 
 from paddy.cli import main
@@ -249,3 +250,29 @@ def test_a_plan_past_its_time_budget_stops_with_one_line_and_leaves_no_files(tmp
                 "--out", out)
     run.assert_refused("plan", "planning exceeded its time budget of 1 s")
     assert not any(out.iterdir())
+
+
+@pytest.mark.parametrize("clockwise", [False, True])
+def test_a_surveyed_levee_plans_like_its_clean_polygon_and_reports_its_conditioning(
+    tmp_path, paddy, clockwise
+):
+    from paddy.bench.corpus import surveyed_ring
+
+    origin = np.array([212000.0, 410000.0])
+    corners = origin + np.array([[0.0, 0.0], [70.0, 0.0], [70.0, 55.0], [0.0, 55.0]])
+    ring, _, _ = surveyed_ring(corners, np.random.default_rng(7))  # a point every 2-3 m
+    ring = ring[::-1] if clockwise else ring
+    surveyed, clean = tmp_path / "surveyed.txt", tmp_path / "clean.txt"
+    for path, points in ((surveyed, np.vstack([ring, ring[:1]])), (clean, corners)):
+        path.write_text("crs EPSG:5186\n" + "".join(f"{e:.3f} {n:.3f}\n" for e, n in points))
+    summaries = {}
+    for path in (surveyed, clean):
+        out = tmp_path / path.stem
+        assert paddy("plan", path, "--out", out).code == 0
+        summaries[path.stem] = json.loads((out / "summary.json").read_text())
+    boundary = summaries["surveyed"]["boundary"]
+    assert boundary["vertices_in"] == len(ring) and boundary["vertices_out"] == 4
+    assert 0.0 < boundary["max_shift_m"] < 0.1
+    assert set(summaries["surveyed"]) >= set(summaries["clean"])
+    time_s = {k: s["predicted_time_s"]["total"] for k, s in summaries.items()}
+    assert time_s["surveyed"] == pytest.approx(time_s["clean"], rel=0.05)
