@@ -614,7 +614,6 @@ def headland_passes(
     turns = np.angle(np.exp(1j * (headings - np.roll(headings, 1))))  # at vertex k, left > 0
 
     gentle = (turns > 0.0) & (turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9)
-
     closed = not np.any(~gentle)  # every vertex gentle (a circle): one run round the ring
 
     def round_of(loop: int, start: int, count: int) -> list[HeadlandPass]:
@@ -651,28 +650,6 @@ def headland_passes(
         if len(_ROUNDS) >= ROUND_CACHE_SIZE:
             _ROUNDS.pop(next(iter(_ROUNDS)))
         _ROUNDS[key] = tuple(follow_curves(cf, plain, limits))
-        return _ROUNDS[key]
-        plain = []
-        for e in range(n):
-            u = edges[e] / np.hypot(*edges[e])
-            origin = cf.vertices[e] + offsets[loop] * cf.normals[e]
-            t0, t1 = line_extent(cf, origin, u, limits)
-            work = outermost_work_offset_m if loop == 0 else None
-            p = HeadlandPass(loop, e, float(offsets[loop]), origin, u, t0, t1, work_offset_m=work)
-            plain.append(p.with_shift_out(cf, limits) if t1 - t0 >= MIN_PASS_M else p)
-        corners = np.flatnonzero(~gentle)
-        first = int(corners[0]) if corners.size else 0  # no run of arcs wraps past a corner
-        order = [(first + k) % n for k in range(n)]
-        closed = not corners.size  # every vertex gentle (a circle): the run closes the ring
-        joined = follow_curves(cf, [plain[e] for e in order + order[:1] * closed], limits)
-        ring = {p.edge: p for p in joined[:n]}
-        if closed and n > 2:  # the arc into the first pass, and the one out of it again
-            again = [joined[n], ring[order[1]], ring[order[2]]]
-            _join_after(cf, limits, again, 0)
-            ring[order[0]], ring[order[1]] = again[0], again[1]
-        if len(_ROUNDS) >= ROUND_CACHE_SIZE:
-            _ROUNDS.pop(next(iter(_ROUNDS)))
-        _ROUNDS[key] = tuple(ring[e] for e in range(n))
         return _ROUNDS[key]
 
     passes = round_of(0, first_edge, n + overrun)
@@ -1048,14 +1025,8 @@ def _rejoin_after(
     k + 1 again leaves from its line (`CurveJoin.fitting` within half of each, as
     `follow_curves` joins, up to where the arc after it starts); where none fits pass k + 1
     starts unjoined and a corner turn reaches it."""
-    if k + 1 < len(passes) and passes[k + 1].curve_in is not None:
-        _join_after(cf, limits, passes, k)
-
-
-def _join_after(
-    cf: ConvexField, limits: ManoeuvreLimits, passes: list[HeadlandPass], k: int
-) -> None:
-    """Pass k + 1 joined to pass k by an arc (`_rejoin_after`), or unjoined where none fits."""
+    if k + 1 >= len(passes) or passes[k + 1].curve_in is None:
+        return
     a, b = passes[k], passes[k + 1]
     t_cross, s_cross = _crossing(a, b)
     after = passes[k + 2].curve_in if k + 2 < len(passes) else None
