@@ -63,3 +63,12 @@ def result_of(node: Node, handle, timeout_s: float = 30.0):
     future = handle.get_result_async()
     assert spin_until(node, future.done, timeout_s), "no result for the goal"
     return future.result()
+
+
+def process_gone(pid: int) -> bool:
+    """Whether process `pid` has exited (no longer listed, or a zombie)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state in ("Z", "X")

@@ -9,7 +9,6 @@ import sys
 import textwrap
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from paddy_planner.workers import KILL_GRACE_S, Done, Failed, PlanWorkers
@@ -19,6 +18,8 @@ from paddy.planning.entry_exit import Pose2D
 from paddy.planning.request import PlanRequest, plan
 from paddy.route import SegmentKind
 from paddy_planner import workers
+
+from .graph import process_gone
 
 SLOW = PlanRequest(min_turn_radius_m=1000.0)
 """Minutes in the corner clean-up search."""
@@ -30,14 +31,6 @@ def pool():
     pool.warm_up().join()
     yield pool
     pool.close()
-
-
-def _gone(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return True
-    return state in ("Z", "X")
 
 
 def test_a_plan_in_a_worker_returns_the_route_the_core_plans_and_reports_progress(pool):
@@ -133,6 +126,6 @@ def test_a_worker_dies_with_a_node_that_is_killed(tmp_path):
     assert code == 9, text
     pid = int(text.split()[0])
     deadline = time.monotonic() + 3.0
-    while not _gone(pid) and time.monotonic() < deadline:
+    while not process_gone(pid) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert _gone(pid), f"worker {pid} outlived its node"
+    assert process_gone(pid), f"worker {pid} outlived its node"

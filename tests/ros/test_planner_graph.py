@@ -22,7 +22,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from paddy.field import default_field
 from paddy.planning.request import PlanRequest, plan
 
-from .graph import call, node_action, result_of, send_goal, spin_until
+from .graph import call, node_action, process_gone, result_of, send_goal, spin_until
 
 pytestmark = pytest.mark.ros
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -235,14 +235,6 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def _gone(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return True
-    return state in ("Z", "X")
-
-
 def test_sigterm_while_a_plan_runs_exits_0_at_once_and_kills_the_worker(client, start_graph):
     graph, _, action = _start_planner(client, start_graph)
     feedback: list = []
@@ -259,9 +251,9 @@ def test_sigterm_while_a_plan_runs_exits_0_at_once_and_kills_the_worker(client, 
     assert code == 0
     assert took < 2.0  # the issue asks for 1 s; the margin is for a loaded CI machine
     deadline = time.monotonic() + 2.0
-    while not all(_gone(w) for w in workers) and time.monotonic() < deadline:
+    while not all(process_gone(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
-    assert all(_gone(w) for w in workers), f"worker processes {workers} outlived the node"
+    assert all(process_gone(w) for w in workers), f"worker processes {workers} outlived the node"
     assert "Traceback" not in graph.logs["planner"].read_text()
 
 
