@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 from shapely.geometry import MultiPoint, Point, Polygon
 from shapely.geometry.polygon import orient
 
+from paddy import field as field_module
+from paddy.bench.corpus import generate
 from paddy.errors import FieldError, PlanningError
 from paddy.field import (
     MIN_AREA_M2,
@@ -17,6 +19,7 @@ from paddy.field import (
     SURVEY_TOLERANCE_M,
     BoundaryReport,
     Field,
+    _survey_noise,
     condition_boundary,
     field_from_geojson,
     field_from_text,
@@ -189,8 +192,10 @@ one the generator of the property test below turned up, corners rounded to cm.""
 def test_a_gentle_bend_that_the_noise_split_in_two_comes_back_as_one_corner():
     walk = surveyed(GENTLE_BEND, seed=57, noise_m=(0.0, 0.02))
     polygon, report = condition_boundary(walk)
-    # Douglas-Peucker kept a point 1.2 m before and one 2.8 m after the bend; removing
-    # either alone cuts the bend deeper than 5 cm, the surveyed point at the bend does not
+    # merging within 5 cm plus the noise allowance (4 x 0.8 cm), Douglas-Peucker keeps a
+    # point 1.2 m before the bend; the corner then moves to the surveyed point at the bend,
+    # where the run splits best into two fitted edges (at 5 cm alone it kept that point and
+    # one 2.8 m after the bend, and the point at the bend replaced both)
     assert report.vertices_out == 5
     assert interior_angles_deg(polygon) == pytest.approx(
         np.degrees(Field(Polygon(GENTLE_BEND)).interior_angles()), abs=0.2
@@ -227,6 +232,56 @@ def test_zero_tolerance_only_normalises():
     assert field.boundary_report == BoundaryReport(distinct, distinct, 0.0)
     assert field.boundary.exterior.is_ccw
     assert np.array_equal(field.vertices, vertices(field.raw_boundary))
+
+
+# --- surveyed rings of the bench corpus -------------------------------------------------
+
+SURVEYED = generate(20, kinds=["surveyed"])
+"""The first 20 surveyed rings of the bench corpus (seed 0): RTK walks of clean convex
+paddies, points every 2-3 m with noise of sigma 1-2 cm per axis clipped at 3 sigma (so
+single points lie up to 8.5 cm off the line, beyond the 5 cm tolerance), a third of them
+with points logged twice."""
+
+
+@pytest.mark.parametrize("item", SURVEYED, ids=lambda item: item.name)
+def test_a_surveyed_corpus_ring_conditions_to_its_clean_corners_convex_and_inside(item):
+    polygon, report = condition_boundary(item.vertices)
+    assert report.vertices_out == len(item.reference)
+    assert Field(polygon).is_convex()
+    assert_inner_approximation(item.vertices, polygon)
+    # the deepest point of an edge sets its line, the farthest outward one lies up to the
+    # noise band beyond it: 2 * 3 sqrt(2) sigma (the clip); an acute corner moves in more,
+    # which the tolerance covers here (at worst 0.82 of this bound over 800 corpus rings)
+    assert report.max_shift_m < SURVEY_TOLERANCE_M + 6.0 * math.sqrt(2.0) * item.noise_sigma_m
+    # the true levee within 15 cm: each edge at most the deepest noise (8.5 cm) inside its
+    # line, an acute corner more, by 1 / sin(half its angle)
+    assert Polygon(item.reference).exterior.hausdorff_distance(polygon.exterior) < 0.15
+    assert_passes_through(polygon)
+
+
+def test_the_noise_estimate_finds_the_survey_sigma_and_none_on_a_noise_free_ring():
+    for item in SURVEYED:
+        assert 0.5 < _survey_noise(item.vertices) / item.noise_sigma_m < 2.0, item.name
+    bearing = np.linspace(0.0, 2.0 * math.pi, 120, endpoint=False)
+    ellipse = np.column_stack([50.0 * np.cos(bearing), 35.0 * np.sin(bearing)])
+    noise_free = [item.reference for item in SURVEYED] + [ellipse, np.array(L_SHAPE)] + [
+        reference_field(name).vertices for name in REFERENCE_FIELDS
+    ]
+    assert [_survey_noise(ring) for ring in noise_free] == [0.0] * len(noise_free)
+
+
+def test_where_fitted_edges_would_leave_the_levee_only_those_keep_their_points(
+    monkeypatch, caplog
+):
+    # without the noise allowance, 5 cm merges only part of the noise: the fitted edges
+    # meet at reflex vertices of 180-184 deg, some outside the levee; those edges keep
+    # their surveyed points, the rest of the ring is merged (the whole ring used to stay)
+    monkeypatch.setattr(field_module, "NOISE_ALLOWANCE_SIGMA", 0.0)
+    item = SURVEYED[7]  # a triangle walked with 63 points, sigma 1.9 cm
+    polygon, report = condition_boundary(item.vertices)
+    assert_inner_approximation(item.vertices, polygon)
+    assert report.vertices_in == 63 and report.vertices_out < 63 // 2
+    assert "would leave the levee or break the polygon" in caplog.text
 
 
 # --- behaviour kept ----------------------------------------------------------------------

@@ -35,9 +35,10 @@ DUPLICATE_TOL_M = 1e-3
 ENTRANCE_TOL_M = 0.5
 """An entrance must lie within this distance of the levee."""
 SURVEY_TOLERANCE_M = 0.05
-"""Default merge tolerance of `condition_boundary`, metres. Suited to an RTK rover walked
-along the levee: its points lie 1-2 cm off the true line, so 5 cm covers the noise with a
-margin, while any bend of the levee deeper than 5 cm is kept."""
+"""Default merge tolerance of `condition_boundary`, metres: a bend of the levee deeper than
+5 cm is kept. An RTK rover's points scatter 1-2 cm (standard deviation) about the true line,
+single points 6-8 cm; on a surveyed ring that scatter, estimated from the ring itself, is
+added to the tolerance (`NOISE_ALLOWANCE_SIGMA`), so noise makes no corner."""
 CONTAINMENT_TOL_M = 1e-9
 """How far (metres) a conditioned boundary may stand outside the raw levee: float rounding."""
 
@@ -242,6 +243,22 @@ def _refuse_degrees(points: np.ndarray, georef: Georeference | None) -> None:
 
 # --- boundary conditioning ---------------------------------------------------------------
 
+NOISE_ALLOWANCE_SIGMA = 4.0
+"""Survey scatter added to the merge tolerance of a round, in standard deviations of the
+ring's estimated noise (`_survey_noise`): a point of a straight levee walked with noise
+sigma lies up to 3-4 sigma from the chord between two other noisy points. On the bench
+corpus's surveyed rings 3 to 8 condition alike; 2 leaves a noise corner now and then."""
+NOISE_OFFSET_CAP_M = 0.2
+"""A vertex farther than this (metres) from its neighbours' chord is a corner or a bend, not
+noise: it does not enter the noise estimate."""
+NOISE_MIN_RUNS = 8
+"""Fewest runs of three consecutive noise-sized offsets from which a ring's noise is
+estimated; a sparser ring (a clean polygon, a drawn outline) counts as noise-free."""
+NOISE_FLOOR_M = 0.001
+"""Estimated noise below this (metres) is the curvature of a smooth levee or float rounding,
+not survey noise: the ring counts as noise-free and conditions as such."""
+
+
 def condition_boundary(
     ring: Sequence[Sequence[float]] | np.ndarray, *, tolerance_m: float = SURVEY_TOLERANCE_M
 ) -> tuple[Polygon, BoundaryReport]:
@@ -252,18 +269,25 @@ def condition_boundary(
     (metres) of the chord that would replace them merge: survey noise along a straight
     levee, exactly collinear points and dents no deeper than the tolerance go, so a surveyed
     rectangle comes back as 4 corners; a bend deeper than the tolerance stays, so a really
-    concave field stays concave.
+    concave field stays concave. On a noisy ring the tolerance grows by the ring's own
+    scatter, NOISE_ALLOWANCE_SIGMA times its noise as estimated from the ring
+    (`_survey_noise`; 0 for a clean, sparse or smoothly drawn ring, which conditions as if
+    the allowance did not exist): single points of an RTK walk lie farther off the line
+    than 5 cm, and would otherwise stay as corners of 180-184 deg.
 
     The result is an inner approximation: it never lies outside the raw levee (by more than
     CONTAINMENT_TOL_M of float rounding). Douglas-Peucker (shapely `simplify`, topology
     preserving) picks the corners, and where it has kept two for one gentle bend, one
-    surveyed point replaces them if every point lies within `tolerance_m` of the two chords
-    through it. Each edge is then the line fitted to the surveyed points it replaces, moved
-    inward parallel to itself until every one of those points lies on or outside it, and
-    consecutive lines meet at the new corners. Such rounds repeat until no vertex lies
-    within `tolerance_m` of its neighbours' chord; a round that would leave the levee or
-    break the polygon is not taken (the ring stays as the last round left it, with a
-    warning).
+    surveyed point replaces them if every point lies within the tolerance of the two chords
+    through it; on a noisy ring each corner then moves to the point where its neighbours'
+    run splits best into two straight edges. Each edge is then the line fitted to the
+    surveyed points it replaces, moved inward parallel to itself until every one of those
+    points lies on or outside it, and consecutive lines meet at the new corners. An edge
+    where that fails (its lines meet on the wrong side, it leaves the levee or crosses
+    another edge) keeps the points it would have replaced, and its neighbours too if that
+    is not enough; the rest of the ring is merged all the same. Such rounds repeat until no
+    vertex lies within `tolerance_m` of its neighbours' chord, or until a round merges
+    nothing more (the ring stays as the last round left it, with a warning).
 
     A ring with no vertex within `tolerance_m` of its neighbours' chord comes back as it is,
     only oriented counter-clockwise, so conditioning is idempotent; `tolerance_m` 0 only
@@ -282,11 +306,13 @@ def _conditioned(raw: Polygon, tolerance_m: float) -> tuple[Polygon, BoundaryRep
     vertices_in = len(points)
     conditioned = raw
     while tolerance_m > 0.0 and not _is_clean(points, tolerance_m):
-        merged = _merge_step(points, tolerance_m)
-        if merged is None:
+        noise_m = _survey_noise(points)
+        merge_m = tolerance_m + NOISE_ALLOWANCE_SIGMA * noise_m
+        merged = _merge_step(points, merge_m, noisy=noise_m > 0.0)
+        if merged is None or len(merged) >= len(points):
             _log.warning(
-                "levee of %d vertices left with %d: merging within %g m would leave the "
-                "levee or break the polygon", vertices_in, len(points), tolerance_m,
+                "levee of %d vertices left with %d: merging within %.3g m would leave the "
+                "levee or break the polygon", vertices_in, len(points), merge_m,
             )
             break
         points = merged
@@ -303,44 +329,122 @@ def _is_clean(points: np.ndarray, tolerance_m: float) -> bool:
     return bool(np.all(shapely.distance(shapely.points(points), chords) > tolerance_m))
 
 
-def _merge_step(points: np.ndarray, tolerance_m: float) -> np.ndarray | None:
-    """One round of merging on the ring `points` (counter-clockwise): its corners, each edge
-    moved inward onto the points it replaces, re-intersected. None where that fails."""
-    corners = _corner_indices(points, tolerance_m)
+def _survey_noise(points: np.ndarray) -> float:
+    """Standard deviation (metres) of the survey noise across the levee, estimated from the
+    ring `points` itself; 0 for a noise-free ring.
+
+    Each vertex k lies at a signed offset e_k from the chord of its neighbours; the offset
+    less the mean of its neighbours' offsets, f_k = e_k - (e_k-1 + e_k+1) / 2, is 0 along a
+    straight edge or an evenly drawn curve, and along a levee walked with noise of
+    deviation sigma across it has deviation sqrt(4.375) sigma (f_k = 1.5 n_k - n_k-1 -
+    n_k+1 + (n_k-2 + n_k+2) / 4 in the noise n). So sigma = 1.4826 median|f_k| /
+    sqrt(4.375) (the median absolute deviation, blind to the few corners), over the
+    vertices whose offset and both neighbours' lie within NOISE_OFFSET_CAP_M; 0 with fewer
+    than NOISE_MIN_RUNS such vertices or below NOISE_FLOOR_M.
+    """
+    before, after = np.roll(points, 1, axis=0), np.roll(points, -1, axis=0)
+    chord, rel = after - before, points - before
+    length = np.hypot(chord[:, 0], chord[:, 1])
+    cross = chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]
+    offset = np.divide(cross, length, out=np.full(len(points), np.inf), where=length > 0.0)
+    small = np.abs(offset) <= NOISE_OFFSET_CAP_M
+    runs = small & np.roll(small, 1) & np.roll(small, -1)
+    if np.count_nonzero(runs) < NOISE_MIN_RUNS:
+        return 0.0
+    detrended = offset - 0.5 * (np.roll(offset, 1) + np.roll(offset, -1))
+    sigma = float(1.4826 * np.median(np.abs(detrended[runs])) / math.sqrt(4.375))
+    return sigma if sigma >= NOISE_FLOOR_M else 0.0
+
+
+def _merge_step(points: np.ndarray, merge_m: float, *, noisy: bool) -> np.ndarray | None:
+    """One round of merging within `merge_m` (metres) on the ring `points` (counter-clockwise;
+    `noisy`: its survey noise is estimated above 0): its corners (`_corner_indices`), each
+    edge moved inward onto the points it replaces and re-intersected (`_fitted_ring`). An
+    edge where that fails keeps the surveyed vertices it would replace, then its neighbours
+    too, until the ring holds. None where fewer than 3 corners remain."""
+    corners = _corner_indices(points, merge_m, placed=noisy)
     if len(corners) < 3:
         return None
+    n = len(points)
+    while True:
+        merged, failed = _fitted_ring(points, corners)
+        if not failed:
+            return merged
+        m = len(corners)
+        kept = set(corners.tolist())
+        for reach in (0, 1):  # the failed edges' own points, else their neighbours' too
+            for edge in failed:
+                for k in range(edge - reach, edge + reach + 1):
+                    kept.update(_span(n, corners[k % m], corners[(k + 1) % m]).tolist())
+            if len(kept) > m:
+                break
+        else:
+            return None  # pragma: no cover - those edges are surveyed ones already
+        corners = np.array(sorted(kept))
+
+
+def _fitted_ring(points: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, set[int]]:
+    """The ring of `points` (counter-clockwise) with edge k replacing the vertices from
+    `corners[k]` to `corners[k + 1]` (`_inner_line`), consecutive edges intersected; and the
+    edges k where that fails: their lines meet on the wrong side, they leave the levee or
+    cross another edge. Where none fails, the ring without duplicate vertices."""
+    n, m = len(points), len(corners)
     lines = [
-        _inner_line(points, _span(len(points), a, b))
+        _inner_line(points, _span(n, a, b))
         for a, b in zip(corners, np.roll(corners, -1), strict=True)
     ]
-    vertices = []
+    vertices, failed = [], set()
     for k, corner in enumerate(corners):
         (normal_in, offset_in, moved_in), (normal_out, offset_out, moved_out) = (
             lines[k - 1], lines[k],
         )
+        system = np.array([normal_in, normal_out])
         if not (moved_in or moved_out):
             vertices.append(points[corner])  # both edges kept: the vertex stays bitwise
-            continue
-        system = np.array([normal_in, normal_out])
-        if abs(np.linalg.det(system)) < 1e-12:
-            return None
-        vertices.append(np.linalg.solve(system, np.array([offset_in, offset_out])))
+        elif abs(np.linalg.det(system)) < 1e-12:
+            vertices.append(points[corner])
+            failed.update(((k - 1) % m, k))
+        else:
+            vertices.append(np.linalg.solve(system, np.array([offset_in, offset_out])))
     merged = np.array(vertices)
     chords = points[np.roll(corners, -1)] - points[corners]
-    if np.any(np.einsum("ij,ij->i", np.roll(merged, -1, axis=0) - merged, chords) <= 0.0):
-        return None  # an edge turned round: the lines meet on the wrong side
-    merged = _without_duplicates(merged)
-    polygon = Polygon(merged) if len(merged) >= 3 else Polygon()
+    ahead = np.einsum("ij,ij->i", np.roll(merged, -1, axis=0) - merged, chords)
+    failed.update(np.flatnonzero(ahead <= 0.0).tolist())  # an edge turned round
+    if failed:
+        return merged, failed
     inside = Polygon(points).buffer(CONTAINMENT_TOL_M)
+    shapely.prepare(inside)
+    edges = shapely.linestrings(np.stack([merged, np.roll(merged, -1, axis=0)], axis=1))
+    failed.update(np.flatnonzero(~shapely.contains(inside, edges)).tolist())
+    failed.update(_crossing_edges(edges))
+    if failed:
+        return merged, failed
+    ring = _without_duplicates(merged)
+    polygon = Polygon(ring) if len(ring) >= 3 else Polygon()
     if not (polygon.is_valid and polygon.exterior.is_ccw and inside.contains(polygon)):
-        return None
-    return merged
+        return merged, set(range(m))  # pragma: no cover - all edges inside, none crossing
+    return ring, set()
 
 
-def _corner_indices(points: np.ndarray, tolerance_m: float) -> np.ndarray:
+def _crossing_edges(edges: np.ndarray) -> set[int]:
+    """Indices of the ring's `edges` (shapely line strings, in ring order) that touch or
+    cross an edge other than their neighbours; edges shorter than DUPLICATE_TOL_M (two
+    corners become one) are skipped, their neighbours counted as adjacent."""
+    proper = np.flatnonzero(shapely.length(edges) > DUPLICATE_TOL_M)
+    m = len(proper)
+    if m < 4:
+        return set()
+    i, j = shapely.STRtree(edges[proper]).query(edges[proper], predicate="intersects")
+    gap = (j - i) % m
+    return set(proper[i[(gap > 1) & (gap < m - 1)]].tolist())
+
+
+def _corner_indices(points: np.ndarray, tolerance_m: float, *, placed: bool) -> np.ndarray:
     """Indices (ascending) of the vertices kept: Douglas-Peucker, then near-collinear
     vertices (the ring's start among them) merged one at a time, closest first, then
-    gentle bends kept as two corners brought back to one (`_collapse_bends`)."""
+    gentle bends kept as two corners brought back to one (`_collapse_bends`), then, if
+    `placed` (a noisy ring), each corner moved to where it best splits its neighbours' run
+    (`_placed_corners`)."""
     simplified = Polygon(points).simplify(tolerance_m, preserve_topology=True)
     index = {xy: k for k, xy in enumerate(map(tuple, points.tolist()))}
     try:
@@ -359,7 +463,72 @@ def _corner_indices(points: np.ndarray, tolerance_m: float) -> np.ndarray:
         del corners[j], deviations[j]
         for i in (j - 1, j % len(corners)):
             deviations[i] = deviation(i)
-    return np.array(_collapse_bends(points, corners, tolerance_m))
+    corners = _collapse_bends(points, corners, tolerance_m)
+    if placed:
+        corners = _placed_corners(points, corners, tolerance_m)
+    return np.array(sorted(corners))
+
+
+def _placed_corners(points: np.ndarray, corners: list[int], tolerance_m: float) -> list[int]:
+    """`corners` (indices into the ring `points`, in ring order), each moved to the vertex
+    between its two neighbours that best splits their run into two straight edges: the
+    least total squared distance (m2) of the run's vertices from the two lines fitted to
+    them (total least squares), where both edges keep their vertices within `tolerance_m`
+    (metres) of their chords.
+
+    Douglas-Peucker keeps the vertex farthest from the chord; on a noisy gentle bend that
+    may be a point a metre or two before the bend, and the short edge's line, fitted
+    through it, then tilts by a few tenths of a degree.
+    """
+    corners = list(corners)
+    n, m = len(points), len(corners)
+    if m < 3:
+        return corners
+    scatter = _RunScatter(points)
+    moved = True
+    while moved:  # each move lowers the total squared distance, so this ends
+        moved = False
+        for j in range(m):
+            before, here, after = corners[j - 1], corners[j], corners[(j + 1) % m]
+            run = _span(n, before, after)
+            if len(run) < 4:
+                continue
+            candidates = run[1:-1]
+            cost = scatter.squared_distance(before, candidates) + scatter.squared_distance(
+                candidates, after
+            )
+            now = float(cost[np.flatnonzero(candidates == here)[0]])
+            for at in np.argsort(cost, kind="stable"):
+                k = int(candidates[at])
+                if k == here or cost[at] >= now - 1e-12:
+                    break
+                if max(
+                    _chord_deviation(points, before, k), _chord_deviation(points, k, after)
+                ) <= tolerance_m:
+                    corners[j], moved = k, True
+                    break
+    return corners
+
+
+class _RunScatter:
+    """Total-least-squares residuals of runs of a ring's vertices, from prefix sums of
+    their moments (coordinates centred on the ring's mean)."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        centred = np.vstack([points, points]) - points.mean(axis=0)  # twice: runs wrap
+        x, y = centred.T
+        moments = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
+        self._prefix = np.vstack([np.zeros(6), np.cumsum(moments, axis=0)])
+        self._n = len(points)
+
+    def squared_distance(self, start: np.ndarray | int, end: np.ndarray | int) -> np.ndarray:
+        """Sum of squared distances (m2) of the vertices `start`..`end` (inclusive, ring
+        order; arrays broadcast) from the line fitted to them."""
+        start, end = np.broadcast_arrays(np.asarray(start), np.asarray(end))
+        end = np.where(end < start, end + self._n, end)
+        count, sx, sy, sxx, sxy, syy = (self._prefix[end + 1] - self._prefix[start]).T
+        vxx, vyy, vxy = sxx - sx * sx / count, syy - sy * sy / count, sxy - sx * sy / count
+        return np.maximum(0.5 * (vxx + vyy) - np.hypot(0.5 * (vxx - vyy), vxy), 0.0)
 
 
 def _collapse_bends(points: np.ndarray, corners: list[int], tolerance_m: float) -> list[int]:
