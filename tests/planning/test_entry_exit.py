@@ -310,6 +310,10 @@ def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
     assert predicted["inner_track"] == pytest.approx(20.0)
     assert predicted["entry_exit"] == pytest.approx(
         route.info["entry"]["length_m"] + route.info["exit"]["length_m"], abs=2e-3)
+    # the info the service and the CLI report carries the entry and exit too
+    assert route.info["predicted_distance_m"]["entry_exit"] == pytest.approx(
+        predicted["entry_exit"], abs=1e-3)
+    assert route.info["predicted_time_s"]["total"] > route.info["predicted_time_s"]["inner_work"]
 
 
 # --- errors ----------------------------------------------------------------------------

@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         field = _field(args)
         request = _request(args)
         # with the entry and exit paths
-        route = plan(field, request, time_budget_s=args.time_budget).with_predicted()
+        route = plan(field, request, time_budget_s=args.time_budget)
         implement = IMPLEMENTS[request.operation](request)
         write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
         write_geojson(route, out / "route.geojson", field.georef)

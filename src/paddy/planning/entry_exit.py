@@ -615,7 +615,7 @@ def complete_route(
                                        fallback=without_u_if_too_narrow))
     entry, leave = plans
     joined = Route(entry.route.waypoints, dict(coverage.info)).then(coverage).then(leave.route)
-    return joined.with_info(entry=entry.stats(), exit=leave.stats())
+    return joined.with_info(entry=entry.stats(), exit=leave.stats()).with_predicted()
 
 
 def _with_fewer_u(plan: Callable[..., EntryExitResult], field: Field, pose: Pose2D,
