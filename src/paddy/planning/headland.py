@@ -92,6 +92,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections import Counter
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -372,8 +373,7 @@ class CurveJoin:
         `b` from the lines' crossing, metres) and at least R; None where the lines turn by
         more than `max_turn_deg` (or not left), that radius is below R or the outlines leave
         the levee on it."""
-        cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
-        turn = math.atan2(cross, float(a.direction @ b.direction))
+        turn = _turn(a, b)
         if not 0.0 < turn <= math.radians(max_turn_deg) + 1e-9:
             return None
         t_cross, s_cross = _crossing(a, b)
@@ -394,6 +394,12 @@ MAX_CURVE_RADIUS_M = 1.0e4
 """Largest arc radius a `CurveJoin` uses: at nearly collinear vertices it is a straight."""
 
 
+def _turn(a: HeadlandPass, b: HeadlandPass) -> float:
+    """Heading change (rad, left > 0) from pass `a`'s direction to pass `b`'s."""
+    cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
+    return math.atan2(cross, float(a.direction @ b.direction))
+
+
 def _crossing(a: HeadlandPass, b: HeadlandPass) -> tuple[float, float]:
     """Rear-axle t on `a` and on `b` where their (non-parallel) lines cross."""
     (ux, uy), (vx, vy) = a.direction, b.direction
@@ -407,9 +413,7 @@ def _joinable(cf: ConvexField, a: HeadlandPass, b: HeadlandPass) -> bool:
     n = len(cf.vertices)
     if a.loop != b.loop or a.clean_up or b.clean_up or b.edge != (a.edge + 1) % n:
         return False
-    cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
-    turn = math.atan2(cross, float(a.direction @ b.direction))
-    return 0.0 < turn <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+    return 0.0 < _turn(a, b) <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
 
 
 def _curve_pass(
@@ -508,17 +512,33 @@ def _run_joins(
 def _without_short_ends(
     cf: ConvexField, passes: list[HeadlandPass], limits: ManoeuvreLimits
 ) -> list[HeadlandPass]:
-    """`passes` without those shorter than `MIN_PASS_M` that are not driven by arcs into
-    and out of them (a pass after a dropped one starts unjoined, where it was reached)."""
+    """`passes` without those shorter than `MIN_PASS_M` that a turn must reach or leave
+    from their straight: a short pass stays where an arc (or the start of its round, before
+    the arc out of it) leads into it and an arc (or the end of the work) leads on from it.
+    A pass after a dropped one starts unjoined, where it was reached."""
+
+    def driven(i: int, p: HeadlandPass) -> bool:
+        onward = passes[i + 1].curve_in if i + 1 < len(passes) else None
+        entered = p.curve_in is not None or (
+            onward is not None and onward.leave_t >= p.t_start - 1e-9
+        )
+        return entered and (onward is not None or i + 1 == len(passes))
+
     passes = list(passes)
+    per_round = Counter(p.loop for p in passes)
     while True:
         short = [
             i for i, p in enumerate(passes)
-            if p.t_max - p.t_start < MIN_PASS_M
-            and not (p.curve_in and i + 1 < len(passes) and passes[i + 1].curve_in)
+            if p.t_max - p.t_start < MIN_PASS_M and not driven(i, p)
         ]
         if not short:
             return passes
+        loop = passes[short[0]].loop
+        if sum(p.loop == loop for p in passes) <= 0.5 * per_round[loop]:
+            raise PlanningError(
+                f"headland round {loop + 1} bends too tightly for its passes to be joined "
+                f"or reached (R {limits.radius_m} m)"
+            )
         i = short[0]
         if i + 1 < len(passes) and passes[i + 1].curve_in is not None:
             after = passes[i + 1]
@@ -1012,6 +1032,8 @@ def _spiral_in(
     spans are worked at the end of that round); None where no arc of radius >= R fits
     within the two passes' straights."""
     b = inner[0]
+    if _turn(last, b) <= 0.0:
+        return None
     t_cross, s_cross = _crossing(last, b)
     after = inner[1].curve_in if len(inner) > 1 else None
     on = (b.t_max if after is None else after.leave_t) - s_cross
@@ -1028,10 +1050,12 @@ def _rejoin_after(
     if k + 1 >= len(passes) or passes[k + 1].curve_in is None:
         return
     a, b = passes[k], passes[k + 1]
-    t_cross, s_cross = _crossing(a, b)
-    after = passes[k + 2].curve_in if k + 2 < len(passes) else None
-    on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
-    curve = CurveJoin.fitting(cf, limits, a, b, (0.5 * (t_cross - a.t_start), on))
+    curve = None
+    if _turn(a, b) > 0.0:
+        t_cross, s_cross = _crossing(a, b)
+        after = passes[k + 2].curve_in if k + 2 < len(passes) else None
+        on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
+        curve = CurveJoin.fitting(cf, limits, a, b, (0.5 * (t_cross - a.t_start), on))
     if curve is None:
         t0, _ = line_extent(cf, b.origin, b.direction, limits)
         passes[k + 1] = replace(b, t_start=t0, curve_in=None)

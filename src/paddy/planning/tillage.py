@@ -337,7 +337,7 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     if best is None and (small or config.headland_passes is None):
         # too small for inner tracks with their headland turns: concentric rounds only
         try:
-            best = _plan_rounds_only(field, config)
+            best = _plan_rounds_only(field, config, complete=not small)
         except PlanningError as exc:
             failure = exc
     if best is None:
@@ -644,11 +644,11 @@ def _plan_with(
     failure: PlanningError | None = None
     for overrun in round_change_overruns(cf, first_edge):
         budget.check()
-        passes = headland_passes(
-            cf, offsets, first_edge, limits, overrun=overrun,
-            outermost_work_offset_m=config.outermost_work_offset_m,
-        )
         try:
+            passes = headland_passes(
+                cf, offsets, first_edge, limits, overrun=overrun,
+                outermost_work_offset_m=config.outermost_work_offset_m,
+            )
             legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
             break
         except PlanningError as exc:
@@ -675,7 +675,7 @@ def rounds_to_cover(field: Field, config: TillageConfig, *, limit: int | None = 
     return rounds
 
 
-def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
+def _plan_rounds_only(field: Field, config: TillageConfig, *, complete: bool = False) -> _Plan:
     """Outer work alone (no inner tracks): concentric headland rounds with corner turns.
 
     For a field too small for inner tracks and their headland turns (the dissertation's
@@ -687,12 +687,15 @@ def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
     `config.corner_clean_ups` every outermost pass is followed by its corner clean-up where
     the turns allow one (`headland_passes(clean_ups=True)`). X and C plans are the same:
     they differ only in headland turns, which this plan has none of.
-    `config.headland_passes` does not apply.
+    `config.headland_passes` does not apply. With `complete` (a field with room for inner
+    tracks where none planned) only the rounds that leave no core are tried: fewer would
+    leave its middle untilled.
     """
     w, wo, clearance = config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
     limits = config.limits()
     failure: PlanningError | None = None
-    for n_h in range(rounds_to_cover(field, config), 0, -1):
+    most = rounds_to_cover(field, config)
+    for n_h in range(most, most - 1 if complete else 0, -1):
         offsets = headland_offsets(n_h, w, wo, clearance)
         band = inner_border_distance_m(n_h, w, wo, clearance)
         for clockwise in (False, True):
@@ -700,11 +703,11 @@ def _plan_rounds_only(field: Field, config: TillageConfig) -> _Plan:
             cf = ConvexField(frame_field.vertices)
             for first_edge in _shortest_edges_first(frame_field):
                 budget.check()
-                passes = headland_passes(
-                    cf, offsets, first_edge, limits, clean_ups=config.corner_clean_ups,
-                    outermost_work_offset_m=config.outermost_work_offset_m,
-                )
                 try:
+                    passes = headland_passes(
+                        cf, offsets, first_edge, limits, clean_ups=config.corner_clean_ups,
+                        outermost_work_offset_m=config.outermost_work_offset_m,
+                    )
                     legs = headland_legs(cf, passes, limits, cover_band_m=band)
                 except PlanningError as exc:
                     failure = exc
