@@ -1022,6 +1022,8 @@ _ROUNDS: dict[tuple, tuple[HeadlandPass, ...]] = {}
 
 SPIRAL_MAX_SKIP = 6
 """Most edges a round change on a curved levee spans (`_spiral_in`)."""
+SPIRAL_MAX_TURN_DEG = 90.0
+"""Largest heading change of a round change's arc (it spans several gentle vertices)."""
 
 
 def _spiral_in(
@@ -1032,12 +1034,14 @@ def _spiral_in(
     spans are worked at the end of that round); None where no arc of radius >= R fits
     within the two passes' straights."""
     b = inner[0]
-    if _turn(last, b) <= 0.0:
+    if not 0.0 < _turn(last, b) <= math.radians(SPIRAL_MAX_TURN_DEG):
         return None
     t_cross, s_cross = _crossing(last, b)
     after = inner[1].curve_in if len(inner) > 1 else None
     on = (b.t_max if after is None else after.leave_t) - s_cross
-    return CurveJoin.fitting(cf, limits, last, b, (t_cross - last.t_start, on), max_turn_deg=90.0)
+    return CurveJoin.fitting(
+        cf, limits, last, b, (t_cross - last.t_start, on), max_turn_deg=SPIRAL_MAX_TURN_DEG
+    )
 
 
 def _rejoin_after(
