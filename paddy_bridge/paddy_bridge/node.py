@@ -16,6 +16,9 @@ import enum
 import inspect
 import itertools
 import math
+import os
+import sys
+import threading
 import types
 import typing
 from collections.abc import Callable
@@ -238,6 +241,10 @@ class ConfigParameters:
 
 SHUTDOWN_WAIT_S = 0.5
 """How long `run` waits for the callbacks of a multi-threaded executor to end at shutdown."""
+SHUTDOWN_EXIT_S = 0.9
+"""With a multi-threaded executor, the process ends this long after shutdown began even if a
+callback thread still blocks (the interpreter would otherwise wait for it at exit): a node
+asked to stop never keeps running."""
 
 
 def run(
@@ -266,6 +273,8 @@ def run(
         if rclpy.ok():
             raise
     finally:
+        if spinner is not None:
+            _exit_after(SHUTDOWN_EXIT_S)
         if node is not None:
             node.get_logger().info("shutting down")
             node.destroy_node()
@@ -273,3 +282,16 @@ def run(
             spinner.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         rclpy.try_shutdown()
     return 0
+
+
+def _exit_after(seconds: float) -> None:
+    """End the process with status 0 in `seconds` unless it has ended by then."""
+
+    def leave() -> None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
+
+    timer = threading.Timer(seconds, leave)
+    timer.daemon = True
+    timer.start()
