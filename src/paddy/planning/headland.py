@@ -81,6 +81,14 @@ more turn at a right-angle corner). Where no turn fits from there the pass stays
 to `SEARCH_STEP_M` (ending earlier leaves more room); the least extra offset is bisected
 over `EXTRA_CLEARANCE_M` once the largest fits. Failing searches are the slow ones.
 
+**Curved levees (beyond the dissertation).** The dissertation's corner turns assume every
+vertex is a real corner; a surveyed or curved levee has many vertices that turn by a few
+degrees. At a vertex turning by at most `CURVE_MAX_TURN_DEG` a round goes on with one
+forward arc (`CurveJoin`, radius >= R) from pass to pass (`follow_curves`), moving the
+passes of a tight bend in where the arc would swing an outline over the levee. Where the
+rounds change on such a stretch, the next round starts a few edges on, reached by one
+forward arc, and works those edges at its end (`_spiral_in`).
+
 **Connection path (Fig. 14).** From the last inner track the tractor turns (arc R) to run
 parallel to the edge its track ran into, drives along it with the implement up, and makes a
 corner turn into the first headland pass on the next edge. Going round counter-clockwise
