@@ -130,7 +130,6 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
         field = _field(args)
         request = _request(args)
-        # with the entry and exit paths
         route = plan(field, request, time_budget_s=args.time_budget)
         implement = IMPLEMENTS[request.operation](request)
         write_csv(route, out / "route.csv", implement=implement, georef=field.georef)

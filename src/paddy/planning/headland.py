@@ -258,6 +258,11 @@ class HeadlandPass:
         )
         return moved.with_shift_out(cf, limits)
 
+    def unjoined(self, cf: ConvexField, limits: ManoeuvreLimits) -> HeadlandPass:
+        """This pass without its arc in, starting where its line lets a turn reach it."""
+        t0, _ = line_extent(cf, self.origin, self.direction, limits)
+        return replace(self, t_start=t0, curve_in=None)
+
     def reversed(self, cf: ConvexField, limits: ManoeuvreLimits) -> HeadlandPass:
         """The clean-up of this pass's forward end: its line driven the other way."""
         t0, t1 = line_extent(cf, self.origin, -self.direction, limits)
@@ -402,6 +407,14 @@ MAX_CURVE_RADIUS_M = 1.0e4
 """Largest arc radius a `CurveJoin` uses: at nearly collinear vertices it is a straight."""
 
 
+def vertex_turns(cf: ConvexField) -> np.ndarray:
+    """Heading change (rad, left > 0) of the levee at each vertex k, from edge k - 1 to
+    edge k."""
+    edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
+    headings = np.arctan2(edges[:, 1], edges[:, 0])
+    return np.angle(np.exp(1j * (headings - np.roll(headings, 1))))
+
+
 def _turn(a: HeadlandPass, b: HeadlandPass) -> float:
     """Heading change (rad, left > 0) from pass `a`'s direction to pass `b`'s."""
     cross = a.direction[0] * b.direction[1] - a.direction[1] * b.direction[0]
@@ -446,8 +459,8 @@ def follow_curves(
     The passes at a bend whose arc swings an outline corner over the levee (the implement's
     rear and the tractor's front swing out by about c^2 / (2 (rho + w/2)), c their distance
     from the rear axle) move in step by step (`_joined_run`); where that does not help,
-    corner turns join what the arcs cannot. Each arc
-    may use half of each line it joins, between the crossings with its neighbours' lines.
+    corner turns join what the arcs cannot. Each arc may use half of each line it joins,
+    between the crossings with its neighbours' lines.
     """
     joined = [False] + [_joinable(cf, a, b) for a, b in itertools.pairwise(passes)]
     result = list(passes)
@@ -475,15 +488,16 @@ def _joined_run(
     to the tight bends.
     """
     original = passes[k:end]
+    tries = []
     for extra in CURVE_RUN_EXTRA_M:
         run = [_curve_pass(cf, p, extra, limits) for p in original]
         joins = _run_joins(cf, run, limits)
         if all(joins):
             return _with_joins(run, joins)
+        tries.append((run, joins))
     top = round(CURVE_MAX_EXTRA_M / CURVE_OFFSET_STEP_M)
     level = np.zeros(len(original), dtype=int)
-    run = [_curve_pass(cf, p, 0.0, limits) for p in original]
-    joins = _run_joins(cf, run, limits)
+    run, joins = tries[0]  # every pass at its own offset (CURVE_RUN_EXTRA_M starts at 0)
     while not all(joins):
         budget.check()
         wanted = level.copy()
@@ -549,9 +563,7 @@ def _without_short_ends(
             )
         i = short[0]
         if i + 1 < len(passes) and passes[i + 1].curve_in is not None:
-            after = passes[i + 1]
-            t0, _ = line_extent(cf, after.origin, after.direction, limits)
-            passes[i + 1] = replace(after, t_start=t0, curve_in=None)
+            passes[i + 1] = passes[i + 1].unjoined(cf, limits)
         del passes[i]
 
 
@@ -638,9 +650,7 @@ def headland_passes(
     """
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
-    headings = np.arctan2(edges[:, 1], edges[:, 0])
-    turns = np.angle(np.exp(1j * (headings - np.roll(headings, 1))))  # at vertex k, left > 0
-
+    turns = vertex_turns(cf)
     gentle = (turns > 0.0) & (turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9)
     closed = not np.any(~gentle)  # every vertex gentle (a circle): one run round the ring
 
@@ -651,11 +661,10 @@ def headland_passes(
         ring = joined(loop, int(np.flatnonzero(~gentle)[0]), n)
         ring = sorted(ring, key=lambda p: p.edge)
         passes = [ring[(start + k) % n] for k in range(count)]
-        first = passes[0]
-        if first.curve_in is not None:  # the round starts here: reached otherwise
-            t0, _ = line_extent(cf, first.origin, first.direction, limits)
-            passes[0] = replace(first, t_start=t0, curve_in=None)
-            if count > 1 and passes[1].curve_in is not None and passes[1].curve_in.leave_t < t0:
+        if passes[0].curve_in is not None:  # the round starts here: reached otherwise
+            passes[0] = passes[0].unjoined(cf, limits)
+            onward = passes[1].curve_in if count > 1 else None
+            if onward is not None and onward.leave_t < passes[0].t_start:
                 _rejoin_after(cf, limits, passes, 0)
         return passes
 
@@ -733,8 +742,7 @@ def round_change_overruns(cf: ConvexField, first_edge: int) -> list[int]:
     n = len(v)
     edges = np.roll(v, -1, axis=0) - v
     lengths = np.hypot(edges[:, 0], edges[:, 1])
-    headings = np.arctan2(edges[:, 1], edges[:, 0])
-    turns = np.abs(np.angle(np.exp(1j * (headings - np.roll(headings, 1)))))  # at vertex k
+    turns = np.abs(vertex_turns(cf))
     gentle = turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
     if not gentle[first_edge]:
         return [0]
@@ -1069,8 +1077,7 @@ def _rejoin_after(
         on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
         curve = CurveJoin.fitting(cf, limits, a, b, (0.5 * (t_cross - a.t_start), on))
     if curve is None:
-        t0, _ = line_extent(cf, b.origin, b.direction, limits)
-        passes[k + 1] = replace(b, t_start=t0, curve_in=None)
+        passes[k + 1] = b.unjoined(cf, limits)
     else:
         passes[k + 1] = replace(b, t_start=curve.join_t, curve_in=curve)
 

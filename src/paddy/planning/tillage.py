@@ -751,8 +751,9 @@ def _longest_edge(field: Field) -> int:
 
 
 def _mirrored(field: Field) -> Field:
-    """The field reflected in the y axis (x -> -x), re-oriented counter-clockwise."""
-    return Field.from_vertices(field.vertices * [-1.0, 1.0], name=field.name)
+    """The field reflected in the y axis (x -> -x), re-oriented counter-clockwise (its
+    boundary is conditioned already: tolerance 0)."""
+    return Field.from_vertices(field.vertices * [-1.0, 1.0], name=field.name, tolerance_m=0.0)
 
 
 def _mirror_poses(poses: np.ndarray) -> np.ndarray:
