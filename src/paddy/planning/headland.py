@@ -1071,7 +1071,7 @@ def _rejoin_after(
         return
     a, b = passes[k], passes[k + 1]
     curve = None
-    if _turn(a, b) > 0.0:
+    if 0.0 < _turn(a, b) <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9:  # as `fitting` takes
         t_cross, s_cross = _crossing(a, b)
         after = passes[k + 2].curve_in if k + 2 < len(passes) else None
         on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
