@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from paddy.errors import PlanningError
 from paddy.field import Field
 from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
 from paddy.planning.headland import CURVE_MAX_TURN_DEG, headland_offsets, headland_passes
@@ -61,11 +62,18 @@ def test_a_dense_circle_is_worked_in_continuous_rounds_not_a_corner_turn_per_ver
     field = ellipse(40.0, 40.0, vertices)
     route = plan(field, REQUEST)
     assert_plan_holds(field, route)
-    n_h = route.info["n_h"]
-    # the connection and one change per round reverse; no corner turn at the vertices
-    assert reversing_manoeuvres(route) <= 2 * (n_h + 1)
+    # no corner turn at the vertices, and the rounds change by spiralling in: only the
+    # connection from the inner tracks reverses onto the outermost round
     kinds = {wp.kind for wp in route.waypoints}
+    assert SegmentKind.CORNER_TURN not in kinds
+    assert reversing_manoeuvres(route) == 1
     assert SegmentKind.HEADLAND_PASS in kinds and route.info["n_i"] > 0
+
+
+def test_a_levee_bending_too_tightly_for_r_is_refused_not_planned_without_a_round():
+    field = ellipse(28.5, 28.5, 87)  # 2 m edges: the outermost round has no straight to reach
+    with pytest.raises(PlanningError, match="bends too tightly"):
+        plan(field, REQUEST)
 
 
 def test_an_ellipse_plans_with_its_tight_bends_moved_in_locally():
