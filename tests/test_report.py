@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from paddy.coverage import CoverageRaster
 from paddy.field import reference_field
 from paddy.report import plot_plan, plot_traffic
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import ROTARY_CULTIVATOR
 
 

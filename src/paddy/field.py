@@ -17,6 +17,7 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from shapely.validation import explain_validity
 
 from paddy.errors import FieldError
 from paddy.geo import Georeference
+from paddy.geometry.clearance import ConvexField
 
 MIN_AREA_M2 = 50.0
 """Smallest field the planner accepts; anything smaller is a unit or input mistake."""
@@ -159,6 +161,12 @@ class Field:
     def vertices(self) -> np.ndarray:
         """Boundary vertices (n, 2), counter-clockwise, without the closing vertex."""
         return np.asarray(self.boundary.exterior.coords)[:-1]
+
+    @cached_property
+    def half_planes(self) -> ConvexField:
+        """The levee as inward half-planes (`ConvexField`), built once per field; exact for a
+        convex field only."""
+        return ConvexField(self.vertices)
 
     @property
     def area_m2(self) -> float:

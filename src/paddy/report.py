@@ -23,9 +23,9 @@ from paddy.route import SegmentKind
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
+    from paddy.coverage import CoverageRaster
     from paddy.field import Field
     from paddy.route import Route
-    from paddy.sim.coverage import CoverageRaster
 
 KIND_COLOURS: dict[SegmentKind, str] = {
     SegmentKind.INNER_TRACK: "tab:green",

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from paddy.errors import RouteError
+from paddy.geometry.frames import rear_axle_from_centre
 from paddy.outputs import atomic_open, write_text_atomic
 
 if TYPE_CHECKING:
@@ -248,8 +249,7 @@ def write_csv(
     """Write `route.csv` (one row per waypoint, hitch 1 = down, speed in km/h), then the
     `END_LINE`; the file appears whole or not at all (`paddy.outputs.atomic_open`)."""
     xy = route.xy
-    heads = route.headings
-    tractor = xy + implement.offset_m * np.column_stack([np.cos(heads), np.sin(heads)])
+    tractor = rear_axle_from_centre(xy, route.headings, implement.offset_m)
     out_xy, out_tractor = xy, tractor
     lat = lon = None
     if georef is not None:

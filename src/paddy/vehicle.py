@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
+from paddy.geometry.frames import centre_from_rear_axle, place, rear_axle_from_centre
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,7 +58,7 @@ class Tractor:
         rear, front = -self.rear_overhang_m, self.length_m - self.rear_overhang_m
         half = 0.5 * self.width_m
         local = np.array([[rear, -half], [front, -half], [front, half], [rear, half]])
-        return _place(local, x, y, heading)
+        return place(local, (x, y, heading))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -95,11 +96,13 @@ class Implement:
 
     def centre_from_rear_axle(self, x: float, y: float, heading: float) -> tuple[float, float]:
         """Implement centre (map frame) for a rear-axle pose; heading is the body yaw."""
-        return x - self.offset_m * math.cos(heading), y - self.offset_m * math.sin(heading)
+        cx, cy = centre_from_rear_axle((x, y), heading, self.offset_m)
+        return float(cx), float(cy)
 
     def rear_axle_from_centre(self, x: float, y: float, heading: float) -> tuple[float, float]:
         """Rear-axle centre (map frame) for an implement-centre position and body yaw."""
-        return x + self.offset_m * math.cos(heading), y + self.offset_m * math.sin(heading)
+        ax, ay = rear_axle_from_centre((x, y), heading, self.offset_m)
+        return float(ax), float(ay)
 
     def outline(self, x: float, y: float, heading: float, *, wings: bool = False) -> np.ndarray:
         """Corners (4x2, map frame) of the implement rectangle around its centre."""
@@ -107,7 +110,7 @@ class Implement:
         local = np.array(
             [[-half_d, -half_w], [half_d, -half_w], [half_d, half_w], [-half_d, half_w]]
         )
-        return _place(local, x, y, heading)
+        return place(local, (x, y, heading))
 
 
 ROTARY_CULTIVATOR = Implement(name="rotary", width_m=2.2, offset_m=1.6)
@@ -116,8 +119,3 @@ ROTARY_CULTIVATOR = Implement(name="rotary", width_m=2.2, offset_m=1.6)
 PADDY_HARROW = Implement(name="harrow", width_m=2.4, wings_width_m=5.64, offset_m=1.7)
 """The paddy drive harrow of chapter 4: 2.4 m folded, 5.64 m with its wings unfolded."""
 
-
-def _place(local: np.ndarray, x: float, y: float, heading: float) -> np.ndarray:
-    c, s = math.cos(heading), math.sin(heading)
-    rot = np.array([[c, -s], [s, c]])
-    return local @ rot.T + np.array([x, y])

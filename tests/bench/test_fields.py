@@ -1,5 +1,5 @@
-"""`paddy bench fields`: the output contract, the bound for many-edged fields, the time
-budget and the summary's pairing and targets."""
+"""`paddy bench fields`: the output contract, the time budget and the summary's pairing and
+targets."""
 
 import json
 
@@ -7,11 +7,9 @@ import numpy as np
 import pytest
 
 from paddy.bench import fields
-from paddy.bench.corpus import CorpusField, dense_ring, generate
+from paddy.bench.corpus import CorpusField
 from paddy.bench.fields import ROW_KEYS, BudgetExceeded, Settings, bench, summarise, time_budget
 from paddy.cli import main
-from paddy.field import Field
-from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.request import PlanRequest
 
 CONFIG = PlanRequest().tillage_config()
@@ -66,20 +64,6 @@ def test_a_ring_the_field_refuses_is_a_refused_row_with_the_reason():
     assert [r["ok"] for r in rows] == [False, False]
     assert "not a simple polygon" in rows[0]["reason"]
     assert rows[0]["coverage_pct"] is None and rows[0]["outside"] == 0
-
-
-# --- the bound: coverage_bound_pct, also for many edges ---------------------------------------
-
-
-@pytest.mark.parametrize("ring", [
-    dense_ring(np.random.default_rng(3))[::9][:30],
-    generate(1, seed=2, kinds=["clean"])[0].vertices,
-], ids=["30-gon", "clean"])
-def test_the_dual_reachable_area_is_the_bound_of_reach(ring):
-    field = Field.from_vertices(ring)
-    area = fields.reachable_area_m2(field, CONFIG.tractor, CONFIG.implement, margin_m=0.05)
-    bound = coverage_bound_pct(field, CONFIG.tractor, CONFIG.implement, margin_m=0.05)
-    assert 100.0 * area / field.area_m2 == pytest.approx(bound, abs=1e-9)
 
 
 # --- the time budget --------------------------------------------------------------------------

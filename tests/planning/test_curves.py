@@ -6,14 +6,17 @@ import math
 import numpy as np
 import pytest
 
+from paddy.coverage import CoverageRaster
 from paddy.errors import PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.geometry.arcs import arc_radii
+from paddy.geometry.clearance import ConvexField
+from paddy.planning.diagnostics import check_route
 from paddy.planning.headland import CURVE_MAX_TURN_DEG, headland_offsets, headland_passes
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import TillageConfig
+from paddy.rig import rear_axle_xy
 from paddy.route import Route, SegmentKind
-from paddy.sim.coverage import CoverageRaster
 
 W, WO = 2.2, 0.1
 REQUEST = PlanRequest()

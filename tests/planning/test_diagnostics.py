@@ -6,14 +6,10 @@ import numpy as np
 import pytest
 
 from paddy.field import Field
-from paddy.planning.diagnostics import (
-    TURN_TOL_RAD,
-    ConvexField,
-    arc_radii,
-    check_route,
-    densified_poses,
-    turn_excess,
-)
+from paddy.geometry.arcs import arc_radii, turn_excess
+from paddy.geometry.clearance import ConvexField
+from paddy.planning.diagnostics import TURN_TOL_RAD, check_route
+from paddy.rig import densified_poses
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.vehicle import Implement, Tractor
 

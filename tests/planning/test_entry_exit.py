@@ -16,7 +16,8 @@ from shapely.geometry import LineString, Point, Polygon
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
-from paddy.planning.diagnostics import arc_radii, check_route
+from paddy.geometry.arcs import arc_radii
+from paddy.planning.diagnostics import check_route
 from paddy.planning.entry_exit import (
     SAMPLE_STEP_M,
     EntryExitConfig,
@@ -644,9 +645,9 @@ def test_an_entry_onto_a_line_at_half_the_implement_width_is_reported_not_hidden
     "name", ["triangle", "quadrilateral", "pentagon", "rectangle", "field_test"]
 )
 def test_a_complete_tillage_route_passes_the_tillage_diagnostics_and_coverage(name):
+    from paddy.coverage import CoverageRaster
     from paddy.planning.diagnostics import check_route
     from paddy.planning.request import PlanRequest, plan
-    from paddy.sim.coverage import CoverageRaster
 
     field = reference_field(name)
     request = PlanRequest(entry_exit=True)

@@ -8,7 +8,8 @@ import pytest
 
 from paddy.errors import PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, arc_radii, pose_clearance
+from paddy.geometry.arcs import arc_radii
+from paddy.geometry.clearance import ConvexField, pose_clearance
 from paddy.planning.headland import (
     SEARCH_STEP_M,
     SHORTEST_WINDOW_M,

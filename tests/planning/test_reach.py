@@ -1,12 +1,20 @@
 """The coverage bound: what any route could till with the implement and outlines inside."""
 
+import math
+
+import numpy as np
 import pytest
 import shapely
 
+from paddy.coverage import CoverageRaster
 from paddy.field import Field, reference_field
-from paddy.planning.reach import coverage_bound_pct, reachable_swath
+from paddy.planning.reach import (
+    PAIRWISE_MAX_EDGES,
+    coverage_bound_pct,
+    reachable_area_m2,
+    reachable_swath,
+)
 from paddy.planning.tillage import TillageConfig, plan_tillage
-from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
 
 TRACTOR, IMPLEMENT = Tractor(), Implement(width_m=2.2)
@@ -53,3 +61,20 @@ def test_no_plan_covers_more_than_the_bound(name):
     raster.sweep_route(plan_tillage(field, config), IMPLEMENT)
     bound = coverage_bound_pct(field, TRACTOR, IMPLEMENT, margin_m=config.levee_margin_m)
     assert raster.report().covered_pct < bound < 100.0
+
+
+def _polygon(n: int, radius_m: float = 40.0) -> Field:
+    angles = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    return Field.from_vertices(radius_m * np.column_stack([np.cos(angles), np.sin(angles)]),
+                               tolerance_m=0.0)
+
+
+@pytest.mark.parametrize(
+    "field", [SQUARE, _polygon(PAIRWISE_MAX_EDGES + 6)], ids=["square", "30-gon"]
+)
+def test_the_dual_reachable_area_is_the_area_of_the_reachable_swath(field):
+    area = reachable_area_m2(field, TRACTOR, IMPLEMENT, margin_m=0.05)
+    swath = reachable_swath(field, TRACTOR, IMPLEMENT, margin_m=0.05)
+    assert area == pytest.approx(swath.area, abs=1e-6)
+    bound = coverage_bound_pct(field, TRACTOR, IMPLEMENT, margin_m=0.05)
+    assert bound == pytest.approx(100.0 * swath.area / field.area_m2, abs=1e-9)

@@ -310,7 +310,7 @@ def test_ga_refuses_impossible_rates():
 
 def test_tillage_orders_real_inner_tracks_in_one_block_with_the_turns_it_drives():
     from paddy.field import reference_field
-    from paddy.planning.diagnostics import ConvexField
+    from paddy.geometry.clearance import ConvexField
     from paddy.planning.tillage import TillageConfig, connect_tracks
     from paddy.planning.tracks import inner_border_distance_m, inner_tracks
     from paddy.planning.turns import CTurn

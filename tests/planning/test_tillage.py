@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 from shapely.geometry import MultiPoint
 
+from paddy.coverage import CoverageRaster, CoverageReport
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
-from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.geometry.arcs import arc_radii
+from paddy.geometry.clearance import ConvexField
+from paddy.planning.diagnostics import check_route
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import (
     TillageConfig,
@@ -25,8 +28,8 @@ from paddy.planning.tillage import (
 )
 from paddy.planning.tracks import inner_tracks
 from paddy.planning.turns import CTurn, XTurn
+from paddy.rig import rear_axle_xy
 from paddy.route import KMH, Route, SegmentKind
-from paddy.sim.coverage import CoverageRaster, CoverageReport
 from paddy.vehicle import Implement, Tractor
 
 FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from paddy.errors import PlanningError
-from paddy.planning.diagnostics import arc_radii
+from paddy.geometry.arcs import arc_radii
+from paddy.geometry.frames import to_frame, transform
 from paddy.planning.turns import (
     CTurn,
     Leg,
@@ -15,8 +16,6 @@ from paddy.planning.turns import (
     arc,
     legs_to_waypoints,
     straight,
-    to_frame,
-    transform,
     turn_legs,
 )
 from paddy.route import SegmentKind

@@ -18,9 +18,9 @@ import numpy as np
 from shapely.geometry import LineString, MultiLineString
 from shapely.ops import unary_union
 
+from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError
 from paddy.field import REFERENCE_FIELDS, Field, reference_field
-from paddy.sim.coverage import CoverageRaster
 
 WIDTH_M = 2.2
 SPACING_M = 2.1

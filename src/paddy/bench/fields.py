@@ -7,7 +7,7 @@ with the defaults of the CLI and the planner service: `Field.from_vertices(ring)
 route is then checked against the ring as given (the levee as surveyed, consecutive points
 within `DUPLICATE_TOL_M` as one): `check_route` (route problems outside the levee: centres
 closer than 0.5 w, tractor or implement outline leaving it) and the ideal-following 5 cm
-coverage raster (`paddy.sim.coverage`, as `paddy bench planner` computes coverage: swept
+coverage raster (`paddy.coverage`, as `paddy bench planner` computes coverage: swept
 area outside the levee, coverage %). `bound_pct` is `coverage_bound_pct` of the true levee
 (for a surveyed ring, the clean polygon it was walked on), with the request's tractor,
 implement and levee margin.
@@ -44,19 +44,17 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from paddy.bench.corpus import KINDS, CorpusField, generate
+from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError
 from paddy.field import DUPLICATE_TOL_M, Field
 from paddy.planning.budget import PlanBudget
-from paddy.planning.diagnostics import ConvexField, body_points, check_route
-from paddy.planning.reach import HEADING_STEP_DEG, coverage_bound_pct
+from paddy.planning.diagnostics import check_route
+from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.request import PlanRequest, plan
-from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import Implement, Tractor
 
 PATTERNS = ("X", "C")
 ROW_KEYS = (
@@ -69,10 +67,6 @@ OUTSIDE_CHECKS = frozenset({"inside_operating_limit", "tractor_outline", "implem
 """`check_route` checks that flag a route outside the levee (it names at most 5 per check)."""
 ALARM_GRACE_S = 2.0
 """The hard stop follows the cooperative deadline by this much."""
-PAIRWISE_BOUND_MAX_EDGES = 24
-"""Above this many edges the bound is computed by `reachable_area_m2` here, not
-`coverage_bound_pct`: its allowed-centre polygons test every pair of edge lines, (E^2 / 2)
-x 720 headings of them (a 400-vertex circle: 920 MB and minutes)."""
 TARGET_COVERAGE_GAP_PP = 0.5
 TARGET_SURVEYED_TIME_PCT = 5.0
 TARGET_PLAN_P95_MS = 1000.0
@@ -164,7 +158,7 @@ def evaluate(item: CorpusField, settings: Settings) -> list[dict]:
     tractor, implement = config.tractor, config.implement
     levee = _levee(item.vertices, item.name)
     try:
-        bound = bound_pct(
+        bound = coverage_bound_pct(
             Field.from_vertices(item.reference, name=item.source), tractor, implement,
             margin_m=request.levee_margin_m,
         )
@@ -246,60 +240,6 @@ def time_budget(seconds: float) -> Iterator[None]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, previous)
-
-
-# --- the coverage bound ------------------------------------------------------------------
-
-
-def bound_pct(field: Field, tractor: Tractor, implement: Implement, *, margin_m: float) -> float:
-    """`coverage_bound_pct`, through `reachable_area_m2` for fields of many edges."""
-    if len(field.vertices) <= PAIRWISE_BOUND_MAX_EDGES:
-        return coverage_bound_pct(field, tractor, implement, margin_m=margin_m)
-    area = reachable_area_m2(field, tractor, implement, margin_m=margin_m)
-    if area is None:
-        return coverage_bound_pct(field, tractor, implement, margin_m=margin_m)
-    return 100.0 * area / field.area_m2
-
-
-def reachable_area_m2(
-    field: Field, tractor: Tractor, implement: Implement, *, margin_m: float,
-    heading_step_deg: float = HEADING_STEP_DEG,
-) -> float | None:
-    """Area of `paddy.planning.reach.reachable_swath`, in O(E log E) per heading.
-
-    The same allowed-centre polygons {c : n_e . c >= lines[h, e]} as `reachable_swath`,
-    found by duality instead of testing every pair of edge lines: about a point p strictly
-    inside the polygon (slack s_e = n_e . p - lines[h, e] > 0) the constraints read
-    a_e . (c - p) <= 1 with a_e = -n_e / s_e, and the polygon's vertices are where two
-    constraints that are neighbours on the convex hull of the a_e hold together. p is the
-    field's centroid; None when it is not strictly inside every heading's polygon (the
-    caller then uses `coverage_bound_pct`).
-    """
-    cf = ConvexField(field.vertices)
-    headings = np.radians(np.arange(0.0, 360.0, heading_step_deg))
-    u = np.column_stack([np.cos(headings), np.sin(headings)])
-    across = np.column_stack([-u[:, 1], u[:, 0]])
-    rel = body_points(tractor, implement) + np.array([implement.offset_m, 0.0])
-    v = rel[None, :, :1] * u[:, None, :] + rel[None, :, 1:] * across[:, None, :]
-    reach = np.einsum("hbk,ek->hbe", v, cf.normals).min(axis=1)
-    lines = cf.offsets[None, :] + np.maximum(0.5 * implement.width_m, margin_m - reach)
-    centre = np.asarray(field.boundary.centroid.coords[0])
-    slack = cf.normals @ centre - lines  # (H, E): n_e . p - lines > 0 when p is inside
-    if not (slack > 1e-9).all():
-        return None
-    dual = -cf.normals[None, :, :] / slack[:, :, None]  # (H, E, 2)
-    half = 0.5 * implement.width_m * across
-    swaths = []
-    for h in range(len(headings)):
-        hull = np.asarray(shapely.MultiPoint(dual[h]).convex_hull.exterior.coords)
-        a, b = hull[:-1], hull[1:]
-        det = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        # a . q = 1 and b . q = 1
-        q = np.column_stack([b[:, 1] - a[:, 1], a[:, 0] - b[:, 0]]) / det[:, None]
-        corners = centre + q
-        swaths.append(shapely.MultiPoint(np.vstack([corners + half[h], corners - half[h]]))
-                      .convex_hull)
-    return float(shapely.union_all(swaths).intersection(field.boundary).area)
 
 
 # --- the summary ---------------------------------------------------------------------------

@@ -17,12 +17,12 @@ from __future__ import annotations
 import argparse
 import time
 
+from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError, PlanningError
 from paddy.field import REFERENCE_FIELDS, reference_field
 from paddy.planning.diagnostics import check_route
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
-from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
 
 MIN_COVERAGE_PCT = 99.0

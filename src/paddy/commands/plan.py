@@ -197,7 +197,7 @@ IMPLEMENTS: dict[Operation, Callable[[PlanRequest], Implement]] = {
 
 
 def _summary(field: Field, route: Route, implement: Implement) -> dict:
-    from paddy.sim.coverage import CoverageRaster
+    from paddy.coverage import CoverageRaster
 
     raster = CoverageRaster(field)
     raster.sweep_route(route, implement)

@@ -6,25 +6,28 @@ drive. We add (3): the tractor body (`Tractor.outline`) and the implement
 (`Implement.outline`) stay inside the levee at every pose, waypoints and densified steps.
 
 Frames: `map` (ENU, metres). A route's x/y is the implement centre; the tractor reference
-point (rear-axle centre) is `Implement.rear_axle_from_centre(x, y, heading)`, the point whose
+point (rear-axle centre) is `paddy.rig.rear_axle_xy` of it, the point whose
 path the planners build from arcs of radius >= R (`Tractor.min_turn_radius_m`). Check (2) is
 therefore made on the rear-axle path: the implement centre, a rigid point `offset_m` behind
 the rear axle, sweeps circles of radius sqrt(R^2 + offset^2) on arcs but kinks where an arc
 meets a straight (its velocity turns by atan(offset / R) there), which is no steering demand.
 
-`check_route` returns problems instead of raising, so tests and the planners share it; the
-`ConvexField` half-planes are the planners' fast inner check (convex fields only).
+`check_route` returns problems instead of raising, so tests and the planners share it. The
+geometry it measures with is `paddy.geometry` (placement, arc radii) and `paddy.rig` (outline,
+reach, densified poses).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
 
 from paddy.field import Field
+from paddy.geometry.arcs import turn_excess
+from paddy.geometry.frames import place, rear_axle_from_centre
+from paddy.rig import densified_poses, rear_axle_xy, rig_reach_m
 from paddy.route import Route, SegmentKind
 from paddy.vehicle import Implement, Tractor
 
@@ -33,8 +36,6 @@ INSIDE_TOL_M = 1e-6
 TURN_TOL_RAD = 1e-3
 """Allowance of the sharp-turn check: chords of an arc sampled every 0.3 m with R = 4 m
 fall short of its length by about 1e-4 rad of allowed turn."""
-DENSIFY_STEP_M = 0.1
-"""Straight-line interpolation step between waypoints for the outline check."""
 
 
 @dataclass(frozen=True)
@@ -47,99 +48,6 @@ class Problem:
     index: int
     """Waypoint index (for densified samples: the waypoint ending the step)."""
     message: str
-
-
-class ConvexField:
-    """A convex levee as inward half-planes: signed clearance of points, vectorised.
-
-    Clearance of a point = its smallest signed distance to the edge lines (m, positive
-    inside); for a convex polygon a point is inside exactly when its clearance is >= 0.
-    """
-
-    def __init__(self, vertices: np.ndarray) -> None:
-        v = np.asarray(vertices, dtype=float)
-        edges = np.roll(v, -1, axis=0) - v
-        lengths = np.hypot(edges[:, 0], edges[:, 1])
-        self.normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / lengths[:, None]
-        """Inward unit normals (n, 2) of a counter-clockwise polygon."""
-        self.offsets = np.einsum("ij,ij->i", self.normals, v)
-        self.vertices = v
-
-    def distances(self, points: np.ndarray) -> np.ndarray:
-        """Signed distances (..., n_edges) of points (..., 2) to each edge line."""
-        return np.asarray(points) @ self.normals.T - self.offsets
-
-    def clearance(self, points: np.ndarray) -> np.ndarray:
-        """Smallest signed distance to the levee, per point (...)."""
-        return self.distances(points).min(axis=-1)
-
-
-def body_points(tractor: Tractor, implement: Implement) -> np.ndarray:
-    """Corners (8, 2) of the tractor body and the implement in the rear-axle body frame."""
-    return np.vstack(
-        [tractor.outline(0.0, 0.0, 0.0), implement.outline(-implement.offset_m, 0.0, 0.0)]
-    )
-
-
-def pose_clearance(field: ConvexField, poses: np.ndarray, body: np.ndarray) -> np.ndarray:
-    """Clearance (N,) of the body outline for rear-axle poses (N, 3) = (x, y, heading)."""
-    return point_clearance(field, poses, body).min(axis=-1)
-
-
-def point_clearance(field: ConvexField, poses: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Clearance (N, P) of each body-frame point (P, 2) at each rear-axle pose (N, 3)."""
-    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    px = poses[:, :1] + c[:, None] * points[:, 0] - s[:, None] * points[:, 1]
-    py = poses[:, 1:2] + s[:, None] * points[:, 0] + c[:, None] * points[:, 1]
-    return field.clearance(np.stack([px, py], axis=-1))
-
-
-def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:
-    """Tractor reference points (n, 2): the rear-axle centre at every waypoint."""
-    heads = route.headings
-    return route.xy + implement.offset_m * np.column_stack([np.cos(heads), np.sin(heads)])
-
-
-def turn_excess(xy: np.ndarray, radius_m: float) -> np.ndarray:
-    """Direction change over three consecutive vectors minus what radius R allows (rad).
-
-    For waypoints i..i+3 the direction of vector (i, i+1) and of vector (i+2, i+3) may differ
-    by at most (path length between their midpoints) / R on a path of curvature <= 1/R. Positive
-    entries flag an impossible sharp turn. A reversal (cusp) is not a turn and is skipped by
-    the caller, which checks each run of one travel direction.
-    """
-    steps = np.diff(xy, axis=0)
-    lengths = np.hypot(steps[:, 0], steps[:, 1])
-    keep = lengths > 1e-9
-    steps, lengths = steps[keep], lengths[keep]
-    if len(steps) < 3:
-        return np.zeros(0)
-    angle = np.arctan2(steps[:, 1], steps[:, 0])
-    change = np.abs(np.angle(np.exp(1j * (angle[3 - 1 :] - angle[: len(angle) - 2]))))
-    travel = 0.5 * lengths[:-2] + lengths[1:-1] + 0.5 * lengths[2:]  # midpoint to midpoint
-    return change - travel / radius_m
-
-
-def densified_poses(
-    route: Route, *, whole_straights: bool = False
-) -> tuple[np.ndarray, np.ndarray]:
-    """Implement-centre poses (m, 3) every <= `DENSIFY_STEP_M` and their ending waypoints.
-
-    With `whole_straights` a step that keeps its heading is not cut: every body point then
-    moves on a straight line, which stays inside a convex levee when both its ends do.
-    """
-    xy, heads = route.xy, np.unwrap(route.headings)
-    steps = np.hypot(*np.diff(xy, axis=0).T)
-    parts = np.maximum(1, np.ceil(steps / DENSIFY_STEP_M).astype(int))
-    if whole_straights:
-        parts[np.abs(np.diff(heads)) < 1e-9] = 1
-    origin = np.repeat(np.arange(len(steps)), parts)
-    t = (np.arange(len(origin)) - np.repeat(np.cumsum(parts) - parts, parts) + 1) / parts[origin]
-    pos = xy[origin] + t[:, None] * (xy[origin + 1] - xy[origin])
-    head = heads[origin] + t * (heads[origin + 1] - heads[origin])
-    poses = np.vstack([[[*xy[0], heads[0]]], np.column_stack([pos, head])])
-    return poses, np.concatenate([[0], origin + 1])
 
 
 def check_route(
@@ -199,14 +107,14 @@ def check_route(
     through_gate = gate[owner] | gate[np.maximum(owner - 1, 0)]
     levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
     shapely.prepare(levee)
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    axle_x, axle_y = poses[:, 0] + implement.offset_m * c, poses[:, 1] + implement.offset_m * s
+    axle = rear_axle_from_centre(poses[:, :2], poses[:, 2], implement.offset_m)
+    axle_poses = np.column_stack([axle, poses[:, 2]])
     outlines = {
-        "tractor_outline": _place(tractor.outline(0.0, 0.0, 0.0), axle_x, axle_y, c, s),
+        "tractor_outline": place(tractor.outline(0.0, 0.0, 0.0), axle_poses),
         "implement_outline": np.where(
             wings[:, None, None],
-            _place(implement.outline(0.0, 0.0, 0.0, wings=True), poses[:, 0], poses[:, 1], c, s),
-            _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s),
+            place(implement.outline(0.0, 0.0, 0.0, wings=True), poses),
+            place(implement.outline(0.0, 0.0, 0.0), poses),
         ),
     }
     for name, corners in outlines.items():
@@ -232,27 +140,3 @@ def entrance_zone(field: Field, route: Route, tractor: Tractor, implement: Imple
         return np.zeros(len(route), dtype=bool)
     near = np.hypot(*(route.xy - field.entrance.xy).T) < rig_reach_m(tractor, implement)
     return route.of_kind(SegmentKind.ENTRY, SegmentKind.EXIT) & near
-
-
-def rig_reach_m(tractor: Tractor, implement: Implement) -> float:
-    """Length (m) of the rig from the implement's rear edge to the tractor's front."""
-    return tractor.length_m - tractor.rear_overhang_m + implement.offset_m + 0.5 * implement.depth_m
-
-
-def _place(
-    local: np.ndarray, x: np.ndarray, y: np.ndarray, c: np.ndarray, s: np.ndarray
-) -> np.ndarray:
-    px = x[:, None] + c[:, None] * local[:, 0] - s[:, None] * local[:, 1]
-    py = y[:, None] + s[:, None] * local[:, 0] + c[:, None] * local[:, 1]
-    return np.stack([px, py], axis=-1)
-
-
-def arc_radii(xy: np.ndarray) -> np.ndarray:
-    """Circumradius (m) of every three consecutive points (inf where collinear)."""
-    a, b, c = xy[:-2], xy[1:-1], xy[2:]
-    ab, bc, ca = (np.hypot(*(q - p).T) for p, q in ((a, b), (b, c), (c, a)))
-    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        radius = ab * bc * ca / (2.0 * cross)
-    proper = (np.minimum(ab, bc) > 1e-9) & (cross > 1e-12 * ab * bc)
-    return np.where(proper, radius, math.inf)

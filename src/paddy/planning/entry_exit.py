@@ -72,8 +72,9 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError, require_numbers
 from paddy.field import ENTRANCE_TOL_M, Entrance, Field
+from paddy.geometry.arcs import arc_radii
 from paddy.planning import budget
-from paddy.planning.diagnostics import arc_radii, densified_poses
+from paddy.rig import densified_poses
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 

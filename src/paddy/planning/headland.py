@@ -108,9 +108,10 @@ from functools import cached_property
 import numpy as np
 
 from paddy.errors import PlanningError
+from paddy.geometry.clearance import ConvexField, point_clearance
+from paddy.geometry.frames import to_frame, transform
 from paddy.planning import budget
-from paddy.planning.diagnostics import ConvexField, point_clearance
-from paddy.planning.turns import Leg, arc, join, mirror, straight, to_frame, transform
+from paddy.planning.turns import Leg, arc, join, mirror, straight
 from paddy.route import SegmentKind
 
 SEARCH_STEP_M = 0.25

@@ -45,16 +45,12 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import shapely
 
+from paddy.coverage import CoverageRaster
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
+from paddy.geometry.clearance import ConvexField, pose_clearance
 from paddy.planning import budget
-from paddy.planning.diagnostics import (
-    INSIDE_TOL_M,
-    ConvexField,
-    body_points,
-    check_route,
-    pose_clearance,
-)
+from paddy.planning.diagnostics import INSIDE_TOL_M, check_route
 from paddy.planning.headland import (
     MIN_PASS_M,
     HeadlandPass,
@@ -82,8 +78,8 @@ from paddy.planning.tillage import (
 )
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints
+from paddy.rig import body_points
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import PADDY_HARROW, Implement
 
 MIN_HEADLAND_PASSES = 2
@@ -254,7 +250,7 @@ def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> Sequence
             tuple(field.vertices[start_edges(field, None)[0]])
         )
     return inner_track_problem(
-        layout, ConvexField(field.vertices), limits=geometry.limits(), implement_width_m=w,
+        layout, field.half_planes, limits=geometry.limits(), implement_width_m=w,
         odd_then_even=True, entrance_xy=entrance, start_weight=config.start_weight,
         end_weight=config.end_weight, exit_limits=_unfolded_limits(config),
     )
@@ -277,7 +273,7 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     geometry = _geometry(config)
     w, wo = geometry.implement.width_m, geometry.overlap_init_m
     limits = geometry.limits()
-    cf = ConvexField(field.vertices)
+    cf = field.half_planes
     d_hl = inner_border_distance_m(n_h, w, wo, geometry.levee_clearance_m)
     layout = _inner_tracks(field, config, n_h)
     offsets = headland_offsets(n_h, w, wo, geometry.levee_clearance_m)
@@ -377,7 +373,7 @@ def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
     if target is None:
         return stages
     limits = _geometry(config).limits()
-    cf = ConvexField(field.vertices)
+    cf = field.half_planes
     base = sum(leg.length_m for leg in stages.outermost)
     options: list[tuple[float, int]] = []  # (extra m, edge)
     for edge in {p.edge for p in stages.round.passes[:-1]}:

@@ -4,7 +4,7 @@ A coverage figure means little without its ceiling. Near the levee no route till
 everything: the implement centre must stay 0.5 w inside the boundary (diagnostic 1 of
 sec. 3.2), the tractor and implement outlines must keep a margin from the levee at every
 pose, and in a corner both bind. `reachable_swath` is the union, over every heading, of the
-swath (the implement's working line, w wide across the heading, as `paddy.sim.coverage`
+swath (the implement's working line, w wide across the heading, as `paddy.coverage`
 sweeps it) of every pose allowed there; `coverage_bound_pct` is its share of the field.
 No manoeuvre is asked for, so the bound holds for any planner; it is what the planners'
 ideal-following coverage is measured against (`paddy bench planner`).
@@ -28,11 +28,16 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, body_points
+from paddy.geometry.clearance import ConvexField
+from paddy.rig import body_points
 from paddy.vehicle import Implement, Tractor
 
 HEADING_STEP_DEG = 0.5
 """Heading sampling of `reachable_swath`."""
+PAIRWISE_MAX_EDGES = 24
+"""Above this many edges `coverage_bound_pct` goes through `reachable_area_m2`: the pairwise
+allowed-centre polygons of `reachable_swath` test every pair of edge lines, (E^2 / 2) x 720
+headings of them (a 400-vertex circle: 920 MB and minutes)."""
 
 
 def reachable_swath(
@@ -45,9 +50,73 @@ def reachable_swath(
 ) -> BaseGeometry:
     """Union of the swaths of every allowed implement pose in `field` (module docstring).
 
-    `margin_m`: the distance the tractor and implement outlines keep from the levee.
+    `margin_m`: the distance the tractor and implement outlines keep from the levee. The
+    allowed-centre polygons are found by testing every pair of edge lines.
     """
-    cf = ConvexField(field.vertices)
+    cf, across, lines = _allowed_centres(field, tractor, implement, margin_m, heading_step_deg)
+    corners = _corners(cf.normals, lines)  # (H, P, 2), NaN where infeasible
+    half = 0.5 * implement.width_m * across
+    swaths = []
+    for h in range(len(lines)):
+        c = corners[h][~np.isnan(corners[h, :, 0])]
+        if len(c):
+            swaths.append(shapely.MultiPoint(np.vstack([c + half[h], c - half[h]])).convex_hull)
+    return shapely.union_all(swaths).intersection(field.boundary)
+
+
+def reachable_area_m2(
+    field: Field, tractor: Tractor, implement: Implement, *, margin_m: float,
+    heading_step_deg: float = HEADING_STEP_DEG,
+) -> float | None:
+    """Area (m2) of `reachable_swath`, in O(E log E) per heading.
+
+    The same allowed-centre polygons {c : n_e . c >= lines[h, e]} as `reachable_swath`,
+    found by duality instead of testing every pair of edge lines: about a point p strictly
+    inside the polygon (slack s_e = n_e . p - lines[h, e] > 0) the constraints read
+    a_e . (c - p) <= 1 with a_e = -n_e / s_e, and the polygon's vertices are where two
+    constraints that are neighbours on the convex hull of the a_e hold together. p is the
+    field's centroid; None when it is not strictly inside every heading's polygon.
+    """
+    cf, across, lines = _allowed_centres(field, tractor, implement, margin_m, heading_step_deg)
+    centre = np.asarray(field.boundary.centroid.coords[0])
+    slack = cf.normals @ centre - lines  # (H, E): n_e . p - lines > 0 when p is inside
+    if not (slack > 1e-9).all():
+        return None
+    dual = -cf.normals[None, :, :] / slack[:, :, None]  # (H, E, 2)
+    half = 0.5 * implement.width_m * across
+    swaths = []
+    for h in range(len(lines)):
+        hull = np.asarray(shapely.MultiPoint(dual[h]).convex_hull.exterior.coords)
+        a, b = hull[:-1], hull[1:]
+        det = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+        # a . q = 1 and b . q = 1
+        q = np.column_stack([b[:, 1] - a[:, 1], a[:, 0] - b[:, 0]]) / det[:, None]
+        corners = centre + q
+        swaths.append(shapely.MultiPoint(np.vstack([corners + half[h], corners - half[h]]))
+                      .convex_hull)
+    return float(shapely.union_all(swaths).intersection(field.boundary).area)
+
+
+def coverage_bound_pct(
+    field: Field, tractor: Tractor, implement: Implement, *, margin_m: float
+) -> float:
+    """Largest ideal-following coverage (% of the field area) any route can reach: the area
+    of `reachable_swath`, through `reachable_area_m2` above `PAIRWISE_MAX_EDGES` edges."""
+    area = None
+    if len(field.vertices) > PAIRWISE_MAX_EDGES:
+        area = reachable_area_m2(field, tractor, implement, margin_m=margin_m)
+    if area is None:
+        area = reachable_swath(field, tractor, implement, margin_m=margin_m).area
+    return 100.0 * area / field.area_m2
+
+
+def _allowed_centres(
+    field: Field, tractor: Tractor, implement: Implement, margin_m: float,
+    heading_step_deg: float,
+) -> tuple[ConvexField, np.ndarray, np.ndarray]:
+    """The field's half-planes, the across-heading unit vectors (H, 2) and the lines (H, E)
+    of the allowed-centre polygons {c : n_e . c >= lines[h, e]} at every sampled heading."""
+    cf = field.half_planes
     headings = np.radians(np.arange(0.0, 360.0, heading_step_deg))
     u = np.column_stack([np.cos(headings), np.sin(headings)])  # (H, 2)
     across = np.column_stack([-u[:, 1], u[:, 0]])
@@ -56,23 +125,7 @@ def reachable_swath(
     v = rel[None, :, :1] * u[:, None, :] + rel[None, :, 1:] * across[:, None, :]  # (H, B, 2)
     reach = np.einsum("hbk,ek->hbe", v, cf.normals).min(axis=1)  # (H, E)
     inset = np.maximum(0.5 * implement.width_m, margin_m - reach)  # (H, E)
-    lines = cf.offsets[None, :] + inset  # n_e . c >= lines[h, e]
-    corners = _corners(cf.normals, lines)  # (H, P, 2), NaN where infeasible
-    half = 0.5 * implement.width_m * across
-    swaths = []
-    for h in range(len(headings)):
-        c = corners[h][~np.isnan(corners[h, :, 0])]
-        if len(c):
-            swaths.append(shapely.MultiPoint(np.vstack([c + half[h], c - half[h]])).convex_hull)
-    return shapely.union_all(swaths).intersection(field.boundary)
-
-
-def coverage_bound_pct(
-    field: Field, tractor: Tractor, implement: Implement, *, margin_m: float
-) -> float:
-    """Largest ideal-following coverage (% of the field area) any route can reach."""
-    area = reachable_swath(field, tractor, implement, margin_m=margin_m).area
-    return 100.0 * area / field.area_m2
+    return cf, across, cf.offsets[None, :] + inset
 
 
 def _corners(normals: np.ndarray, lines: np.ndarray) -> np.ndarray:

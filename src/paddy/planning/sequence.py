@@ -37,8 +37,8 @@ import shapely
 from shapely.geometry import LineString, Polygon
 
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
+from paddy.geometry.clearance import ConvexField, pose_clearance
 from paddy.planning import budget
-from paddy.planning.diagnostics import ConvexField, pose_clearance
 from paddy.planning.headland import ManoeuvreLimits, connection_start
 from paddy.planning.tracks import InnerTrack, TrackLayout
 from paddy.planning.turns import CTurn, turn_legs

@@ -48,8 +48,10 @@ from shapely import Polygon
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
+from paddy.geometry.clearance import ConvexField
+from paddy.geometry.frames import to_frame
 from paddy.planning import budget
-from paddy.planning.diagnostics import ConvexField, body_points, check_route
+from paddy.planning.diagnostics import check_route
 from paddy.planning.headland import (
     ManoeuvreLimits,
     connection_start,
@@ -68,9 +70,9 @@ from paddy.planning.turns import (
     Leg,
     XTurn,
     legs_to_waypoints,
-    to_frame,
     turn_legs,
 )
+from paddy.rig import body_points
 from paddy.route import KMH, Route, SegmentKind
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
@@ -416,7 +418,7 @@ def _screened_angles(field: Field, config: TillageConfig, n_h: int) -> list[floa
     """The `config.search_full_plans` candidates after the default (`candidate_angles`)
     with the quickest `_screen_time_s` at n_h passes, quickest first."""
     others = candidate_angles(field)[1:]
-    frames = [(f, ConvexField(f.vertices), f is not field) for f in (field, _mirrored(field))]
+    frames = [(f, f.half_planes, f is not field) for f in (field, _mirrored(field))]
     estimates = [_screen_time_s(frames, config, angle, n_h) for angle in others]
     ranked = sorted(range(len(others)), key=estimates.__getitem__)
     return [others[i] for i in ranked[: config.search_full_plans]]
@@ -526,7 +528,7 @@ def _roundings(field: Field, legs: list[Leg]) -> tuple[bool, bool]:
     if not legs:
         return (False, True)
     exit_pose = legs[-1].end
-    cf = ConvexField(field.vertices)
+    cf = field.half_planes
     u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
     wall = edge_ahead(cf, exit_pose[:2], u)
     start, end = cf.vertices[wall], cf.vertices[(wall + 1) % len(cf.vertices)]
@@ -572,7 +574,7 @@ def _inner_legs(
     first_forward = True
     if config.orderer is not None:
         problem = inner_track_problem(
-            layout, ConvexField(field.vertices), limits=config.limits(),
+            layout, field.half_planes, limits=config.limits(),
             implement_width_m=config.implement.width_m, odd_then_even=False,
             start_weight=0.0, end_weight=0.0,
         )
@@ -624,7 +626,7 @@ def _plan_with(
     """Inner work (`_inner_legs`), connection path and headland rounds, rounding
     counter-clockwise."""
     limits = config.limits()
-    cf = ConvexField(field.vertices)
+    cf = field.half_planes
     d_hl = inner_border_distance_m(
         n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
     )
@@ -700,7 +702,7 @@ def _plan_rounds_only(field: Field, config: TillageConfig, *, complete: bool = F
         band = inner_border_distance_m(n_h, w, wo, clearance)
         for clockwise in (False, True):
             frame_field = _mirrored(field) if clockwise else field
-            cf = ConvexField(frame_field.vertices)
+            cf = frame_field.half_planes
             for first_edge in _shortest_edges_first(frame_field):
                 budget.check()
                 try:

@@ -29,6 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from paddy.errors import PlanningError
+from paddy.geometry.frames import centre_from_rear_axle, to_frame, transform
 from paddy.route import SegmentKind, Waypoint
 from paddy.vehicle import Implement
 
@@ -87,23 +88,6 @@ def arc(
 def join(*parts: np.ndarray) -> np.ndarray:
     """Consecutive pose arrays as one, dropping each part's repeated first pose."""
     return np.vstack([parts[0], *(p[1:] for p in parts[1:])])
-
-
-def transform(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """Poses given in the frame of pose `origin` (x, y, heading) -> the parent frame."""
-    ox, oy, oh = origin
-    c, s = math.cos(oh), math.sin(oh)
-    x = ox + c * poses[:, 0] - s * poses[:, 1]
-    y = oy + s * poses[:, 0] + c * poses[:, 1]
-    return np.column_stack([x, y, poses[:, 2] + oh])
-
-
-def to_frame(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    """Inverse of `transform`: parent-frame poses expressed in the frame of `origin`."""
-    ox, oy, oh = origin
-    c, s = math.cos(oh), math.sin(oh)
-    dx, dy = poses[:, 0] - ox, poses[:, 1] - oy
-    return np.column_stack([c * dx + s * dy, -s * dx + c * dy, poses[:, 2] - oh])
 
 
 def mirror(poses: np.ndarray) -> np.ndarray:
@@ -229,9 +213,7 @@ def legs_to_waypoints(
         poses = _subdivided(leg.poses)
         moved = np.r_[n == 0, np.hypot(*np.diff(poses[:, :2], axis=0).T) > 1e-9]
         poses = poses[moved]  # a leg's first pose repeats the previous leg's last
-        c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        xs = poses[:, 0] - implement.offset_m * c
-        ys = poses[:, 1] - implement.offset_m * s
+        xs, ys = centre_from_rear_axle(poses[:, :2], poses[:, 2], implement.offset_m).T
         heads = np.remainder(poses[:, 2] + math.pi, 2.0 * math.pi) - math.pi
         speed = work_speed_mps if leg.hitch else turn_speed_mps
         waypoints += [

@@ -23,7 +23,7 @@ import shapely
 from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.outputs import atomic_open
-from paddy.planning.diagnostics import rig_reach_m
+from paddy.rig import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.sensors import GnssIns, GnssInsConfig
 from paddy.sim.vehicle import Vehicle, VehicleConfig, VehicleState
@@ -181,7 +181,7 @@ class SimResult:
         return out
 
     def _field_metrics(self) -> dict[str, Any]:
-        from paddy.sim.coverage import CoverageRaster
+        from paddy.coverage import CoverageRaster
 
         c, implement = self.columns, self.vehicle_config.implement
         wings = c["wings"].astype(bool)

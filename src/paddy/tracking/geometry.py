@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from paddy.geometry.frames import rear_axle_from_centre
 from paddy.route import Route
 
 
@@ -99,7 +100,7 @@ class RouteGeometry:
         reverse[0] = reverse[1]
         block_end = _run_ends(reverse)
         heading = np.unwrap(route.headings)
-        rear = xy + offset_m * np.column_stack([np.cos(heading), np.sin(heading)])
+        rear = rear_axle_from_centre(xy, heading, offset_m)
         rear_steps = np.hypot(*np.diff(rear, axis=0).T)
         span = rear_steps[:-1] + rear_steps[1:]
         curvature = np.zeros(len(xy))

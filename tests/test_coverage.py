@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from paddy.coverage import CoverageRaster, travel_directions
 from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.sim.coverage import CoverageRaster, travel_directions
 from paddy.vehicle import PADDY_HARROW
 
 CELL = 0.05
