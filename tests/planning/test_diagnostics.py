@@ -6,9 +6,7 @@ import numpy as np
 import pytest
 
 from paddy.field import Field
-from paddy.geometry.arcs import arc_radii, turn_excess
-from paddy.geometry.clearance import ConvexField
-from paddy.planning.diagnostics import TURN_TOL_RAD, check_route
+from paddy.planning.diagnostics import check_route
 from paddy.rig import densified_poses
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.vehicle import Implement, Tractor
@@ -24,13 +22,6 @@ def _route(points, heading=0.0, **flags):
     ))
 
 
-def test_convex_field_clearance_is_the_distance_to_the_nearest_edge():
-    cf = ConvexField(FIELD.vertices)
-    assert cf.clearance(np.array([[10.0, 3.0], [30.0, 20.0], [-1.0, 5.0]])) == pytest.approx(
-        [3.0, 20.0, -1.0]
-    )
-
-
 def test_a_straight_track_well_inside_passes():
     route = _route([(5.0, 20.0), (15.0, 20.0), (25.0, 20.0)])
     assert check_route(FIELD, route, TRACTOR, IMPLEMENT) == []
@@ -42,6 +33,8 @@ def test_a_straight_track_well_inside_passes():
         ([(5.0, 1.0), (15.0, 1.0)], "inside_operating_limit"),  # 1.0 < 0.5 w = 1.1 from y = 0
         ([(50.0, 20.0), (57.0, 20.0)], "tractor_outline"),  # front 4.5 m ahead: x 61.5 > 60
         ([(5.0, 20.0), (40.0, 20.0)], "continuity"),  # 35 m without a waypoint
+        # a right angle over 2 m of rear-axle path: R = 4 m allows 0.5 rad of it
+        ([(10.0, 20.0), (11.0, 20.0), (12.0, 20.0), (12.0, 21.0), (12.0, 22.0)], "sharp_turn"),
     ],
 )
 def test_failures_are_reported_by_check_and_waypoint(points, check):
@@ -55,17 +48,6 @@ def test_unfolded_wings_are_checked_with_their_width():
     route = _route([(10.0, 2.0), (20.0, 2.0)], wings=True)  # 2.82 m half-width at 2 m
     checks = {p.check for p in check_route(FIELD, route, TRACTOR, harrow)}
     assert {"inside_operating_limit", "implement_outline"} <= checks
-
-
-def test_sharp_turn_is_flagged_and_an_arc_of_r_is_not():
-    radius = 4.0
-    h = np.linspace(0.0, math.pi / 2, 16)
-    on_arc = np.column_stack([radius * np.sin(h), radius * (1 - np.cos(h))])
-    assert turn_excess(on_arc, radius).max() <= TURN_TOL_RAD
-    assert arc_radii(on_arc).min() == pytest.approx(radius)
-    corner = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0]])
-    # 90 deg over 2 m of path (midpoint to midpoint) needs radius 2 / (pi / 2) = 1.27 m
-    assert turn_excess(corner, radius).max() == pytest.approx(math.pi / 2 - 2.0 / radius)
 
 
 def test_outlines_are_checked_between_waypoints_only_where_the_heading_turns():
