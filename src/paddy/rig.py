@@ -32,7 +32,7 @@ def rig_reach_m(tractor: Tractor, implement: Implement) -> float:
 
 def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:
     """Tractor reference points (n, 2): the rear-axle centre at every waypoint."""
-    return rear_axle_from_centre(route.xy, route.headings, implement.offset_m)
+    return np.column_stack(rear_axle_from_centre(*route.xy.T, route.headings, implement.offset_m))
 
 
 def densified_poses(

@@ -249,7 +249,7 @@ def write_csv(
     """Write `route.csv` (one row per waypoint, hitch 1 = down, speed in km/h), then the
     `END_LINE`; the file appears whole or not at all (`paddy.outputs.atomic_open`)."""
     xy = route.xy
-    tractor = rear_axle_from_centre(xy, route.headings, implement.offset_m)
+    tractor = np.column_stack(rear_axle_from_centre(*xy.T, route.headings, implement.offset_m))
     out_xy, out_tractor = xy, tractor
     lat = lon = None
     if georef is not None:

@@ -96,12 +96,12 @@ class Implement:
 
     def centre_from_rear_axle(self, x: float, y: float, heading: float) -> tuple[float, float]:
         """Implement centre (map frame) for a rear-axle pose; heading is the body yaw."""
-        cx, cy = centre_from_rear_axle((x, y), heading, self.offset_m)
+        cx, cy = centre_from_rear_axle(x, y, heading, self.offset_m)
         return float(cx), float(cy)
 
     def rear_axle_from_centre(self, x: float, y: float, heading: float) -> tuple[float, float]:
         """Rear-axle centre (map frame) for an implement-centre position and body yaw."""
-        ax, ay = rear_axle_from_centre((x, y), heading, self.offset_m)
+        ax, ay = rear_axle_from_centre(x, y, heading, self.offset_m)
         return float(ax), float(ay)
 
     def outline(self, x: float, y: float, heading: float, *, wings: bool = False) -> np.ndarray:

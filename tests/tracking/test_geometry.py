@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from paddy.geometry.frames import wrap_angle
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.scenario import c_turn_route, straight_route
-from paddy.tracking.geometry import RouteGeometry, segment_errors, travel_yaw, wrap_angle
+from paddy.tracking.geometry import RouteGeometry, segment_errors, travel_yaw
 
 EAST = (np.array([0.0, 0.0]), np.array([10.0, 0.0]))
 

@@ -15,6 +15,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
+def wrap_angle(angle: ArrayLike) -> np.ndarray:
+    """Angle wrapped to [-pi, pi), radians."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def place(points: ArrayLike, poses: ArrayLike) -> np.ndarray:
     """Body-frame points (P, 2) at poses (..., 3) = (x, y, heading): map points (..., P, 2)."""
     points, poses = np.asarray(points, dtype=float), np.asarray(poses, dtype=float)
@@ -37,17 +42,23 @@ def to_frame(poses: np.ndarray, origin: np.ndarray) -> np.ndarray:
     return np.column_stack([c * dx + s * dy, -s * dx + c * dy, poses[:, 2] - oh])
 
 
-def rear_axle_from_centre(xy: ArrayLike, heading: ArrayLike, offset_m: float) -> np.ndarray:
-    """Rear-axle centres (..., 2) of implement centres xy (..., 2) at body yaw `heading` (...)."""
-    return np.asarray(xy, dtype=float) + offset_m * _forward(heading)
+def point_ahead(
+    x: ArrayLike, y: ArrayLike, heading: ArrayLike, distance_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The point `distance_m` ahead of (x, y) along `heading`, behind where negative (e.g. the
+    tracker's look-ahead point, Fig. 64)."""
+    return x + distance_m * np.cos(heading), y + distance_m * np.sin(heading)
 
 
-def centre_from_rear_axle(xy: ArrayLike, heading: ArrayLike, offset_m: float) -> np.ndarray:
-    """Implement centres (..., 2) of rear-axle centres xy (..., 2) at body yaw `heading` (...)."""
-    return np.asarray(xy, dtype=float) - offset_m * _forward(heading)
+def rear_axle_from_centre(
+    x: ArrayLike, y: ArrayLike, heading: ArrayLike, offset_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rear-axle centre (x, y) of the implement centre (x, y) at body yaw `heading`."""
+    return point_ahead(x, y, heading, offset_m)
 
 
-def _forward(heading: ArrayLike) -> np.ndarray:
-    """Unit vectors (..., 2) along headings (...)."""
-    heading = np.asarray(heading, dtype=float)
-    return np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+def centre_from_rear_axle(
+    x: ArrayLike, y: ArrayLike, heading: ArrayLike, offset_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Implement centre (x, y) of the rear-axle centre (x, y) at body yaw `heading`."""
+    return point_ahead(x, y, heading, -offset_m)

@@ -107,8 +107,9 @@ def check_route(
     through_gate = gate[owner] | gate[np.maximum(owner - 1, 0)]
     levee = field.boundary.buffer(INSIDE_TOL_M, join_style="mitre")
     shapely.prepare(levee)
-    axle = rear_axle_from_centre(poses[:, :2], poses[:, 2], implement.offset_m)
-    axle_poses = np.column_stack([axle, poses[:, 2]])
+    axle_poses = np.column_stack(
+        [*rear_axle_from_centre(*poses.T, implement.offset_m), poses[:, 2]]
+    )
     outlines = {
         "tractor_outline": place(tractor.outline(0.0, 0.0, 0.0), axle_poses),
         "implement_outline": np.where(

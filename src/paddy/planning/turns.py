@@ -29,7 +29,7 @@ from typing import Protocol
 import numpy as np
 
 from paddy.errors import PlanningError
-from paddy.geometry.frames import centre_from_rear_axle, to_frame, transform
+from paddy.geometry.frames import centre_from_rear_axle, to_frame, transform, wrap_angle
 from paddy.route import SegmentKind, Waypoint
 from paddy.vehicle import Implement
 
@@ -213,8 +213,8 @@ def legs_to_waypoints(
         poses = _subdivided(leg.poses)
         moved = np.r_[n == 0, np.hypot(*np.diff(poses[:, :2], axis=0).T) > 1e-9]
         poses = poses[moved]  # a leg's first pose repeats the previous leg's last
-        xs, ys = centre_from_rear_axle(poses[:, :2], poses[:, 2], implement.offset_m).T
-        heads = np.remainder(poses[:, 2] + math.pi, 2.0 * math.pi) - math.pi
+        xs, ys = centre_from_rear_axle(*poses.T, implement.offset_m)
+        heads = wrap_angle(poses[:, 2])
         speed = work_speed_mps if leg.hitch else turn_speed_mps
         waypoints += [
             Waypoint(
@@ -242,6 +242,6 @@ def _subdivided(poses: np.ndarray) -> np.ndarray:
     origin = np.repeat(np.arange(len(steps)), parts)
     t = (np.arange(len(origin)) - np.repeat(np.cumsum(parts) - parts, parts) + 1) / parts[origin]
     step = poses[origin + 1] - poses[origin]
-    step[:, 2] = np.remainder(step[:, 2] + math.pi, 2.0 * math.pi) - math.pi  # shortest turn
+    step[:, 2] = wrap_angle(step[:, 2])  # shortest turn
     inner = poses[origin] + t[:, None] * step
     return np.vstack([poses[:1], inner])

@@ -25,25 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddy.geometry.frames import rear_axle_from_centre
+from paddy.geometry.frames import rear_axle_from_centre, wrap_angle
 from paddy.route import Route
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Angle wrapped to [-pi, pi), radians."""
-    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def travel_yaw(heading: np.ndarray | float, reverse: np.ndarray | bool) -> np.ndarray | float:
     """Direction of travel (rad, ENU) of a body with yaw `heading`: opposite it when reversing."""
     return wrap_angle(np.asarray(heading) + np.where(reverse, math.pi, 0.0))
-
-
-def point_ahead(
-    x: np.ndarray | float, y: np.ndarray | float, yaw: np.ndarray | float, distance_m: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The point `distance_m` ahead of (x, y) along `yaw`: the look-ahead point (Fig. 64)."""
-    return np.asarray(x) + distance_m * np.cos(yaw), np.asarray(y) + distance_m * np.sin(yaw)
 
 
 def segment_errors(
@@ -100,7 +88,7 @@ class RouteGeometry:
         reverse[0] = reverse[1]
         block_end = _run_ends(reverse)
         heading = np.unwrap(route.headings)
-        rear = rear_axle_from_centre(xy, heading, offset_m)
+        rear = np.column_stack(rear_axle_from_centre(*xy.T, heading, offset_m))
         rear_steps = np.hypot(*np.diff(rear, axis=0).T)
         span = rear_steps[:-1] + rear_steps[1:]
         curvature = np.zeros(len(xy))

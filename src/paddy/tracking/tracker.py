@@ -45,9 +45,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
+from paddy.geometry.frames import point_ahead, wrap_angle
 from paddy.route import KMH, Route
 from paddy.tracking import safety
-from paddy.tracking.geometry import RouteGeometry, point_ahead, segment_errors, wrap_angle
+from paddy.tracking.geometry import RouteGeometry, segment_errors
 from paddy.tracking.lookahead import FixedLookahead, LookaheadInput, LookaheadPolicy
 from paddy.tracking.records import (
     FORWARD,
