@@ -3,8 +3,9 @@
 A pose (x, y, heading) places a body frame in `map`: x forward along the heading, y to the
 left. The tractor's body frame has its origin at the rear-axle centre; the implement centre
 is the rigid body-frame point (-offset_m, 0), so an implement-centre pose and the rear-axle
-pose of the same body share their heading and differ by offset_m along it. Every function
-takes scalars or arrays alike (numpy broadcasting).
+pose of the same body share their heading and differ by offset_m along it. `place` puts
+body-frame points at poses, `transform` / `to_frame` move poses between a frame and its
+parent, `point_ahead` and the conversions take scalars or arrays alike (numpy broadcasting).
 """
 
 from __future__ import annotations
