@@ -62,7 +62,7 @@ from std_msgs.msg import Header
 
 from paddy.errors import ConfigError, PaddyError
 from paddy.field import Field
-from paddy.planning.entry_exit import Pose2D
+from paddy.planning.entry_exit.config import Pose2D
 from paddy.planning.request import PlanRequest
 from paddy.route import Route, SegmentKind
 from paddy_planner import workers

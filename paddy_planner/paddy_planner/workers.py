@@ -37,7 +37,8 @@ from typing import Any
 from paddy.errors import PaddyError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
 from paddy.planning.budget import PlanBudget
-from paddy.planning.entry_exit import EntryExitConfig, Pose2D, plan_path
+from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
+from paddy.planning.entry_exit.planner import plan_path
 from paddy.planning.request import PlanRequest, plan
 from paddy.route import Route, SegmentKind
 
@@ -96,7 +97,7 @@ def plan_coverage(field: Field, request: PlanRequest) -> Route:
 def plan_entry_exit(
     field: Field, start: Pose2D, goal: Pose2D, config: EntryExitConfig, kind: SegmentKind
 ) -> Route:
-    """`paddy.planning.entry_exit.plan_path` between two poses; leaving a work line may need
+    """`paddy.planning.entry_exit.planner.plan_path` between two poses; leaving a work line may need
     a short reverse first, as the exit path does."""
     return plan_path(field, start, goal, config, kind=kind,
                      reverse_at_start=kind is SegmentKind.EXIT).route

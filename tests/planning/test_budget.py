@@ -13,7 +13,7 @@ from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import reference_field
 from paddy.planning import budget
 from paddy.planning.budget import PlanBudget
-from paddy.planning.entry_exit import astar
+from paddy.planning.entry_exit.grid import astar
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.sequence import (
     EXACT_MAX_SEARCH_BLOCK,

@@ -17,26 +17,15 @@ from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
 from paddy.planning.diagnostics import arc_radii, check_route
-from paddy.planning.entry_exit import (
-    SAMPLE_STEP_M,
-    EntryExitConfig,
-    Piece,
-    Pose2D,
-    SearchGrid,
-    TooNarrowError,
-    astar,
-    check_entry_exit,
-    cns,
-    complete_route,
-    dubins_words,
-    entrance_poses,
-    entry_path,
-    exit_path,
-    lops,
-    plan_path,
-    rig_length_m,
-    sample_pieces,
-)
+from paddy.planning.entry_exit.checks import check_entry_exit
+from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
+from paddy.planning.entry_exit.drivable import SAMPLE_STEP_M, Piece, dubins_words, sample_pieces
+from paddy.planning.entry_exit.grid import SearchGrid, astar
+from paddy.planning.entry_exit.planner import complete_route, entry_path, exit_path, plan_path
+from paddy.planning.entry_exit.rig import rig_length_m
+from paddy.planning.entry_exit.smoothing import cns, lops
+from paddy.planning.entry_exit.space import entrance_poses
+from paddy.planning.entry_exit.u_obstacles import TooNarrowError
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
 from paddy.route import KMH, Route, SegmentKind, Waypoint

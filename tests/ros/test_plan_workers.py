@@ -14,7 +14,7 @@ import pytest
 from paddy_planner.workers import KILL_GRACE_S, Done, Failed, PlanWorkers
 
 from paddy.field import default_field
-from paddy.planning.entry_exit import Pose2D
+from paddy.planning.entry_exit.config import Pose2D
 from paddy.planning.request import PlanRequest, plan
 from paddy.route import SegmentKind
 from paddy_planner import workers

@@ -100,7 +100,7 @@ def test_entry_exit_service_replans_from_a_pose_to_the_entrance_and_refuses_nons
     from paddy_msgs.msg import RouteWaypoint
     from paddy_msgs.srv import PlanEntryExit
 
-    from paddy.planning.entry_exit import entrance_poses
+    from paddy.planning.entry_exit.space import entrance_poses
 
     service = client.create_client(PlanEntryExit, "plan_entry_exit")
     assert spin_until(client, service.service_is_ready)

@@ -31,14 +31,10 @@ import numpy as np
 
 from paddy.errors import PlanningError
 from paddy.field import reference_field
-from paddy.planning.entry_exit import (
-    EntryExitConfig,
-    Pose2D,
-    check_entry_exit,
-    entrance_poses,
-    entry_path,
-    exit_path,
-)
+from paddy.planning.entry_exit.checks import check_entry_exit
+from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
+from paddy.planning.entry_exit.planner import entry_path, exit_path
+from paddy.planning.entry_exit.space import entrance_poses
 
 START_ALONG_IN_M = (15.0, 10.0)
 """Work-route start relative to the entrance: along the entrance edge, into the field."""

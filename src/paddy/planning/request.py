@@ -18,7 +18,8 @@ from paddy.errors import ConfigError, require_numbers
 from paddy.field import Field
 from paddy.planning import budget
 from paddy.planning.budget import PlanBudget
-from paddy.planning.entry_exit import EntryExitConfig, complete_route
+from paddy.planning.entry_exit.config import EntryExitConfig
+from paddy.planning.entry_exit.planner import complete_route
 from paddy.planning.puddling import PuddlingConfig, plan_puddling
 from paddy.planning.sequence import TrackOrderer, orderer_named
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage

@@ -1,0 +1,107 @@
+"""Settings of the entry-exit planner (chapter 5) and the pose every stage takes."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from paddy.errors import ConfigError, require_numbers
+from paddy.route import KMH
+from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
+
+
+class Pose2D(NamedTuple):
+    """A planar pose in `map` (ENU): implement centre x, y (m) and body yaw (rad, CCW from east)."""
+
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector of the yaw."""
+        return np.array([math.cos(self.yaw), math.sin(self.yaw)])
+
+
+@dataclass(frozen=True, kw_only=True)
+class EntryExitConfig:
+    """Settings of the entry-exit planner (chapter 5); metres, m/s."""
+
+    implement_width_m: float = 2.2
+    """Implement width w; the search space is the levee moved in by 0.5 w."""
+    min_turn_radius_m: float = 4.0
+    """Minimum turning radius R of the U-shaped obstacles' arcs."""
+    lookahead_m: float = 3.0
+    """Look-ahead distance: length of the straight buffer track at start and goal."""
+    grid_m: float = 0.1
+    """Grid size r of the search space (10 cm in the dissertation)."""
+    speed_mps: float = 4.0 * KMH
+    """Transit speed on the straights (4 km/h in the dissertation)."""
+    turn_speed_mps: float = 1.0 * KMH
+    """Speed on arcs, buffer tracks and reverses, the turning zones (1 km/h in the
+    dissertation)."""
+    u_obstacles: bool = True
+    """Place the U-shaped virtual obstacles; False gives the plain A* path for comparison."""
+    lbo_m: float = 0.1
+    """Limit of boundary offset written into every waypoint."""
+    keep_entrance_edge: bool = True
+    """Keep the whole entrance edge in the search space, as the dissertation does; False
+    keeps only a gate one implement wide at the entrance, so that no path runs along the
+    entrance edge's levee closer than 0.5 w."""
+    tractor: Tractor = field(default_factory=Tractor)
+    """Body outline and implement hitch of the body-clearance checks; the path's radius is
+    `min_turn_radius_m`."""
+    implement: Implement = ROTARY_CULTIVATOR
+    """The implement, hitch up: its `offset_m` behind the rear axle and its folded outline."""
+    entrance_gap_m: float = 4.0
+    """Width of the opening in the levee at the entrance: the outlines may leave the field
+    only through it."""
+    max_reverse_m: float = 20.0
+    """Longest straight reverse tried at a work end where forward travel has no room."""
+    levee_margin_m: float = 0.05
+    """Gap the drivable stage keeps between the levee and every outline corner (as
+    `TillageConfig.levee_margin_m` does in the turns), outside the entrance gap."""
+
+    def __post_init__(self) -> None:
+        require_numbers(self, "entry-exit", positive=(
+            "implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
+            "speed_mps", "turn_speed_mps", "lbo_m",
+        ), non_negative=("max_reverse_m",))
+        narrowest = max(self.tractor.width_m, self.implement.width_m)
+        if not self.entrance_gap_m >= narrowest:
+            raise ConfigError(
+                f"entrance_gap_m {self.entrance_gap_m!r} is narrower than the tractor or the "
+                f"folded implement ({narrowest:g} m)"
+            )
+        if not 0.0 <= self.levee_margin_m < 0.5 * self.implement_width_m:
+            raise ConfigError(
+                f"levee_margin_m {self.levee_margin_m!r} must lie in [0, 0.5 w = "
+                f"{0.5 * self.implement_width_m:g})"
+            )
+        if self.grid_m > 0.25 * min(self.implement_width_m, self.lookahead_m):
+            raise ConfigError(
+                f"grid_m {self.grid_m} m is too coarse for implement_width_m "
+                f"{self.implement_width_m} m and lookahead_m {self.lookahead_m} m "
+                "(at most a quarter of either)"
+            )
+        if self.turn_speed_mps > self.speed_mps:
+            raise ConfigError(
+                f"turn_speed_mps {self.turn_speed_mps} exceeds speed_mps {self.speed_mps}"
+            )
+        if self.lbo_m >= self.lookahead_m:
+            raise ConfigError(f"lbo_m {self.lbo_m} must be below lookahead_m {self.lookahead_m}")
+
+    @classmethod
+    def for_vehicle(cls, tractor: Tractor, implement: Implement, **options: Any) -> EntryExitConfig:
+        """Settings for this tractor and implement: R from the tractor, w the implement's
+        width with the wings folded (entry and exit are driven folded, hitch up)."""
+        return cls(implement_width_m=implement.width_m,
+                   min_turn_radius_m=tractor.min_turn_radius_m, tractor=tractor,
+                   implement=implement, **options)
