@@ -15,12 +15,9 @@ from paddy.planning import budget
 from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit.grid import astar
 from paddy.planning.request import PlanRequest, plan
-from paddy.planning.sequence import (
-    EXACT_MAX_SEARCH_BLOCK,
-    ExactOrder,
-    SequenceProblem,
-    TrackEnds,
-)
+from paddy.planning.sequence.ends import TrackEnds
+from paddy.planning.sequence.exact import EXACT_MAX_SEARCH_BLOCK, ExactOrder
+from paddy.planning.sequence.problem import SequenceProblem
 
 
 class FakeClock:

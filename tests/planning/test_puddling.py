@@ -23,7 +23,7 @@ from paddy.planning.puddling import (
     traffic_rasters,
     winged_rotary,
 )
-from paddy.planning.sequence import Gathering, gathering_tracks
+from paddy.planning.sequence.patterns import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
 from paddy.route import SegmentKind
 from paddy.vehicle import Implement

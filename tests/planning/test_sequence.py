@@ -9,24 +9,14 @@ import numpy as np
 import pytest
 
 from paddy.errors import ConfigError, PlanningError
-from paddy.planning.sequence import (
-    PENALTY_FACTOR,
-    AnalyticCTurn,
-    ExactOrder,
-    Gathering,
-    GeneticOrder,
-    OneWay,
-    SequenceProblem,
-    TrackEnds,
-    gathering_tracks,
-    held_karp,
-    inner_track_problem,
-    order_crossover,
-    order_tracks,
-    orderer_named,
-    solve,
-    tabulate_turn_lengths,
-)
+from paddy.planning.sequence.built_turns import inner_track_problem
+from paddy.planning.sequence.costs import PENALTY_FACTOR, AnalyticCTurn, tabulate_turn_lengths
+from paddy.planning.sequence.ends import TrackEnds
+from paddy.planning.sequence.exact import ExactOrder, held_karp
+from paddy.planning.sequence.genetic import GeneticOrder, order_crossover
+from paddy.planning.sequence.orderers import order_tracks, orderer_named, solve
+from paddy.planning.sequence.patterns import Gathering, OneWay, gathering_tracks
+from paddy.planning.sequence.problem import SequenceProblem
 
 R = 4.0
 W = 2.2

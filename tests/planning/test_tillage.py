@@ -452,7 +452,7 @@ def _inner_track_order(route: Route) -> list[tuple[float, float]]:
 
 @pytest.mark.parametrize("name", ["rectangle", "field_test"])
 def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
-    from paddy.planning.sequence import GeneticOrder
+    from paddy.planning.sequence.genetic import GeneticOrder
 
     field = reference_field(name)
     gathering = _plan(name, TurnPattern.C)
@@ -470,7 +470,7 @@ def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
 
 
 def test_a_track_order_is_refused_for_the_x_pattern():
-    from paddy.planning.sequence import GeneticOrder
+    from paddy.planning.sequence.genetic import GeneticOrder
 
     with pytest.raises(ConfigError, match="X drives the tracks one way"):
         TillageConfig(pattern=TurnPattern.X, orderer=GeneticOrder())

@@ -26,7 +26,10 @@ from typing import Any
 from paddy.errors import PlanningError
 from paddy.field import reference_field
 from paddy.planning.puddling import PuddlingConfig, plan_puddling, route_traffic, sequence_problem
-from paddy.planning.sequence import ExactOrder, Gathering, GeneticOrder, TrackOrderer
+from paddy.planning.sequence.exact import ExactOrder
+from paddy.planning.sequence.genetic import GeneticOrder
+from paddy.planning.sequence.patterns import Gathering
+from paddy.planning.sequence.problem import TrackOrderer
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 
 FIELDS = {

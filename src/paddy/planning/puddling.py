@@ -65,14 +65,10 @@ from paddy.planning.headland import (
     headland_offsets,
     headland_passes,
 )
-from paddy.planning.sequence import (
-    GeneticOrder,
-    SequenceProblem,
-    TrackOrder,
-    TrackOrderer,
-    inner_track_problem,
-    solve,
-)
+from paddy.planning.sequence.built_turns import inner_track_problem
+from paddy.planning.sequence.genetic import GeneticOrder
+from paddy.planning.sequence.orderers import solve
+from paddy.planning.sequence.problem import SequenceProblem, TrackOrder, TrackOrderer
 from paddy.planning.tillage import (
     TillageConfig,
     TurnPattern,

@@ -21,7 +21,8 @@ from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit.config import EntryExitConfig
 from paddy.planning.entry_exit.planner import complete_route
 from paddy.planning.puddling import PuddlingConfig, plan_puddling
-from paddy.planning.sequence import TrackOrderer, orderer_named
+from paddy.planning.sequence.orderers import orderer_named
+from paddy.planning.sequence.problem import TrackOrderer
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.route import KMH, Route
 from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Tractor

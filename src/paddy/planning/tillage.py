@@ -60,7 +60,8 @@ from paddy.planning.headland import (
     headland_passes,
     round_change_overruns,
 )
-from paddy.planning.sequence import TrackOrderer, inner_track_problem
+from paddy.planning.sequence.built_turns import inner_track_problem
+from paddy.planning.sequence.problem import TrackOrderer
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import (
     CTurn,
