@@ -145,6 +145,7 @@ def test_tabulated_lengths_take_the_builder_only_where_a_c_turn_fits():
         ([0, 2, 4, 6, 8], [0, 6, 2, 8, 4]),  # h = ceil(5 / 2) = 3
         ([1, 3, 5, 7], [1, 5, 3, 7]),  # h = 2
         (list(range(6)), [0, 3, 1, 4, 2, 5]),  # tillage, one block
+        (list(range(7)), [0, 4, 1, 5, 2, 6, 3]),  # h = 4
         ([4], [4]),
     ],
 )

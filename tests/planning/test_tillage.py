@@ -19,7 +19,6 @@ from paddy.planning.tillage import (
     candidate_angles,
     connect_tracks,
     field_efficiency_pct,
-    gathering_order,
     min_headland_passes,
     plan_tillage,
 )
@@ -230,11 +229,6 @@ def test_candidate_angles_hold_every_edge_direction():
 def test_fixed_headland_passes_that_do_not_fit_are_refused():
     with pytest.raises(PlanningError, match="n_h <= 1"):
         plan_tillage(reference_field("rectangle"), TillageConfig(headland_passes=1))
-
-
-def test_gathering_order_pairs_tracks_half_a_field_apart():
-    assert gathering_order(7) == [0, 4, 1, 5, 2, 6, 3]
-    assert gathering_order(6) == [0, 3, 1, 4, 2, 5]
 
 
 @pytest.mark.parametrize(("work", "total", "expected"), [(30.0, 40.0, 75.0), (0.0, 0.0, 0.0)])

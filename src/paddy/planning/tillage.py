@@ -1,10 +1,18 @@
 """The tillage coverage planner (dissertation ch. 3, Fig. 7): inner work, then outer work.
 
-`plan_tillage(field, config)` builds, for a number of headland passes n_h:
-inner tracks (eq. 3.1, Fig. 9) -> track order (one-way for X; for C gathering, or the
-sequence optimiser's with `TillageConfig.orderer`, ch. 4) -> headland
-turns (`XTurn` / `CTurn`) -> connection path (Fig. 14) -> headland passes with corner turns
-(eqs. 3.4-3.8). Diagnostics (sec. 3.2) run on every manoeuvre as it is built; when one does
+`plan_tillage(field, config)` plans in five stages, at a number of headland passes n_h, a
+driving angle and a rounding (`_plan_stages`):
+
+1. **layout**: the inner tracks (eq. 3.1, Fig. 9) inside the n_h passes (`_layout`);
+2. **order**: one way for X; for C gathering, or the sequence optimiser's with
+   `TillageConfig.orderer`, ch. 4 (`_order`);
+3. **connect**: the tracks joined by headland turns, `XTurn` / `CTurn` (`connect_tracks`);
+4. **headland**: the connection path (Fig. 14) onto the headland passes (eq. 3.4)
+   (`_outer_work`);
+5. **corners**: the passes joined by corner turns, eqs. 3.5-3.8 (`headland_legs`).
+
+The driver around them (`_search`) picks n_h, the rounding and the driving angle.
+Diagnostics (sec. 3.2) run on every manoeuvre as it is built; when one does
 not fit, n_h grows by one and the field is replanned (reported as `n_h`). The outer work
 goes round the way the last inner track points to (Fig. 14: the connection path turns
 towards the nearer end of the edge ahead; the clockwise round is planned as the mirror
@@ -61,6 +69,7 @@ from paddy.planning.headland import (
     round_change_overruns,
 )
 from paddy.planning.sequence.built_turns import inner_track_problem
+from paddy.planning.sequence.patterns import gathering_tracks, one_way_tracks
 from paddy.planning.sequence.problem import TrackOrderer
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
 from paddy.planning.turns import (
@@ -202,25 +211,157 @@ class TillageConfig:
         )
 
 
-def field_efficiency_pct(work: float, total: float) -> float:
-    """Eqs. 3.11-3.12: effective (working) over total time or distance, in percent."""
-    return 100.0 * work / total if total > 0.0 else 0.0
+@dataclass(frozen=True)
+class _Plan:
+    legs: list[Leg]
+    n_h: int
+    layout: TrackLayout
+    angle_rad: float
+    clockwise: bool
+    time_s: float
 
 
-def one_way_order(n: int) -> list[int]:
-    """Tracks in field order (X pattern)."""
-    return list(range(n))
+def plan_tillage(field: Field, config: TillageConfig) -> Route:
+    """Complete-coverage tillage route for a convex field (see module docstring).
+
+    The driver (`_search`) plans the five stages (`_plan_stages`: layout -> order ->
+    connect -> headland -> corners) at each n_h, rounding and driving angle it tries and
+    keeps the quickest plan, whose waypoints are then checked (`check_route`).
+    `route.info`: operation, pattern, n_h, n_i, w_o_m, driving_angle_deg, rounding
+    (ccw/cw), headland_only (and a note when true: `_plan_rounds_only`), plan_ms
+    (planning alone), field_area_m2, predicted time/distance, field efficiencies
+    (eqs. 3.11-3.12). A field whose core the fewest passes holding a headland turn already
+    cover (or, without a fixed n_h, where no n_h plans) is worked in headland rounds only.
+    Raises PlanningError for concave fields, an implement too wide for the field, or when
+    no n_h up to `max_headland_passes` passes the diagnostics.
+    """
+    started = time.perf_counter()
+    _refuse_unplannable(field, config)
+    best = _search(field, config)
+    waypoints = legs_to_waypoints(
+        best.legs,
+        config.implement,
+        work_speed_mps=config.work_speed_mps,
+        turn_speed_mps=config.turn_speed_mps,
+        lbo_m=config.lbo_m,
+    )
+    route = Route(tuple(waypoints))
+    plan_ms = 1000.0 * (time.perf_counter() - started)
+    problems = check_route(field, route, config.tractor, config.implement)
+    if problems:
+        raise PlanningError(f"tillage route fails its diagnostics: {problems[0].message}")
+    return _with_figures(route, field, config, best, plan_ms)
 
 
-def gathering_order(n: int) -> list[int]:
-    """Gathering pattern (Fig. 10 (b)): 0, m, 1, m+1, ... with m = ceil(n / 2)."""
-    m = (n + 1) // 2
-    order: list[int] = []
-    for i in range(m):
-        order.append(i)
-        if i + m < n:
-            order.append(i + m)
-    return order
+def _refuse_unplannable(field: Field, config: TillageConfig) -> None:
+    """Raise PlanningError for a concave field or one the implement does not fit."""
+    if not field.is_convex():
+        worst = float(np.degrees(field.interior_angles().max()))
+        raise PlanningError(
+            f"field {field.name!r} is concave (interior angle {worst:.1f} deg > 180): concave "
+            "fields are not supported by the tillage planner; split it into convex parts"
+        )
+    half = 0.5 * config.implement.width_m + config.levee_clearance_m
+    if field.inset(half).is_empty:
+        raise PlanningError(
+            f"implement width {config.implement.width_m} m does not fit field {field.name!r}: "
+            "no line keeps the implement inside the levee"
+        )
+
+
+# --- the stages of one plan: layout -> order -> connect -> headland -> corners ----------
+
+
+def _plan_stages(
+    field: Field,
+    config: TillageConfig,
+    angle: float,
+    n_h: int,
+    *,
+    clockwise: bool,
+    inner: tuple[list[Leg], TrackLayout] | None = None,
+) -> _Plan:
+    """One candidate of the search: the five stages at `angle` and n_h, the outer work going
+    round counter-clockwise, or clockwise (planned in the mirror image); `inner` is the inner
+    work (stages 1-3) already planned in the planning frame, if it is."""
+    frame_field = _mirrored(field) if clockwise else field
+    frame_angle = math.pi - angle if clockwise else angle
+    if inner is None:
+        inner = _inner_work(frame_field, config, frame_angle, n_h)  # layout, order, connect
+    legs, layout = inner
+    legs = legs + _outer_work(frame_field, config, n_h, legs)  # headland, corners
+    if not legs:
+        raise PlanningError(f"field {field.name!r} leaves no room for any pass")
+    if clockwise:
+        legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
+    return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
+
+
+def _inner_work(
+    field: Field, config: TillageConfig, angle: float, n_h: int
+) -> tuple[list[Leg], TrackLayout]:
+    """Stages 1-3, the inner work: the track layout, its order, the tracks connected by
+    headland turns."""
+    layout = _layout(field, config, angle, n_h)
+    if not layout.tracks:
+        return [], layout
+    order, first_forward = _order(field, config, layout)
+    turn, fallback = _turns(config)
+    legs = connect_tracks(
+        layout.tracks,
+        order,
+        first_forward=first_forward,
+        turn=turn,
+        offset_m=config.implement.offset_m,
+        fallback=fallback,
+    )
+    return legs, layout
+
+
+def _layout(field: Field, config: TillageConfig, angle: float, n_h: int) -> TrackLayout:
+    """Stage 1: the inner tracks (eq. 3.1, Fig. 9) at `angle` inside n_h headland passes."""
+    w, wo = config.implement.width_m, config.overlap_init_m
+    return inner_tracks(
+        field,
+        width_m=w,
+        inner_border_m=inner_border_distance_m(n_h, w, wo, config.levee_clearance_m),
+        overlap_init_m=wo,
+        overlap_min_m=config.overlap_min_m,
+        angle_rad=angle,
+    )
+
+
+def _order(field: Field, config: TillageConfig, layout: TrackLayout) -> tuple[list[int], bool]:
+    """Stage 2: the track order and whether its first track is driven start -> end.
+
+    The pattern's own order (`_pattern_order`), or `config.orderer`'s (sec. 4.2.2) on the
+    problem costed with the C turns the route drives (turn cost alone: the connection path
+    and headland rounds lie between the last track and the exit).
+    """
+    if config.orderer is None:
+        return _pattern_order(config, len(layout.tracks)), True
+    problem = inner_track_problem(
+        layout, ConvexField(field.vertices), limits=config.limits(),
+        implement_width_m=config.implement.width_m, odd_then_even=False,
+        start_weight=0.0, end_weight=0.0,
+    )
+    # an order that keeps a blocked turn fails the diagnostics: more passes
+    chosen = config.orderer.order(problem)
+    return list(chosen.tracks), chosen.first_forward
+
+
+def _pattern_order(config: TillageConfig, n_tracks: int) -> list[int]:
+    """The pattern's track order (sec. 3.2, Fig. 10): one way (X) or gathering (C)."""
+    tracks = range(n_tracks)
+    return one_way_tracks(tracks) if config.pattern is TurnPattern.X else gathering_tracks(tracks)
+
+
+def _turns(config: TillageConfig) -> tuple[HeadlandTurn, HeadlandTurn | None]:
+    """The pattern's headland turn and the fallback for pairs it cannot join (sec. 3.2)."""
+    radius = config.tractor.min_turn_radius_m
+    if config.pattern is TurnPattern.X:
+        return XTurn(radius), None
+    return CTurn(radius), XTurn(radius)
 
 
 def connect_tracks(
@@ -280,40 +421,54 @@ def _track_poses(
     return poses
 
 
-@dataclass(frozen=True)
-class _Plan:
-    legs: list[Leg]
-    n_h: int
-    layout: TrackLayout
-    angle_rad: float
-    clockwise: bool
-    time_s: float
+def _outer_work(field: Field, config: TillageConfig, n_h: int, inner: list[Leg]) -> list[Leg]:
+    """Stages 4-5, the outer work after the `inner` legs, rounding counter-clockwise: the
+    connection path (Fig. 14) from the last inner track, once every headland turn of the
+    inner work is known to fit, then the headland passes (eq. 3.4) with their corner turns
+    (eqs. 3.5-3.8), at the first round-change overrun that plans. Without inner work the
+    rounds start on the entrance edge (else the longest)."""
+    limits = config.limits()
+    cf = ConvexField(field.vertices)
+    d_hl = inner_border_distance_m(
+        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
+    )
+    offsets = headland_offsets(
+        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
+    )
+    legs: list[Leg] = []
+    approach = None
+    if inner:
+        for leg in inner:
+            if leg.kind is SegmentKind.HEADLAND_TURN and not fits(cf, leg.poses, limits):
+                raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
+        first_edge, turn_out, approach = connection_start(cf, inner[-1].end, limits)
+        legs += turn_out
+    else:
+        first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
+    failure: PlanningError | None = None
+    for overrun in round_change_overruns(cf, first_edge):
+        budget.check()
+        try:
+            # stage 4: the headland passes; stage 5: their legs joined by corner turns
+            passes = headland_passes(
+                cf, offsets, first_edge, limits, overrun=overrun,
+                outermost_work_offset_m=config.outermost_work_offset_m,
+            )
+            return legs + headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
+        except PlanningError as exc:
+            failure = exc
+    assert failure is not None
+    raise failure
 
 
-def plan_tillage(field: Field, config: TillageConfig) -> Route:
-    """Complete-coverage tillage route for a convex field (see module docstring).
+# --- the driver: the search over n_h, rounding and driving angle -----------------------
 
-    `route.info`: operation, pattern, n_h, n_i, w_o_m, driving_angle_deg, rounding
-    (ccw/cw), headland_only (and a note when true: `_plan_rounds_only`), plan_ms
-    (planning alone), field_area_m2, predicted time/distance, field efficiencies
-    (eqs. 3.11-3.12). A field whose core the fewest passes holding a headland turn already
-    cover (or, without a fixed n_h, where no n_h plans) is worked in headland rounds only.
-    Raises PlanningError for concave fields, an implement too wide for the field, or when
-    no n_h up to `max_headland_passes` passes the diagnostics.
-    """
-    started = time.perf_counter()
-    if not field.is_convex():
-        worst = float(np.degrees(field.interior_angles().max()))
-        raise PlanningError(
-            f"field {field.name!r} is concave (interior angle {worst:.1f} deg > 180): concave "
-            "fields are not supported by the tillage planner; split it into convex parts"
-        )
-    half = 0.5 * config.implement.width_m + config.levee_clearance_m
-    if field.inset(half).is_empty:
-        raise PlanningError(
-            f"implement width {config.implement.width_m} m does not fit field {field.name!r}: "
-            "no line keeps the implement inside the levee"
-        )
+
+def _search(field: Field, config: TillageConfig) -> _Plan:
+    """The driver around the stages: the quickest plan over n_h, roundings and driving
+    angles (`_quickest`, `_plan_angle`), or of headland rounds only (`_plan_rounds_only`)
+    for a field too small for inner tracks, or where no n_h plans; raises the last failure
+    where nothing plans."""
     angle = field.longest_edge_angle()
     if config.driving_angle_rad is not None:
         angle = config.driving_angle_rad
@@ -344,39 +499,7 @@ def plan_tillage(field: Field, config: TillageConfig) -> Route:
     if best is None:
         assert failure is not None
         raise failure
-    waypoints = legs_to_waypoints(
-        best.legs,
-        config.implement,
-        work_speed_mps=config.work_speed_mps,
-        turn_speed_mps=config.turn_speed_mps,
-        lbo_m=config.lbo_m,
-    )
-    route = Route(tuple(waypoints))
-    plan_ms = 1000.0 * (time.perf_counter() - started)
-    problems = check_route(field, route, config.tractor, config.implement)
-    if problems:
-        raise PlanningError(f"tillage route fails its diagnostics: {problems[0].message}")
-    predicted = route.predicted()
-    distance, duration = predicted["distance_m"], predicted["time_s"]
-    work_d = distance[SegmentKind.INNER_TRACK.value] + distance[SegmentKind.HEADLAND_PASS.value]
-    work_t = duration[SegmentKind.INNER_TRACK.value] + duration[SegmentKind.HEADLAND_PASS.value]
-    return route.with_info(
-        operation="tillage",
-        pattern=config.pattern.value,
-        n_h=best.n_h,
-        n_i=len(best.layout.tracks),
-        headland_only=not best.layout.tracks,
-        **({"note": HEADLAND_ONLY_NOTE} if not best.layout.tracks else {}),
-        w_o_m=round(best.layout.overlap_m, 4),
-        driving_angle_deg=round(math.degrees(best.angle_rad) % 360.0, 3),
-        rounding="cw" if best.clockwise else "ccw",
-        plan_ms=round(plan_ms, 3),
-        field_area_m2=round(field.area_m2, 3),
-        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
-        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
-        field_efficiency_time_pct=round(field_efficiency_pct(work_t, duration["total"]), 3),
-        field_efficiency_distance_pct=round(field_efficiency_pct(work_d, distance["total"]), 3),
-    )
+    return best
 
 
 def _quickest(
@@ -395,6 +518,78 @@ def _quickest(
         if best is None or plan.time_s < best.time_s - 1e-9:
             best = plan
     return best, failure
+
+
+def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
+    """The fewest headland passes that plan at this driving angle.
+
+    At each n_h the rounding the last inner track points to is tried first (Fig. 14), the
+    other only when that one does not plan; with `search_driving_angle` both are planned
+    and the quicker kept.
+    """
+    counts = (
+        [config.headland_passes]
+        if config.headland_passes is not None
+        else range(min_headland_passes(config), config.max_headland_passes + 1)
+    )
+    failure: PlanningError | None = None
+    for n_h in counts:
+        budget.check()
+        best: _Plan | None = None
+        inner = _inner_work(field, config, angle, n_h)
+        for clockwise in _roundings(field, inner[0]):
+            try:
+                plan = _plan_stages(
+                    field, config, angle, n_h, clockwise=clockwise,
+                    inner=None if clockwise else inner,
+                )
+            except PlanningError as exc:
+                failure = exc
+                continue
+            if not config.search_driving_angle:
+                return plan
+            if best is None or plan.time_s < best.time_s - 1e-9:
+                best = plan
+        if best is not None:
+            return best
+    assert failure is not None
+    raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
+
+
+def _roundings(field: Field, legs: list[Leg]) -> tuple[bool, bool]:
+    """Rounding directions (clockwise?) in the order to try them after the inner work
+    `legs` (sec. 3.2, Fig. 14).
+
+    From the last inner track the connection path turns along the edge the track runs
+    into: counter-clockwise towards that edge's end vertex, clockwise towards its start.
+    The nearer one comes first.
+    """
+    if not legs:
+        return (False, True)
+    exit_pose = legs[-1].end
+    cf = ConvexField(field.vertices)
+    u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
+    wall = edge_ahead(cf, exit_pose[:2], u)
+    start, end = cf.vertices[wall], cf.vertices[(wall + 1) % len(cf.vertices)]
+    to_end, to_start = np.hypot(*(end - exit_pose[:2])), np.hypot(*(start - exit_pose[:2]))
+    return (False, True) if to_end <= to_start else (True, False)
+
+
+def min_headland_passes(config: TillageConfig) -> int:
+    """Smallest n_h whose headland can hold a headland turn at a square border (>= 1).
+
+    At a track end the rear axle is `offset_m` past the inner border, and a forward arc of
+    R swings the tractor's outer front corner sqrt(front^2 + (R + half width)^2) - R
+    beyond the arc's start along the track (front = length - rear overhang); the headland
+    d_HL (eq. 3.1) must hold that plus R. Fewer passes never plan; more may be needed at
+    oblique borders, which the diagnostics find.
+    """
+    t, w, wo = config.tractor, config.implement.width_m, config.overlap_init_m
+    front = t.length_m - t.rear_overhang_m
+    swing = math.hypot(front, t.min_turn_radius_m + 0.5 * t.width_m)
+    need = config.implement.offset_m + swing + config.levee_margin_m
+    passes = math.ceil((need - wo - config.levee_clearance_m) / (w - wo) - 1e-9)
+    return max(1, min(passes, config.max_headland_passes))
 
 
 def candidate_angles(field: Field) -> list[float]:
@@ -433,7 +628,7 @@ def _screen_time_s(
     from the track layout alone (the search's screen).
 
     Per rounding (`frames`: field, levee, clockwise; the clockwise round in the mirror
-    image, as `_plan_round` plans it): the inner tracks (eq. 3.1) at work speed, their
+    image, as `_plan_stages` plans it): the inner tracks (eq. 3.1) at work speed, their
     headland turns in the pattern's order (one-way or gathering, Fig. 10, whatever
     `config.orderer`) at their closed-form lengths (`HeadlandTurn.length_m`), and the connection
     path's arc and straight (Fig. 14) at turn speed; the quicker rounding counts. Left out
@@ -446,7 +641,8 @@ def _screen_time_s(
         layout = _layout(frame, config, math.pi - angle if clockwise else angle, n_h)
         if not layout.tracks:
             return math.inf
-        turn, fallback, order = _pattern(config, len(layout.tracks))
+        turn, fallback = _turns(config)
+        order = _pattern_order(config, len(layout.tracks))
         poses = _track_poses(layout.tracks, order, True, config.implement.offset_m)
         turning = 0.0
         for (_, exit_pose), (entry, _) in itertools.pairwise(poses):
@@ -461,205 +657,6 @@ def _screen_time_s(
         working = sum(track.length_m for track in layout.tracks)
         best = min(best, working / config.work_speed_mps + turning / config.turn_speed_mps)
     return best
-
-
-def min_headland_passes(config: TillageConfig) -> int:
-    """Smallest n_h whose headland can hold a headland turn at a square border (>= 1).
-
-    At a track end the rear axle is `offset_m` past the inner border, and a forward arc of
-    R swings the tractor's outer front corner sqrt(front^2 + (R + half width)^2) - R
-    beyond the arc's start along the track (front = length - rear overhang); the headland
-    d_HL (eq. 3.1) must hold that plus R. Fewer passes never plan; more may be needed at
-    oblique borders, which the diagnostics find.
-    """
-    t, w, wo = config.tractor, config.implement.width_m, config.overlap_init_m
-    front = t.length_m - t.rear_overhang_m
-    swing = math.hypot(front, t.min_turn_radius_m + 0.5 * t.width_m)
-    need = config.implement.offset_m + swing + config.levee_margin_m
-    passes = math.ceil((need - wo - config.levee_clearance_m) / (w - wo) - 1e-9)
-    return max(1, min(passes, config.max_headland_passes))
-
-
-def _plan_angle(field: Field, config: TillageConfig, angle: float) -> _Plan:
-    """The fewest headland passes that plan at this driving angle.
-
-    At each n_h the rounding the last inner track points to is tried first (Fig. 14), the
-    other only when that one does not plan; with `search_driving_angle` both are planned
-    and the quicker kept.
-    """
-    counts = (
-        [config.headland_passes]
-        if config.headland_passes is not None
-        else range(min_headland_passes(config), config.max_headland_passes + 1)
-    )
-    failure: PlanningError | None = None
-    for n_h in counts:
-        budget.check()
-        best: _Plan | None = None
-        inner = _inner_legs(field, config, angle, n_h)
-        for clockwise in _roundings(field, inner[0]):
-            try:
-                plan = _plan_round(
-                    field, config, angle, n_h, clockwise=clockwise,
-                    inner=None if clockwise else inner,
-                )
-            except PlanningError as exc:
-                failure = exc
-                continue
-            if not config.search_driving_angle:
-                return plan
-            if best is None or plan.time_s < best.time_s - 1e-9:
-                best = plan
-        if best is not None:
-            return best
-    assert failure is not None
-    raise PlanningError(f"no plan with n_h <= {counts[-1]}: {failure}") from failure
-
-
-def _roundings(field: Field, legs: list[Leg]) -> tuple[bool, bool]:
-    """Rounding directions (clockwise?) in the order to try them after the inner work
-    `legs` (sec. 3.2, Fig. 14).
-
-    From the last inner track the connection path turns along the edge the track runs
-    into: counter-clockwise towards that edge's end vertex, clockwise towards its start.
-    The nearer one comes first.
-    """
-    if not legs:
-        return (False, True)
-    exit_pose = legs[-1].end
-    cf = ConvexField(field.vertices)
-    u = np.array([math.cos(exit_pose[2]), math.sin(exit_pose[2])])
-    wall = edge_ahead(cf, exit_pose[:2], u)
-    start, end = cf.vertices[wall], cf.vertices[(wall + 1) % len(cf.vertices)]
-    to_end, to_start = np.hypot(*(end - exit_pose[:2])), np.hypot(*(start - exit_pose[:2]))
-    return (False, True) if to_end <= to_start else (True, False)
-
-
-def _plan_round(
-    field: Field,
-    config: TillageConfig,
-    angle: float,
-    n_h: int,
-    *,
-    clockwise: bool,
-    inner: tuple[list[Leg], TrackLayout] | None = None,
-) -> _Plan:
-    """Plan with the outer work going round counter-clockwise, or clockwise (mirrored);
-    `inner` is the inner work already planned in the planning frame, if it is."""
-    frame_field = _mirrored(field) if clockwise else field
-    frame_angle = math.pi - angle if clockwise else angle
-    legs, layout = _plan_with(
-        frame_field, config, frame_angle, n_h,
-        inner if inner is not None else _inner_legs(frame_field, config, frame_angle, n_h),
-    )
-    if clockwise:
-        legs = [replace(leg, poses=_mirror_poses(leg.poses)) for leg in legs]
-    return _Plan(legs, n_h, layout, angle, clockwise, _duration(legs, config))
-
-
-def _inner_legs(
-    field: Field, config: TillageConfig, angle: float, n_h: int
-) -> tuple[list[Leg], TrackLayout]:
-    """Inner tracks (eq. 3.1, Fig. 9) in the pattern's order, joined by headland turns.
-
-    The C pattern's order is the gathering pattern, or `config.orderer`'s (sec. 4.2.2) on
-    the problem costed with the C turns the route drives (turn cost alone: the connection
-    path and headland rounds lie between the last track and the exit).
-    """
-    layout = _layout(field, config, angle, n_h)
-    if not layout.tracks:
-        return [], layout
-    turn, fallback, order = _pattern(config, len(layout.tracks))
-    first_forward = True
-    if config.orderer is not None:
-        problem = inner_track_problem(
-            layout, ConvexField(field.vertices), limits=config.limits(),
-            implement_width_m=config.implement.width_m, odd_then_even=False,
-            start_weight=0.0, end_weight=0.0,
-        )
-        # an order that keeps a blocked turn fails the diagnostics: more passes
-        chosen = config.orderer.order(problem)
-        order, first_forward = list(chosen.tracks), chosen.first_forward
-    legs = connect_tracks(
-        layout.tracks,
-        order,
-        first_forward=first_forward,
-        turn=turn,
-        offset_m=config.implement.offset_m,
-        fallback=fallback,
-    )
-    return legs, layout
-
-
-def _layout(field: Field, config: TillageConfig, angle: float, n_h: int) -> TrackLayout:
-    """Inner tracks (eq. 3.1, Fig. 9) at `angle` inside n_h headland passes."""
-    w, wo = config.implement.width_m, config.overlap_init_m
-    return inner_tracks(
-        field,
-        width_m=w,
-        inner_border_m=inner_border_distance_m(n_h, w, wo, config.levee_clearance_m),
-        overlap_init_m=wo,
-        overlap_min_m=config.overlap_min_m,
-        angle_rad=angle,
-    )
-
-
-def _pattern(
-    config: TillageConfig, n_tracks: int
-) -> tuple[HeadlandTurn, HeadlandTurn | None, list[int]]:
-    """The pattern's headland turn, the fallback for pairs it cannot join, and its track
-    order without `config.orderer` (sec. 3.2, Fig. 10)."""
-    radius = config.tractor.min_turn_radius_m
-    if config.pattern is TurnPattern.X:
-        return XTurn(radius), None, one_way_order(n_tracks)
-    return CTurn(radius), XTurn(radius), gathering_order(n_tracks)
-
-
-def _plan_with(
-    field: Field,
-    config: TillageConfig,
-    angle: float,
-    n_h: int,
-    inner: tuple[list[Leg], TrackLayout],
-) -> tuple[list[Leg], TrackLayout]:
-    """Inner work (`_inner_legs`), connection path and headland rounds, rounding
-    counter-clockwise."""
-    limits = config.limits()
-    cf = ConvexField(field.vertices)
-    d_hl = inner_border_distance_m(
-        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
-    )
-    offsets = headland_offsets(
-        n_h, config.implement.width_m, config.overlap_init_m, config.levee_clearance_m
-    )
-    legs, layout = list(inner[0]), inner[1]
-    approach = None
-    if legs:
-        for leg in legs:
-            if leg.kind is SegmentKind.HEADLAND_TURN and not fits(cf, leg.poses, limits):
-                raise PlanningError(f"a headland turn leaves the levee with n_h = {n_h}")
-        first_edge, turn_out, approach = connection_start(cf, legs[-1].end, limits)
-        legs += turn_out
-    else:
-        first_edge = field.entrance.edge if field.entrance is not None else _longest_edge(field)
-    failure: PlanningError | None = None
-    for overrun in round_change_overruns(cf, first_edge):
-        budget.check()
-        try:
-            passes = headland_passes(
-                cf, offsets, first_edge, limits, overrun=overrun,
-                outermost_work_offset_m=config.outermost_work_offset_m,
-            )
-            legs += headland_legs(cf, passes, limits, cover_band_m=d_hl, approach=approach)
-            break
-        except PlanningError as exc:
-            failure = exc
-    else:
-        assert failure is not None
-        raise failure
-    if not legs:
-        raise PlanningError(f"field {field.name!r} leaves no room for any pass")
-    return legs, layout
 
 
 def rounds_to_cover(field: Field, config: TillageConfig, *, limit: int | None = None) -> int:
@@ -736,6 +733,41 @@ def _shortest_edges_first(field: Field) -> list[int]:
     edges = field.edge_vectors()
     order = np.argsort(np.hypot(edges[:, 0], edges[:, 1]), kind="stable")
     return [int(e) for e in order[:ROUNDS_ONLY_START_EDGES]]
+
+
+# --- the route's figures and the mirror image ------------------------------------------
+
+
+def _with_figures(
+    route: Route, field: Field, config: TillageConfig, best: _Plan, plan_ms: float
+) -> Route:
+    """`route` with the plan's figures in `route.info` (see `plan_tillage`)."""
+    predicted = route.predicted()
+    distance, duration = predicted["distance_m"], predicted["time_s"]
+    work_d = distance[SegmentKind.INNER_TRACK.value] + distance[SegmentKind.HEADLAND_PASS.value]
+    work_t = duration[SegmentKind.INNER_TRACK.value] + duration[SegmentKind.HEADLAND_PASS.value]
+    return route.with_info(
+        operation="tillage",
+        pattern=config.pattern.value,
+        n_h=best.n_h,
+        n_i=len(best.layout.tracks),
+        headland_only=not best.layout.tracks,
+        **({"note": HEADLAND_ONLY_NOTE} if not best.layout.tracks else {}),
+        w_o_m=round(best.layout.overlap_m, 4),
+        driving_angle_deg=round(math.degrees(best.angle_rad) % 360.0, 3),
+        rounding="cw" if best.clockwise else "ccw",
+        plan_ms=round(plan_ms, 3),
+        field_area_m2=round(field.area_m2, 3),
+        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
+        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
+        field_efficiency_time_pct=round(field_efficiency_pct(work_t, duration["total"]), 3),
+        field_efficiency_distance_pct=round(field_efficiency_pct(work_d, distance["total"]), 3),
+    )
+
+
+def field_efficiency_pct(work: float, total: float) -> float:
+    """Eqs. 3.11-3.12: effective (working) over total time or distance, in percent."""
+    return 100.0 * work / total if total > 0.0 else 0.0
 
 
 def _duration(legs: list[Leg], config: TillageConfig) -> float:

@@ -11,7 +11,7 @@ import numpy as np
 from paddy.errors import PlanningError
 from paddy.planning import budget
 from paddy.planning.sequence.local_search import greedy_orders, kick, local_search, neighbourhood
-from paddy.planning.sequence.patterns import gathering_tracks
+from paddy.planning.sequence.patterns import Gathering
 from paddy.planning.sequence.problem import SequenceProblem, TrackOrder
 
 EXACT_MAX_BLOCK = 15
@@ -59,7 +59,7 @@ class ExactOrder:
         moves = neighbourhood(problem)
         starts = np.concatenate([
             greedy_orders(problem),
-            np.array([[t for b in problem.blocks for t in gathering_tracks(b)]]),
+            np.array([Gathering().tracks(problem)]),
             problem.random_orders(rng, self.restarts),
         ])
         best, best_cost = starts[0], math.inf

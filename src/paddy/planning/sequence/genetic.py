@@ -11,7 +11,7 @@ import numpy as np
 from paddy.errors import ConfigError
 from paddy.planning import budget
 from paddy.planning.sequence.local_search import greedy_orders, kick, local_search, neighbourhood
-from paddy.planning.sequence.patterns import gathering_tracks
+from paddy.planning.sequence.patterns import Gathering
 from paddy.planning.sequence.problem import SequenceProblem, TrackOrder
 
 KICK_SCALE_TRACKS = 30
@@ -64,7 +64,7 @@ class GeneticOrder:
         population = problem.random_orders(rng, self.population)
         if self.polish:
             seeds = np.concatenate([
-                np.array([[t for b in problem.blocks for t in gathering_tracks(b)]]),
+                np.array([Gathering().tracks(problem)]),
                 greedy_orders(problem),
             ])
             seeds = seeds[np.argsort(problem.best_costs(seeds)[0], kind="stable")]

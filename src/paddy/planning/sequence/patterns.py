@@ -20,19 +20,31 @@ def gathering_tracks(block: Sequence[int]) -> list[int]:
     return [t for pair in pairs for t in pair if t is not None]
 
 
+def one_way_tracks(block: Sequence[int]) -> list[int]:
+    """The one-way pattern (the X-turn pattern) over one block: adjacent tracks one after
+    the other, in lateral order."""
+    return list(block)
+
+
 @dataclass(frozen=True)
 class Gathering:
     """Baseline of chapter 4: the gathering pattern within each block."""
 
+    def tracks(self, problem: SequenceProblem) -> list[int]:
+        """The problem's tracks in this order, block after block."""
+        return [t for block in problem.blocks for t in gathering_tracks(block)]
+
     def order(self, problem: SequenceProblem) -> TrackOrder:
-        tracks = [t for block in problem.blocks for t in gathering_tracks(block)]
-        return problem.evaluate(tracks, method="gathering")
+        return problem.evaluate(self.tracks(problem), method="gathering")
 
 
 @dataclass(frozen=True)
 class OneWay:
     """Adjacent tracks one after the other within each block (the X-turn pattern)."""
 
+    def tracks(self, problem: SequenceProblem) -> list[int]:
+        """The problem's tracks in this order, block after block."""
+        return [t for block in problem.blocks for t in one_way_tracks(block)]
+
     def order(self, problem: SequenceProblem) -> TrackOrder:
-        tracks = [t for block in problem.blocks for t in block]
-        return problem.evaluate(tracks, method="one_way")
+        return problem.evaluate(self.tracks(problem), method="one_way")
