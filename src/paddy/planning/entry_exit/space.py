@@ -83,6 +83,7 @@ def entrance_of(field: Field) -> Entrance:
 
 
 def strip(a: np.ndarray, b: np.ndarray, half: float) -> Polygon:
+    """The rectangle reaching `half` (m) either side of the segment a -> b."""
     d = (b - a) / np.hypot(*(b - a))
     n = np.array([-d[1], d[0]]) * half
     return Polygon([a + n, b + n, b - n, a - n])

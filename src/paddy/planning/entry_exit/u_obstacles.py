@@ -45,6 +45,8 @@ class TooNarrowError(PlanningError):
 
 
 class UObstacle(NamedTuple):
+    """The U-shaped obstacle at one end of a path (Figure 51) and its buffer track."""
+
     obstacle: Polygon | MultiPolygon
     """Walls, cap and turning circles, the corridor cut out."""
     corridor: Polygon
