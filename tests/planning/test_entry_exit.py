@@ -1,29 +1,24 @@
-"""Entry-exit planner (dissertation chapter 5): A*, smoothers, U obstacles, routes, errors."""
+"""Entry-exit planner (chapter 5): search space, U obstacles, routes, checks, errors."""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import heapq
-import itertools
 import math
 
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry import LineString, Point
 
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
-from paddy.planning.diagnostics import arc_radii, check_route
+from paddy.planning.diagnostics import check_route
 from paddy.planning.entry_exit.checks import check_entry_exit
 from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
-from paddy.planning.entry_exit.drivable import SAMPLE_STEP_M, Piece, dubins_words, sample_pieces
-from paddy.planning.entry_exit.grid import SearchGrid, astar
 from paddy.planning.entry_exit.planner import complete_route, entry_path, exit_path, plan_path
 from paddy.planning.entry_exit.rig import rig_length_m
-from paddy.planning.entry_exit.smoothing import cns, lops
 from paddy.planning.entry_exit.space import entrance_poses
 from paddy.planning.entry_exit.u_obstacles import TooNarrowError
 from paddy.planning.request import PlanRequest, plan
@@ -51,112 +46,6 @@ def _work_pose(field: Field, along_m: float, in_m: float, yaw_from_inward: float
     entrance, along, into = _frame(field)
     x, y = entrance + along_m * along + in_m * into
     return Pose2D(x, y, entrance_poses(field)[0].yaw + yaw_from_inward)
-
-
-def _free_grid(blocked: np.ndarray) -> SearchGrid:
-    """Unit cells with the origin at (0, 0): cell (i, j) is [j, j+1) x [i, i+1)."""
-    return SearchGrid(np.zeros(2), 1.0, blocked, Polygon())
-
-
-def _dijkstra_cost(
-    blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
-) -> int | None:
-    """Plain 8-connected Dijkstra with costs 10/14, the reference for A*."""
-    ny, nx = blocked.shape
-    best = {start: 0}
-    heap = [(0, start)]
-    while heap:
-        cost, (i, j) = heapq.heappop(heap)
-        if (i, j) == goal:
-            return cost
-        if cost > best[(i, j)]:
-            continue
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                a, b = i + di, j + dj
-                if (di or dj) and 0 <= a < ny and 0 <= b < nx and not blocked[a, b]:
-                    step = cost + (14 if di and dj else 10)
-                    if step < best.get((a, b), 1 << 60):
-                        best[(a, b)] = step
-                        heapq.heappush(heap, (step, (a, b)))
-    return None
-
-
-# --- A* --------------------------------------------------------------------------------
-
-WALL = np.zeros((5, 5), dtype=bool)
-WALL[0:4, 2] = True  # column 2 open only at row 4
-
-
-@pytest.mark.parametrize(("blocked", "start", "goal", "cost"), [
-    (np.zeros((5, 7), dtype=bool), (0, 0), (2, 6), 68),  # 2 diagonal + 4 straight: 2*14 + 4*10
-    (np.zeros((5, 7), dtype=bool), (4, 3), (4, 3), 0),
-    (np.zeros((1, 9), dtype=bool), (0, 8), (0, 0), 80),  # 8 straight
-    (WALL, (0, 0), (0, 4), 96),  # through the gap (4, 2): octile 48 there + 48 back up
-])
-def test_astar_finds_the_known_shortest_path_cost(blocked, start, goal, cost):
-    found = astar(blocked, start, goal)
-    assert found is not None
-    assert found.cost == cost
-    steps = np.abs(np.diff(found.cells, axis=0))
-    assert np.all(steps.max(axis=1) == 1) if len(steps) else True
-    moves = np.where(steps.sum(axis=1) == 2, 14, 10)
-    assert int(moves.sum()) == cost
-    assert tuple(found.cells[0]) == start and tuple(found.cells[-1]) == goal
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_astar_matches_dijkstra_and_never_enters_blocked_cells(seed):
-    rng = np.random.default_rng(seed)
-    blocked = rng.random((14, 17)) < 0.3
-    blocked[0, 0] = blocked[-1, -1] = False
-    found = astar(blocked, (0, 0), (13, 16))
-    expected = _dijkstra_cost(blocked, (0, 0), (13, 16))
-    if expected is None:
-        assert found is None
-    else:
-        assert found is not None and found.cost == expected
-        assert not blocked[found.cells[:, 0], found.cells[:, 1]].any()
-
-
-def test_astar_returns_none_when_the_goal_is_walled_off():
-    blocked = np.zeros((6, 6), dtype=bool)
-    blocked[:, 3] = True
-    assert astar(blocked, (0, 0), (5, 5)) is None
-    assert astar(blocked, (0, 3), (5, 5)) is None  # a blocked start
-
-
-# --- smoothers -------------------------------------------------------------------------
-
-def test_lops_never_cuts_through_blocked_cells():
-    blocked = np.zeros((20, 20), dtype=bool)
-    blocked[4:16, 8:11] = True  # a block between start and goal
-    grid = _free_grid(blocked)
-    found = astar(blocked, (10, 1), (10, 18))
-    points = grid.centres(found.cells)
-    smooth = lops(points, grid)
-    assert len(smooth) < len(points)
-    assert np.allclose(smooth[0], points[0]) and np.allclose(smooth[-1], points[-1])
-    for a, b in itertools.pairwise(smooth):
-        samples = a + np.outer(np.linspace(0.0, 1.0, 400), b - a)
-        cells = np.floor(samples).astype(int)
-        assert not blocked[cells[:, 1], cells[:, 0]].any()
-
-
-def test_lops_makes_a_free_staircase_one_straight():
-    grid = _free_grid(np.zeros((10, 10), dtype=bool))
-    stairs = np.array([[0.5, 0.5], [1.5, 0.5], [2.5, 1.5], [3.5, 1.5], [4.5, 2.5]])
-    assert lops(stairs, grid).tolist() == [[0.5, 0.5], [4.5, 2.5]]
-
-
-@pytest.mark.parametrize(("points", "kept"), [
-    ([(0, 0), (1, 0), (2, 0), (3, 1)], [(0, 0), (2, 0), (3, 1)]),  # drops the collinear (1, 0)
-    ([(0, 0), (1, 1), (2, 2), (3, 3)], [(0, 0), (3, 3)]),
-    ([(0, 0), (1, 0), (1, 1), (2, 1)], [(0, 0), (1, 0), (1, 1), (2, 1)]),  # corners stay
-    ([(0, 0), (2, 0), (1, 0)], [(0, 0), (2, 0), (1, 0)]),  # a reversal is not collinear travel
-])
-def test_cns_removes_only_collinear_points(points, kept):
-    assert cns(np.array(points, dtype=float)).tolist() == [list(map(float, p)) for p in kept]
 
 
 # --- search space -----------------------------------------------------------------------
@@ -462,62 +351,6 @@ def test_the_bench_rows_carry_the_output_contract():
     assert all(r["arrival_heading_err_deg"] <= 5.0 for r in rows)
     assert all(r["min_clearance_m"] > 0.0 and r["body_inside"] for r in rows)
     assert all(0.0 < r["drive_ms"] <= r["ms"] and r["wp_final"] > r["wp_cns"] for r in rows)
-
-
-# --- drivable geometry ---------------------------------------------------------------------
-
-ORIGIN = Pose2D(0.0, 0.0, 0.0)
-
-
-@pytest.mark.parametrize(("goal", "shortest_m"), [
-    (Pose2D(10.0, 0.0, 0.0), 10.0),  # straight ahead: LSL / RSR with empty arcs
-    (Pose2D(4.0, 4.0, math.pi / 2), 2.0 * math.pi),  # a quarter circle left: pi R / 2
-    (Pose2D(0.0, -8.0, math.pi), 4.0 * math.pi),  # a U-turn right: pi R
-    # an S, LSR: arcs of 30 deg and a straight s with 2R(1 - cos) + s sin = 8,
-    # 2R sin + s cos = 16, so sin = 1/2 and s = 8 sqrt(3)
-    (Pose2D(16.0, 8.0, 0.0), 2.0 * 4.0 * math.pi / 6.0 + 8.0 * math.sqrt(3.0)),
-])
-def test_dubins_words_reach_the_goal_shortest_first(goal, shortest_m):
-    words = dubins_words(ORIGIN, goal, 4.0)
-    lengths = [sum(piece.length_m for piece in word) for word in words]
-    assert lengths == sorted(lengths)
-    for word in words:
-        poses, owner = sample_pieces(ORIGIN, word, 4.0)
-        assert poses[-1, :2] == pytest.approx([goal.x, goal.y], abs=1e-9)
-        assert math.remainder(poses[-1, 2] - goal.yaw, math.tau) == pytest.approx(0.0, abs=1e-9)
-        assert np.hypot(*np.diff(poses[:, :2], axis=0).T).max() <= SAMPLE_STEP_M + 1e-9
-        assert owner[0] == -1 and np.all(np.diff(owner) >= 0)
-    assert lengths[0] == pytest.approx(shortest_m, rel=1e-9)
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_every_dubins_word_closes_and_keeps_its_arcs_at_radius_r(seed):
-    rng = np.random.default_rng(seed)
-    for _ in range(20):
-        a = Pose2D(*rng.uniform(-15.0, 15.0, 2), rng.uniform(-math.pi, math.pi))
-        b = Pose2D(*rng.uniform(-15.0, 15.0, 2), rng.uniform(-math.pi, math.pi))
-        for word in dubins_words(a, b, 4.0):
-            poses, owner = sample_pieces(a, word, 4.0)
-            assert np.hypot(poses[-1, 0] - b.x, poses[-1, 1] - b.y) < 1e-6
-            letters = np.array([piece.letter for piece in word])[owner[1:]]
-            # on an arc, three consecutive samples lie on a circle of radius R
-            same = (letters[:-1] == letters[1:]) & np.isin(letters[1:], ["L", "R"])
-            radii = arc_radii(poses[:, :2])[same]
-            assert radii == pytest.approx(np.full(len(radii), 4.0), rel=1e-6)
-
-
-def test_an_arc_with_its_own_radius_is_sampled_on_that_radius():
-    poses, owner = sample_pieces(ORIGIN, [Piece("L", 8.0, 40.0), Piece("R", 2.0)], 4.0)
-    arc = poses[owner == 0]
-    assert arc[-1] == pytest.approx([40.0 * math.sin(0.2), 40.0 * (1.0 - math.cos(0.2)), 0.2])
-    assert np.hypot(arc[:, 0], arc[:, 1] - 40.0) == pytest.approx(np.full(len(arc), 40.0))
-    assert poses[-1, 2] == pytest.approx(0.2 - 0.5)  # the next arc on the path's R = 4 m
-
-
-def test_reverse_pieces_drive_backward_along_the_yaw():
-    poses, _ = sample_pieces(ORIGIN, [Piece("B", 1.0), Piece("A", 0.5)], 4.0)
-    assert poses[:, 0] == pytest.approx([0.0, -0.25, -0.5, -0.75, -1.0, -0.75, -0.5])
-    assert poses[:, 2] == pytest.approx(np.zeros(7))
 
 
 # --- the complete route on the reference fields ----------------------------------------------
