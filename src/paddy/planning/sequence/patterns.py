@@ -42,9 +42,6 @@ class Gathering:
 class OneWay:
     """Adjacent tracks one after the other within each block (the X-turn pattern)."""
 
-    def tracks(self, problem: SequenceProblem) -> list[int]:
-        """The problem's tracks in this order, block after block."""
-        return [t for block in problem.blocks for t in one_way_tracks(block)]
-
     def order(self, problem: SequenceProblem) -> TrackOrder:
-        return problem.evaluate(self.tracks(problem), method="one_way")
+        tracks = [t for block in problem.blocks for t in one_way_tracks(block)]
+        return problem.evaluate(tracks, method="one_way")
