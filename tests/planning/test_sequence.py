@@ -9,24 +9,14 @@ import numpy as np
 import pytest
 
 from paddy.errors import ConfigError, PlanningError
-from paddy.planning.sequence import (
-    PENALTY_FACTOR,
-    AnalyticCTurn,
-    ExactOrder,
-    Gathering,
-    GeneticOrder,
-    OneWay,
-    SequenceProblem,
-    TrackEnds,
-    gathering_tracks,
-    held_karp,
-    inner_track_problem,
-    order_crossover,
-    order_tracks,
-    orderer_named,
-    solve,
-    tabulate_turn_lengths,
-)
+from paddy.planning.sequence.built_turns import inner_track_problem
+from paddy.planning.sequence.costs import PENALTY_FACTOR, AnalyticCTurn, tabulate_turn_lengths
+from paddy.planning.sequence.ends import TrackEnds
+from paddy.planning.sequence.exact import ExactOrder, held_karp
+from paddy.planning.sequence.genetic import GeneticOrder, order_crossover
+from paddy.planning.sequence.orderers import order_tracks, orderer_named, solve
+from paddy.planning.sequence.patterns import Gathering, OneWay, gathering_tracks
+from paddy.planning.sequence.problem import SequenceProblem
 
 R = 4.0
 W = 2.2
@@ -155,6 +145,7 @@ def test_tabulated_lengths_take_the_builder_only_where_a_c_turn_fits():
         ([0, 2, 4, 6, 8], [0, 6, 2, 8, 4]),  # h = ceil(5 / 2) = 3
         ([1, 3, 5, 7], [1, 5, 3, 7]),  # h = 2
         (list(range(6)), [0, 3, 1, 4, 2, 5]),  # tillage, one block
+        (list(range(7)), [0, 4, 1, 5, 2, 6, 3]),  # h = 4
         ([4], [4]),
     ],
 )

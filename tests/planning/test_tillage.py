@@ -22,7 +22,6 @@ from paddy.planning.tillage import (
     candidate_angles,
     connect_tracks,
     field_efficiency_pct,
-    gathering_order,
     min_headland_passes,
     plan_tillage,
 )
@@ -233,11 +232,6 @@ def test_candidate_angles_hold_every_edge_direction():
 def test_fixed_headland_passes_that_do_not_fit_are_refused():
     with pytest.raises(PlanningError, match="n_h <= 1"):
         plan_tillage(reference_field("rectangle"), TillageConfig(headland_passes=1))
-
-
-def test_gathering_order_pairs_tracks_half_a_field_apart():
-    assert gathering_order(7) == [0, 4, 1, 5, 2, 6, 3]
-    assert gathering_order(6) == [0, 3, 1, 4, 2, 5]
 
 
 @pytest.mark.parametrize(("work", "total", "expected"), [(30.0, 40.0, 75.0), (0.0, 0.0, 0.0)])
@@ -455,7 +449,7 @@ def _inner_track_order(route: Route) -> list[tuple[float, float]]:
 
 @pytest.mark.parametrize("name", ["rectangle", "field_test"])
 def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
-    from paddy.planning.sequence import GeneticOrder
+    from paddy.planning.sequence.genetic import GeneticOrder
 
     field = reference_field(name)
     gathering = _plan(name, TurnPattern.C)
@@ -473,7 +467,7 @@ def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
 
 
 def test_a_track_order_is_refused_for_the_x_pattern():
-    from paddy.planning.sequence import GeneticOrder
+    from paddy.planning.sequence.genetic import GeneticOrder
 
     with pytest.raises(ConfigError, match="X drives the tracks one way"):
         TillageConfig(pattern=TurnPattern.X, orderer=GeneticOrder())
