@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Odometry, Path
 from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint, TrackingStatus
@@ -20,6 +21,7 @@ from paddy import route as core_route
 from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
+from paddy.machine import Machine
 from paddy.tracking.records import PoseSample, TrackerStatus, VehicleCommand
 
 
@@ -147,6 +149,22 @@ def route_to_path(route: core_route.Route, *, header: Header) -> Path:
         pose.pose.orientation = yaw_to_quaternion(w.heading)
         path.poses.append(pose)
     return path
+
+
+# --- machine -------------------------------------------------------------------------------
+
+def machine_status(machine: Machine, *, node: str, source: str) -> DiagnosticStatus:
+    """The `/diagnostics` status naming the machine `node` was given: its name, its digest
+    (sha256 of the canonical description, `Machine.digest`) and the file it came from."""
+    return DiagnosticStatus(
+        level=DiagnosticStatus.OK, name=f"{node}: machine", hardware_id="tractor",
+        message=f"{machine.name} ({machine.short_digest})",
+        values=[
+            KeyValue(key="machine", value=machine.name),
+            KeyValue(key="machine_digest", value=machine.digest),
+            KeyValue(key="machine_file", value=source),
+        ],
+    )
 
 
 # --- tracking ------------------------------------------------------------------------------

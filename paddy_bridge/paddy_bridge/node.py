@@ -6,6 +6,7 @@ A core config is a frozen dataclass whose `__post_init__` judges its values
 parameter description, builds the config from them, and refuses a `ros2 param set` that the
 config would refuse. A field's `metadata` may add to its descriptor: `range` (from, to) and
 `read_only` (`ros2 param describe` shows them; rclpy itself then refuses what they exclude).
+`NodeMachine` gives every node the one machine description, from its `machine_file`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,8 @@ from functools import cache
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from paddy_bridge.convert import machine_status
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -37,7 +40,8 @@ from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from paddy.errors import PaddyError
+from paddy.errors import ConfigError, PaddyError
+from paddy.machine import DEFAULT_MACHINE_FILE, Machine, load_machine
 
 
 @cache
@@ -237,6 +241,38 @@ class ConfigParameters:
         for listener in self._listeners:
             listener(config)
         return SetParametersResult(successful=True)
+
+
+class NodeMachine:
+    """The machine a node is given: the read-only parameter `machine_file` (a machine YAML
+    file, `paddy.machine`; empty: the core's default) loaded once at start-up. A file that
+    cannot be used ends the node with its one-line reason (exit status 1)."""
+
+    PARAMETER = "machine_file"
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        descriptor = ParameterDescriptor(
+            description="machine description (YAML) of the tractor and its implements; empty: "
+                        f"the core's default ({DEFAULT_MACHINE_FILE})",
+            read_only=True, dynamic_typing=True,
+        )
+        path = node.declare_parameter(self.PARAMETER, "", descriptor).value
+        try:
+            if not isinstance(path, str):
+                raise ConfigError(f"{self.PARAMETER} must be a file name, got {path!r}")
+            self.machine: Machine = load_machine(path or None)
+        except ConfigError as exc:
+            node.get_logger().fatal(str(exc))
+            raise SystemExit(1) from None
+        self.source = path or str(DEFAULT_MACHINE_FILE)
+        node.get_logger().info(
+            f"machine {self.machine.name} ({self.machine.short_digest}) from {self.source}"
+        )
+
+    def status(self) -> DiagnosticStatus:
+        """Its `/diagnostics` status (`paddy_bridge.convert.machine_status`)."""
+        return machine_status(self.machine, node=self._node.get_name(), source=self.source)
 
 
 SHUTDOWN_WAIT_S = 0.5

@@ -29,7 +29,7 @@ from paddy.outputs import atomic_open, write_text_atomic
 
 if TYPE_CHECKING:
     from paddy.geo import Georeference
-    from paddy.vehicle import Implement
+    from paddy.machine import Implement
 
 
 class SegmentKind(enum.Enum):

@@ -51,12 +51,12 @@ from shapely.geometry.polygon import orient
 from paddy.bench.corpus import KINDS, CorpusField, generate
 from paddy.errors import PaddyError
 from paddy.field import DUPLICATE_TOL_M, Field
+from paddy.machine import Implement, Tractor
 from paddy.planning.budget import PlanBudget
 from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.reach import HEADING_STEP_DEG, coverage_bound_pct
 from paddy.planning.request import PlanRequest, plan
 from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import Implement, Tractor
 
 PATTERNS = ("X", "C")
 ROW_KEYS = (

@@ -1,7 +1,7 @@
 """`paddy bench planner --json`: the tillage planner on the reference fields.
 
-Per reference field and pattern (X, C), implement 2.2 m, R 4 m, with the default driving
-angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
+Per reference field and pattern (X, C), on the default machine (rotary 2.2 m, R 4 m), with
+the default driving angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
 time and distance per segment kind and group, ideal-following coverage and skipped area,
 and `coverage_bound_pct`, the most any route could cover with the same outline margin
 (`paddy.planning.reach`). Every plan is checked first (diagnostics, swept area outside the
@@ -19,11 +19,11 @@ import time
 
 from paddy.errors import PaddyError, PlanningError
 from paddy.field import REFERENCE_FIELDS, reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.diagnostics import check_route
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import Implement, Tractor
 
 MIN_COVERAGE_PCT = 99.0
 
@@ -47,7 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> list[dict]:
     names = args.fields or list(REFERENCE_FIELDS)
-    implement, tractor = Implement(width_m=2.2), Tractor(min_turn_radius_m=4.0)
+    machine = default_machine()
+    implement, tractor = machine.implement(ROTARY), machine.tractor
     rows = []
     for name in names:
         field = reference_field(name)

@@ -7,7 +7,8 @@ puddling adds DIR/traffic_puddling.png and DIR/traffic_leveling.png (`OUTPUTS`).
 appears whole or not at all, and a failed plan leaves none of them in DIR
 (`paddy.outputs.OutputFolder`). FIELD is a field file (`paddy.field.read_field`) or `default`
 (the embedded pentagon). Planning goes through `paddy.planning.request.plan`, the entry
-point the planner service uses too; `IMPLEMENTS` names each operation's implement.
+point the planner service uses too, with the machine of --machine (default: the core's
+TX853, `paddy.machine`).
 """
 
 from __future__ import annotations
@@ -15,16 +16,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from collections.abc import Callable
 from pathlib import Path
 
 from paddy.errors import ConfigError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.geo import projected_crs
+from paddy.machine import Implement, Machine, load_machine
 from paddy.outputs import OutputFolder, write_text_atomic
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.route import KMH, Route, SegmentKind, write_csv, write_geojson
-from paddy.vehicle import Implement
 
 DEFAULT_TIME_BUDGET_S = 120.0
 """Default of `--time-budget`: the 10 ha reference field plans in a few seconds."""
@@ -39,8 +39,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--operation", choices=[op.value for op in Operation], default="tillage")
     parser.add_argument("--pattern", choices=("X", "C"), default="C", help="headland-turn pattern")
-    parser.add_argument("--implement-width", type=float, default=2.2, metavar="M")
-    parser.add_argument("--min-turn-radius", type=float, default=4.0, metavar="M")
+    parser.add_argument(
+        "--machine", type=Path, default=None, metavar="FILE",
+        help="machine description (YAML; default: the TX853 of paddy/data/machine.yaml)",
+    )
+    parser.add_argument(
+        "--implement", default="", metavar="NAME",
+        help="the machine's implement to plan for (default: rotary for tillage, harrow "
+             "for puddling)",
+    )
     parser.add_argument(
         "--headland-passes",
         type=int,
@@ -130,13 +137,14 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
         field = _field(args)
         request = _request(args)
-        route = plan(field, request, time_budget_s=args.time_budget)
-        implement = IMPLEMENTS[request.operation](request)
+        machine = load_machine(args.machine)
+        route = plan(field, request, machine=machine, time_budget_s=args.time_budget)
+        implement = request.route_implement(machine)
         write_csv(route, out / "route.csv", implement=implement, georef=field.georef)
         write_geojson(route, out / "route.geojson", field.georef)
         summary = _summary(field, route, implement)
         if request.operation is Operation.PUDDLING:
-            summary["traffic"] = _traffic_maps(field, route, request, out)
+            summary["traffic"] = _traffic_maps(field, route, request, machine, out)
         write_text_atomic(out / "summary.json", json.dumps(summary, indent=1))
         _plot(field, route, out / "plan.png", width_m=implement.width_m,
               overlap_m=request.overlap_init_m)
@@ -168,8 +176,7 @@ def _request(args: argparse.Namespace) -> PlanRequest:
     return PlanRequest(
         operation=args.operation,
         pattern=args.pattern,
-        implement_width_m=args.implement_width,
-        min_turn_radius_m=args.min_turn_radius,
+        implement=args.implement,
         headland_passes=args.headland_passes,
         driving_angle_rad=None if args.driving_angle is None else math.radians(args.driving_angle),
         search_driving_angle=args.search_angle,
@@ -187,13 +194,6 @@ def _request(args: argparse.Namespace) -> PlanRequest:
         start_weight=args.w1,
         end_weight=args.w2,
     )
-
-
-IMPLEMENTS: dict[Operation, Callable[[PlanRequest], Implement]] = {
-    Operation.TILLAGE: lambda request: request.tillage_config().implement,
-    Operation.PUDDLING: lambda request: request.puddling_config().geometry.implement,
-}
-"""Operation -> the implement its route is written for (the CSV's tractor columns)."""
 
 
 def _summary(field: Field, route: Route, implement: Implement) -> dict:
@@ -214,13 +214,15 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
     }
 
 
-def _traffic_maps(field: Field, route: Route, request: PlanRequest, out: OutputFolder) -> dict:
+def _traffic_maps(
+    field: Field, route: Route, request: PlanRequest, machine: Machine, out: OutputFolder
+) -> dict:
     """traffic_puddling.png / traffic_leveling.png and their coverage figures."""
     from paddy.planning.puddling import route_traffic
     from paddy.report import plot_traffic
 
     stats = {}
-    for name, raster in route_traffic(field, route, request.puddling_config()).items():
+    for name, raster in route_traffic(field, route, request.puddling_config(machine)).items():
         plot_traffic(raster, out / f"traffic_{name}.png", title=f"{field.name}: {name}")
         stats[name] = raster.report().as_dict()
     return stats

@@ -28,23 +28,25 @@ import numpy as np
 
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.machine import ROTARY, Implement, Machine, load_machine
 from paddy.outputs import OutputFolder
-from paddy.planning.puddling import PuddlingConfig, winged_rotary
+from paddy.planning.puddling import winged_rotary
+from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.turns import STRAIGHT_STEP_M
 from paddy.route import KMH, MAX_STEP_M, Route, read_csv
 from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
-from paddy.vehicle import ROTARY_CULTIVATOR
 
 EXIT_RUN_FAILED = 3
 """Exit status of a run that did not finish the route or crossed the levee."""
 OUTPUTS = ("route.csv", "trajectory.csv", "metrics.json", "report.png")
 """Every file `paddy simulate` writes into --out (`paddy.sim.plots.write_run`)."""
-IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": winged_rotary(PuddlingConfig())}
-"""--implement choices: the tillage rotary cultivator; for puddling, the point the puddling
-route follows (the rotary's centre) with the harrow's unfolded wings as its span."""
+OPERATIONS = {"rotary": Operation.TILLAGE, "harrow": Operation.PUDDLING}
+"""--implement choices -> the operation a field is planned for: tillage with the rotary
+cultivator; puddling, whose route follows the rotary's centre with the harrow's unfolded wings
+as its span (`sim_implement`)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,8 +54,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"route.csv or a {FIELD_SPEC_HELP}")
     parser.add_argument("--field", default=None, metavar="FILE",
                         help="the field of a route.csv (for coverage and boundary figures)")
-    parser.add_argument("--implement", choices=sorted(IMPLEMENTS), default="rotary",
+    parser.add_argument("--implement", choices=sorted(OPERATIONS), default="rotary",
                         help="implement the route is planned for (harrow: puddling, wings)")
+    parser.add_argument(
+        "--machine", type=Path, default=None, metavar="FILE",
+        help="machine description (YAML; default: the TX853 of paddy/data/machine.yaml)",
+    )
     parser.add_argument("--soil", choices=[s.value for s in Soil], default=Soil.WET.value)
     parser.add_argument("--speed-kmh", type=float, default=None, metavar="KMH",
                         help="work speed (hitch down; default: the route's, 4 km/h planned)")
@@ -77,18 +83,20 @@ def run(args: argparse.Namespace) -> int:
     with OutputFolder(args.out, OUTPUTS, inputs=inputs) as out:
         if args.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
-        tracker_config = TrackerConfig(lookahead_m=args.lookahead,
-                                       implement=IMPLEMENTS[args.implement])
+        tracker_config = TrackerConfig(lookahead_m=args.lookahead)
+        machine = load_machine(args.machine)
+        operation = OPERATIONS[args.implement]
         route_field = None
         if args.field is not None:
             route_field = load_field(args.field)
         field, route = load_route(args.source, work_kmh=args.speed_kmh,
-                                  turn_kmh=args.turn_speed_kmh, config=tracker_config,
-                                  field=route_field)
+                                  turn_kmh=args.turn_speed_kmh, operation=operation,
+                                  machine=machine, field=route_field)
         refuse_jumps(route, args.source)
         sensors = GnssInsConfig()
         sim_config = SimConfig(
-            vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], implement=tracker_config.implement),
+            vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], machine=machine,
+                                  implement=sim_implement(machine, operation)),
             sensors=sensors.noiseless() if args.noiseless else sensors,
         )
         result = simulate(route, tracker_config=tracker_config, sim_config=sim_config,
@@ -149,11 +157,12 @@ def load_route(
     *,
     work_kmh: float | None,
     turn_kmh: float,
-    config: TrackerConfig,
+    operation: Operation,
+    machine: Machine,
     field: Field | None = None,
 ) -> tuple[Field | None, Route]:
-    """(field or None, route) for a route.csv, or a field planned for the implement: C-pattern
-    tillage for the rotary cultivator, puddling for an implement with wings.
+    """(field or None, route) for a route.csv, or a field planned on `machine` for
+    `operation` (tillage with the C pattern, or puddling).
 
     A route.csv's x/y are taken in `field`'s projected frame when a field is given (as
     `paddy plan` writes them), else as the local frame.
@@ -161,18 +170,22 @@ def load_route(
     if source.endswith(".csv"):
         route = read_csv(Path(source), georef=None if field is None else field.georef)
         return field, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
-    from paddy.planning.request import Operation, PlanRequest, plan
-
     field = load_field(source)
-    wings = config.implement.wings_width_m is not None
     request = PlanRequest(
-        operation=Operation.PUDDLING if wings else Operation.TILLAGE, pattern="C",
-        implement_width_m=config.implement.width_m,
-        min_turn_radius_m=config.tractor.min_turn_radius_m,
+        operation=operation, pattern="C",
         work_speed_mps=(4.0 if work_kmh is None else work_kmh) * KMH,
         turn_speed_mps=turn_kmh * KMH,
     )
-    return field, plan(field, request)
+    return field, plan(field, request, machine=machine)
+
+
+def sim_implement(machine: Machine, operation: Operation) -> Implement:
+    """The implement the simulation records the centre and span of: the rotary cultivator
+    for tillage; for puddling the rotary's centre with the harrow's unfolded wings
+    (`winged_rotary`)."""
+    if operation is Operation.PUDDLING:
+        return winged_rotary(PlanRequest(operation=operation).puddling_config(machine))
+    return machine.implement(ROTARY)
 
 
 def with_work_speed(route: Route, speed_mps: float) -> Route:

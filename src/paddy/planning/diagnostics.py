@@ -25,8 +25,8 @@ import numpy as np
 import shapely
 
 from paddy.field import Field
+from paddy.machine import Implement, Tractor
 from paddy.route import Route, SegmentKind
-from paddy.vehicle import Implement, Tractor
 
 INSIDE_TOL_M = 1e-6
 """Rounding allowance of every inside test."""

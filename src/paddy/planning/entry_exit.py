@@ -64,7 +64,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -72,10 +72,10 @@ from shapely.geometry import LineString, MultiPolygon, Point, Polygon
 
 from paddy.errors import ConfigError, FieldError, PlanningError, require_numbers
 from paddy.field import ENTRANCE_TOL_M, Entrance, Field
+from paddy.machine import ROTARY, Implement, Tractor, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import arc_radii, densified_poses
 from paddy.route import KMH, Route, SegmentKind, Waypoint
-from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 ASTAR_CHECK_EVERY = 4095
 """A* checks the plan's time budget once per 4096 expanded cells (a mask: 2^k - 1)."""
@@ -141,10 +141,6 @@ class Pose2D(NamedTuple):
 class EntryExitConfig:
     """Settings of the entry-exit planner (chapter 5); metres, m/s."""
 
-    implement_width_m: float = 2.2
-    """Implement width w; the search space is the levee moved in by 0.5 w."""
-    min_turn_radius_m: float = 4.0
-    """Minimum turning radius R of the U-shaped obstacles' arcs."""
     lookahead_m: float = 3.0
     """Look-ahead distance: length of the straight buffer track at start and goal."""
     grid_m: float = 0.1
@@ -162,10 +158,9 @@ class EntryExitConfig:
     """Keep the whole entrance edge in the search space, as the dissertation does; False
     keeps only a gate one implement wide at the entrance, so that no path runs along the
     entrance edge's levee closer than 0.5 w."""
-    tractor: Tractor = field(default_factory=Tractor)
-    """Body outline and implement hitch of the body-clearance checks; the path's radius is
-    `min_turn_radius_m`."""
-    implement: Implement = ROTARY_CULTIVATOR
+    tractor: Tractor = field(default_factory=lambda: default_machine().tractor)
+    """Body outline of the body-clearance checks, and R (`min_turn_radius_m`)."""
+    implement: Implement = field(default_factory=lambda: default_machine().implement(ROTARY))
     """The implement, hitch up: its `offset_m` behind the rear axle and its folded outline."""
     entrance_gap_m: float = 4.0
     """Width of the opening in the levee at the entrance: the outlines may leave the field
@@ -178,7 +173,7 @@ class EntryExitConfig:
 
     def __post_init__(self) -> None:
         require_numbers(self, "entry-exit", positive=(
-            "implement_width_m", "min_turn_radius_m", "lookahead_m", "grid_m",
+            "lookahead_m", "grid_m",
             "speed_mps", "turn_speed_mps", "lbo_m",
         ), non_negative=("max_reverse_m",))
         narrowest = max(self.tractor.width_m, self.implement.width_m)
@@ -205,13 +200,16 @@ class EntryExitConfig:
         if self.lbo_m >= self.lookahead_m:
             raise ConfigError(f"lbo_m {self.lbo_m} must be below lookahead_m {self.lookahead_m}")
 
-    @classmethod
-    def for_vehicle(cls, tractor: Tractor, implement: Implement, **options: Any) -> EntryExitConfig:
-        """Settings for this tractor and implement: R from the tractor, w the implement's
-        width with the wings folded (entry and exit are driven folded, hitch up)."""
-        return cls(implement_width_m=implement.width_m,
-                   min_turn_radius_m=tractor.min_turn_radius_m, tractor=tractor,
-                   implement=implement, **options)
+    @property
+    def implement_width_m(self) -> float:
+        """Implement width w, wings folded (entry and exit are driven folded, hitch up); the
+        search space is the levee moved in by 0.5 w."""
+        return self.implement.width_m
+
+    @property
+    def min_turn_radius_m(self) -> float:
+        """Minimum turning radius R of the U-shaped obstacles' arcs: the tractor's."""
+        return self.tractor.min_turn_radius_m
 
 
 @dataclass(frozen=True)

@@ -47,6 +47,7 @@ import shapely
 
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
+from paddy.machine import HARROW, Implement, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import (
     INSIDE_TOL_M,
@@ -84,7 +85,6 @@ from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance
 from paddy.planning.turns import CTurn, Leg, XTurn, legs_to_waypoints
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import PADDY_HARROW, Implement
 
 MIN_HEADLAND_PASSES = 2
 """Stage 1 takes the outermost round, stage 4 at least one more."""
@@ -97,7 +97,7 @@ class PuddlingConfig:
     geometry: TillageConfig = field(default_factory=lambda: TillageConfig(pattern=TurnPattern.C))
     """Tractor, planning implement (the rotary cultivator), overlaps, speeds, LBO, levee
     clearance and margin, n_h (None: search from 2): shared with the tillage planner."""
-    harrow: Implement = PADDY_HARROW
+    harrow: Implement = field(default_factory=lambda: default_machine().implement(HARROW))
     """The leveler behind the rotary: folded in stages 1-2, unfolded in stages 3-4."""
     orderer: TrackOrderer = field(default_factory=GeneticOrder)
     """Track order of stages 2-3 (`paddy.planning.sequence`)."""

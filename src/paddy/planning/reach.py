@@ -28,8 +28,8 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from paddy.field import Field
+from paddy.machine import Implement, Tractor
 from paddy.planning.diagnostics import ConvexField, body_points
-from paddy.vehicle import Implement, Tractor
 
 HEADING_STEP_DEG = 0.5
 """Heading sampling of `reachable_swath`."""

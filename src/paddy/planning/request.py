@@ -4,6 +4,8 @@
 node's `plan_coverage` service, so both return the same route for the same input: the
 coverage route of the operation (tillage, chapter 3; puddling and leveling, chapter 4),
 and, when asked, the entry and exit paths from and back to the entrance (chapter 5).
+The request says what to do and which implement to do it with; the geometry of tractor and
+implement is the machine's (`paddy.machine`), never the request's.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import ClassVar
 
 from paddy.errors import ConfigError, require_numbers
 from paddy.field import Field
+from paddy.machine import HARROW, ROTARY, Implement, Machine, default_machine
 from paddy.planning import budget
 from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit import EntryExitConfig, complete_route
@@ -23,7 +26,6 @@ from paddy.planning.puddling import PuddlingConfig, plan_puddling
 from paddy.planning.sequence import TrackOrderer, orderer_named
 from paddy.planning.tillage import TillageConfig, TurnPattern, plan_tillage
 from paddy.route import KMH, Route
-from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Tractor
 
 
 class Operation(enum.Enum):
@@ -35,7 +37,7 @@ class Operation(enum.Enum):
 
 @dataclass(frozen=True, kw_only=True)
 class PlanRequest:
-    """What to plan and with which machine; SI units, angles in radians."""
+    """What to plan, with which of the machine's implements; SI units, angles in radians."""
 
     operation: Operation = Operation.TILLAGE
     """tillage or puddling."""
@@ -44,12 +46,9 @@ class PlanRequest:
     sequence: str = ""
     """Track order: '' (the operation's default: one-way for X, gathering for tillage C, GA
     for puddling), one_way, gathering, ga or exact (tillage: the C pattern only)."""
-    implement_width_m: float = 2.2
-    """Working width w of the implement (wings folded)."""
-    wings_width_m: float = 5.64
-    """Working width with the harrow's wings unfolded (puddling/leveling)."""
-    min_turn_radius_m: float = 4.0
-    """Minimum turning radius R of the tractor."""
+    implement: str = ""
+    """The machine's implement to plan for, by name: '' is the operation's, the rotary
+    cultivator for tillage and the harrow with wings (behind the rotary) for puddling."""
     overlap_init_m: float = 0.1
     """Initial overlap w_o-init (eq. 3.1)."""
     overlap_min_m: float = 0.07
@@ -91,8 +90,7 @@ class PlanRequest:
     """w2 of eq. 4.6: weight of the last track -> entrance distance (puddling order)."""
 
     FIELD_OF_SERVICE: ClassVar[dict[str, str]] = {
-        "implement_width": "implement_width_m", "wings_width": "wings_width_m",
-        "min_turn_radius": "min_turn_radius_m", "overlap_init": "overlap_init_m",
+        "overlap_init": "overlap_init_m",
         "overlap_min": "overlap_min_m", "work_speed": "work_speed_mps",
         "turn_speed": "turn_speed_mps", "lbo": "lbo_m", "start_weight": "start_weight",
         "end_weight": "end_weight",
@@ -114,14 +112,12 @@ class PlanRequest:
                 f"unknown sequence {self.sequence!r}; use one_way, gathering, ga or exact"
             )
         require_numbers(self, "", positive=(
-            "implement_width_m", "wings_width_m", "min_turn_radius_m",
             "work_speed_mps", "turn_speed_mps", "lbo_m",
         ))
-        if not 0.0 <= self.overlap_min_m <= self.overlap_init_m < self.implement_width_m:
+        if not 0.0 <= self.overlap_min_m <= self.overlap_init_m:
             raise ConfigError(
                 f"overlaps must satisfy 0 <= overlap_min_m ({self.overlap_min_m}) <= "
-                f"overlap_init_m ({self.overlap_init_m}) < implement_width_m "
-                f"({self.implement_width_m})"
+                f"overlap_init_m ({self.overlap_init_m}) (< the implement's width)"
             )
         if not (self.start_weight >= 0.0 and self.end_weight >= 0.0):
             raise ConfigError(
@@ -136,15 +132,11 @@ class PlanRequest:
     def replace(self, **changes: object) -> PlanRequest:
         return dataclasses.replace(self, **changes)
 
-    @property
-    def tractor(self) -> Tractor:
-        return Tractor(min_turn_radius_m=self.min_turn_radius_m)
-
-    def tillage_config(self) -> TillageConfig:
-        """The chapter 3 planner's settings for this request."""
+    def tillage_config(self, machine: Machine) -> TillageConfig:
+        """The chapter 3 planner's settings for this request on `machine`."""
         return TillageConfig(
-            implement=dataclasses.replace(ROTARY_CULTIVATOR, width_m=self.implement_width_m),
-            tractor=self.tractor, pattern=TurnPattern(self.pattern),
+            implement=machine.implement(self.implement or ROTARY),
+            tractor=machine.tractor, pattern=TurnPattern(self.pattern),
             headland_passes=self.headland_passes, overlap_init_m=self.overlap_init_m,
             overlap_min_m=self.overlap_min_m, driving_angle_rad=self.driving_angle_rad,
             search_driving_angle=self.search_driving_angle, work_speed_mps=self.work_speed_mps,
@@ -160,29 +152,43 @@ class PlanRequest:
             return None
         return orderer_named(self.sequence, seed=self.seed)
 
-    def puddling_config(self) -> PuddlingConfig:
-        """The chapter 4 planner's settings for this request (always C turns)."""
-        geometry = dataclasses.replace(self.tillage_config(), pattern=TurnPattern.C)
+    def puddling_config(self, machine: Machine) -> PuddlingConfig:
+        """The chapter 4 planner's settings for this request on `machine` (always C turns):
+        the route follows the rotary's centre, the harrow named by `implement` behind it."""
+        geometry = dataclasses.replace(
+            self.replace(implement=ROTARY).tillage_config(machine), pattern=TurnPattern.C
+        )
         return PuddlingConfig(
-            geometry=geometry,
-            harrow=dataclasses.replace(PADDY_HARROW, wings_width_m=self.wings_width_m),
+            geometry=geometry, harrow=machine.implement(self.implement or HARROW),
             orderer=orderer_named(self.sequence or "ga", seed=self.seed),
             start_weight=self.start_weight, end_weight=self.end_weight,
             **({} if self.corner_clean_ups else {"leveling_target_pct": None}),
         )
 
-    def entry_exit_config(self) -> EntryExitConfig:
-        """The chapter 5 planner's settings: this tractor, the implement whose centre the
-        coverage route follows (the rotary for both operations; the harrow drives folded),
+    def route_implement(self, machine: Machine) -> Implement:
+        """The implement whose centre the coverage route follows: the tillage implement, or
+        for puddling the rotary (the harrow drives behind it)."""
+        if self.operation is Operation.PUDDLING:
+            return self.puddling_config(machine).geometry.implement
+        return self.tillage_config(machine).implement
+
+    def entry_exit_config(self, machine: Machine) -> EntryExitConfig:
+        """The chapter 5 planner's settings: the machine's tractor, the implement whose
+        centre the coverage route follows (`route_implement`; the harrow drives folded),
         transit at the work speed and arcs at the turn speed."""
-        return EntryExitConfig.for_vehicle(
-            self.tractor, self.tillage_config().implement, speed_mps=self.work_speed_mps,
+        return EntryExitConfig(
+            tractor=machine.tractor, implement=self.route_implement(machine),
+            speed_mps=self.work_speed_mps,
             turn_speed_mps=min(self.turn_speed_mps, self.work_speed_mps), lbo_m=self.lbo_m,
         )
 
 
-def plan(field: Field, request: PlanRequest, *, time_budget_s: float | None = None) -> Route:
-    """The route for `request` on `field`: coverage, then entry and exit when asked.
+def plan(
+    field: Field, request: PlanRequest, *, machine: Machine | None = None,
+    time_budget_s: float | None = None,
+) -> Route:
+    """The route for `request` on `field` with `machine` (None: the default machine):
+    coverage, then entry and exit when asked.
 
     With `time_budget_s`, the plan stops with `PlanningTimeoutError` ("planning exceeded its time
     budget of ... s") once that many seconds have passed (`paddy.planning.budget`); inside a
@@ -192,18 +198,19 @@ def plan(field: Field, request: PlanRequest, *, time_budget_s: float | None = No
     """
     if time_budget_s is not None:
         with PlanBudget(time_budget_s):
-            return plan(field, request)
+            return plan(field, request, machine=machine)
+    machine = machine or default_machine()
     budget.check()
     coverage_share = 0.9 if request.entry_exit else 1.0
     with budget.span(request.operation.value, 0.0, coverage_share):
         if request.operation is Operation.TILLAGE:
-            route = plan_tillage(field, request.tillage_config())
+            route = plan_tillage(field, request.tillage_config(machine))
         else:
-            route = plan_puddling(field, request.puddling_config())
+            route = plan_puddling(field, request.puddling_config(machine))
     if request.entry_exit:
         with budget.span("entry and exit paths", coverage_share, 1.0):
             route = complete_route(
-                field, route, request.entry_exit_config(), without_u_if_too_narrow=True
+                field, route, request.entry_exit_config(machine), without_u_if_too_narrow=True
             )
     budget.progress("planned", 1.0)
     return route

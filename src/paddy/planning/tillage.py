@@ -48,6 +48,7 @@ from shapely import Polygon
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field
+from paddy.machine import ROTARY, Implement, Tractor, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.headland import (
@@ -72,7 +73,6 @@ from paddy.planning.turns import (
     turn_legs,
 )
 from paddy.route import KMH, Route, SegmentKind
-from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 ANGLE_SWEEP_STEP_DEG = 15.0
 """Coarse sweep step of the driving-angle search, besides every edge direction."""
@@ -103,8 +103,8 @@ class TurnPattern(enum.Enum):
 class TillageConfig:
     """Everything the tillage planner needs besides the field (SI units)."""
 
-    implement: Implement = ROTARY_CULTIVATOR
-    tractor: Tractor = field(default_factory=Tractor)
+    implement: Implement = field(default_factory=lambda: default_machine().implement(ROTARY))
+    tractor: Tractor = field(default_factory=lambda: default_machine().tractor)
     pattern: TurnPattern = TurnPattern.C
     headland_passes: int | None = None
     """n_h; None lets the planner start at 1 and add passes until the diagnostics pass."""

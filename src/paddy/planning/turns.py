@@ -29,8 +29,8 @@ from typing import Protocol
 import numpy as np
 
 from paddy.errors import PlanningError
+from paddy.machine import Implement
 from paddy.route import SegmentKind, Waypoint
-from paddy.vehicle import Implement
 
 ARC_STEP_M = 0.3
 """Waypoint spacing on arcs (m of rear-axle travel); the brief asks 0.2-0.5 m."""

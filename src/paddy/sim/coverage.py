@@ -32,8 +32,8 @@ from paddy.errors import ConfigError
 
 if TYPE_CHECKING:
     from paddy.field import Field
+    from paddy.machine import Implement
     from paddy.route import Route
-    from paddy.vehicle import Implement
 
 MAX_INTENSITY = np.iinfo(np.uint8).max
 """Intensity saturates here (uint8 raster: 10 ha at 5 cm is 40 M cells)."""

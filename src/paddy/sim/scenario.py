@@ -217,7 +217,7 @@ class SimResult:
         c, cfg = self.columns, self.vehicle_config
         if self.field is None:
             return np.zeros(len(c["t"]))
-        body = cfg.tractor.outline(0.0, 0.0, 0.0)
+        body = cfg.machine.tractor.outline(0.0, 0.0, 0.0)
         folded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=False)
         unfolded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=True)
         wings = c["wings"].astype(bool)[:, None, None]
@@ -233,7 +233,7 @@ class SimResult:
             on_path = self.route.of_kind(SegmentKind.ENTRY, SegmentKind.EXIT)
             passing = np.repeat(on_path[self.columns["waypoint"].astype(int)], 8)
             in_gap = np.hypot(xs - entrance.x, ys - entrance.y) < rig_reach_m(
-                cfg.tractor, cfg.implement
+                cfg.machine.tractor, cfg.implement
             )
             outside &= ~(passing & in_gap)
         depth = np.zeros(len(xs))
@@ -284,7 +284,7 @@ def simulate(
     `tracker` overrides `tracker_config` (e.g. a tracker with a learned look-ahead policy).
     """
     sim_config = sim_config or SimConfig()
-    tracker = tracker or Tracker(tracker_config or TrackerConfig())
+    tracker = tracker or Tracker(tracker_config, machine=sim_config.vehicle.machine)
     rng = np.random.default_rng(seed)
     vehicle = Vehicle(sim_config.vehicle, start_state(route, sim_config), rng=rng)
     sensor = GnssIns(sim_config.sensors, rng=rng)

@@ -13,7 +13,8 @@ first-order tyre relaxation; the soil adds a constant drift (e.g. an uneven hard
 the tractor sideways) and a Gauss-Markov slip noise. Longitudinal slip makes the ground speed
 (1 - s) times the wheel speed. Actuators: steering with a first-order lag, a rate limit and
 the +-35 deg stop; the hand throttle as a first-order speed response with an acceleration
-limit; hitch and wings change state a fixed delay after their command.
+limit; hitch and wings change state a fixed delay after their command. The tractor, its
+steering rate limit and the hitch and wings delays are the `Machine`'s.
 
 Fixed-step integration (default 100 Hz), scalar `math` in the inner loop (faster than numpy
 for one vehicle), noise drawn in blocks from a seeded numpy Generator.
@@ -28,8 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
+from paddy.machine import ROTARY, Implement, Machine, default_machine
 from paddy.tracking.records import VehicleCommand
-from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 
 class Soil(enum.Enum):
@@ -94,8 +95,10 @@ SOILS: dict[Soil, SoilCondition] = {
 class VehicleConfig:
     """Parameters of the simulated tractor (SI units)."""
 
-    tractor: Tractor = field(default_factory=Tractor)
-    implement: Implement = ROTARY_CULTIVATOR
+    machine: Machine = field(default_factory=default_machine)
+    """Tractor, steering rate, hitch and wings delays."""
+    implement: Implement = field(default_factory=lambda: default_machine().implement(ROTARY))
+    """The implement on the hitch, whose centre the trajectory records."""
     soil: SoilCondition = SOILS[Soil.DRY]
     cornering_front_n_per_rad: float = 6800.0
     """C_f, front axle (chapter 3 simulator)."""
@@ -106,13 +109,9 @@ class VehicleConfig:
     tyre_relaxation_s: float = 0.2
     steer_lag_s: float = 0.15
     """First-order time constant of the steering actuator (EPS)."""
-    steer_rate_rad_s: float = math.radians(40.0)
-    """Slew-rate limit of the front-wheel angle."""
     speed_lag_s: float = 0.6
     """First-order time constant of the hand-throttle speed response."""
     max_accel_mps2: float = 0.6
-    hitch_delay_s: float = 1.0
-    wings_delay_s: float = 3.0
     step_s: float = 0.01
 
     def __post_init__(self) -> None:
@@ -121,15 +120,15 @@ class VehicleConfig:
             "cornering_rear_n_per_rad",
             "tyre_relaxation_s",
             "steer_lag_s",
-            "steer_rate_rad_s",
             "speed_lag_s",
             "max_accel_mps2",
             "step_s",
-        ), non_negative=("hitch_delay_s", "wings_delay_s"))
-        if not 0.0 < self.rear_to_mass_centre_m < self.tractor.wheelbase_m:
+        ))
+        wheelbase_m = self.machine.tractor.wheelbase_m
+        if not 0.0 < self.rear_to_mass_centre_m < wheelbase_m:
             raise ConfigError(
                 f"rear_to_mass_centre_m {self.rear_to_mass_centre_m!r} must lie inside the "
-                f"wheelbase (0, {self.tractor.wheelbase_m})"
+                f"wheelbase (0, {wheelbase_m})"
             )
         if self.step_s > 0.05:
             raise ConfigError(f"integration step {self.step_s} s is too coarse; use <= 0.05 s")
@@ -188,22 +187,22 @@ class Vehicle:
         """Take a new command now; hitch and wings move `delay` seconds after a change."""
         s, c = self.state, self.config
         if command.hitch != self._command.hitch:
-            self._hitch_change = (s.t + c.hitch_delay_s, command.hitch)
+            self._hitch_change = (s.t + c.machine.hitch_delay_s, command.hitch)
         if command.wings != self._command.wings:
-            self._wings_change = (s.t + c.wings_delay_s, command.wings)
+            self._wings_change = (s.t + c.machine.wings_delay_s, command.wings)
         self._command = command
 
     def advance(self, steps: int) -> None:
         """Integrate `steps` fixed steps (midpoint rule for the heading)."""
         c, s, cmd = self.config, self.state, self._command
-        tractor, soil = c.tractor, c.soil
+        tractor, soil = c.machine.tractor, c.soil
         dt, length = c.step_s, tractor.wheelbase_m
         stiff_f = c.cornering_front_n_per_rad * soil.stiffness_factor
         stiff_r = c.cornering_rear_n_per_rad * soil.stiffness_factor
         limit = tractor.max_steer_rad
         target_steer = min(max(cmd.steering_rad, -limit), limit)
         target_speed = 0.0 if cmd.safe_stop else cmd.direction * cmd.speed_mps
-        rate_step = c.steer_rate_rad_s * dt
+        rate_step = c.machine.eps.steer_rate_rad_s * dt
         accel_step = c.max_accel_mps2 * dt
         steer_blend, speed_blend = dt / (c.steer_lag_s + dt), dt / (c.speed_lag_s + dt)
         relax = dt / (c.tyre_relaxation_s + dt)

@@ -1,7 +1,8 @@
 """The path tracker: composes progression, look-ahead, eq. 5.2, the observer and safety.
 
 `Tracker.step(pose, now_s)` takes the GNSS/INS pose of the tractor reference point (rear-axle
-centre), computes the implement centre (a rigid point `Implement.offset_m` behind it), and
+centre), computes the implement centre (a rigid point `Implement.offset_m` behind it; the
+tractor, the implement and the hitch and wings delays are the `Machine`'s), and
 returns the `VehicleCommand` and `TrackerStatus` for this instant. States:
 IDLE -load-> READY -start-> FOLLOWING -> FINISHED (end of route) or SAFE_STOP (e-stop, stale
 pose, RTK lost, lateral error beyond its limit) -resume-> FOLLOWING.
@@ -45,6 +46,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
+from paddy.machine import ROTARY, Machine, default_machine
 from paddy.route import KMH, Route
 from paddy.tracking import safety
 from paddy.tracking.geometry import RouteGeometry, point_ahead, segment_errors, wrap_angle
@@ -61,15 +63,15 @@ from paddy.tracking.safety import SafeHitch
 from paddy.tracking.sideslip import SideslipObserver
 from paddy.tracking.steering import steering_angle
 from paddy.tracking.waypoints import advance
-from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 
 @dataclass(frozen=True, kw_only=True)
 class TrackerConfig:
-    """Every tracker setting (SI units); checked when built."""
+    """Every tracker setting (SI units); checked when built. The hardware is the machine's."""
 
-    tractor: Tractor = field(default_factory=Tractor)
-    implement: Implement = ROTARY_CULTIVATOR
+    implement: str = field(default=ROTARY, metadata={"read_only": True})
+    """The machine's implement whose centre the routes follow (both operations' routes follow
+    the rotary cultivator's)."""
     gain_p: float = 0.8
     """K_P of eq. 5.2 (1/m^2 in the travelled distance)."""
     gain_d: float = 0.3
@@ -102,10 +104,6 @@ class TrackerConfig:
     """Hitch in the safe state (default: held as it is)."""
     initial_hitch: bool = False
     """Hitch command before the first start (False: raised, as the tractor is parked)."""
-    hitch_delay_s: float = 1.0
-    """Time from a hitch command to the implement reaching its new position."""
-    wings_delay_s: float = 3.0
-    """Time from a wings command to the wings reaching their new position."""
     observer: bool = True
     """Estimate the sideslip (eqs. 5.3-5.5); False uses beta_f = beta_r = 0 in eq. 5.2."""
     observer_gain: float = 1.0
@@ -152,8 +150,6 @@ class TrackerConfig:
             "full_throttle_speed_mps",
         )
         non_negative = (
-            "hitch_delay_s",
-            "wings_delay_s",
             "observer_min_speed_mps",
             "curvature_lead_s",
             "cusp_dwell_s",
@@ -173,17 +169,22 @@ class TrackerConfig:
 
 
 class Tracker:
-    """Keeps the implement centre on a route; see the module docstring."""
+    """Keeps the implement centre on a route; see the module docstring. `machine` (default:
+    the default machine) gives the tractor, the implement named by `config.implement` and the
+    hitch and wings delays; ConfigError when it has no such implement."""
 
     def __init__(
-        self, config: TrackerConfig | None = None, *, lookahead: LookaheadPolicy | None = None
+        self, config: TrackerConfig | None = None, *, machine: Machine | None = None,
+        lookahead: LookaheadPolicy | None = None,
     ):
         self.config = config or TrackerConfig()
+        self.machine = machine or default_machine()
+        self.implement = self.machine.implement(self.config.implement)
         self.lookahead: LookaheadPolicy = lookahead or FixedLookahead(
             self.config.lookahead_m, self.config.reverse_lookahead_m
         )
         self._observer = SideslipObserver(
-            wheelbase_m=self.config.tractor.wheelbase_m,
+            wheelbase_m=self.machine.tractor.wheelbase_m,
             hurwitz=-self.config.observer_gain * np.eye(2),
             filter_s=self.config.sideslip_filter_s,
             max_sideslip_rad=self.config.max_sideslip_rad,
@@ -222,7 +223,7 @@ class Tracker:
         if self._state == TrackerState.FOLLOWING:
             raise ConfigError("cannot load a route while following one; stop or finish first")
         self._route = route
-        self._geometry = RouteGeometry.of(route, offset_m=self.config.implement.offset_m)
+        self._geometry = RouteGeometry.of(route, offset_m=self.implement.offset_m)
         self._lbo = [w.lbo_m for w in route.waypoints]
         self._target = 1
         self._at_cusp = False
@@ -263,9 +264,9 @@ class Tracker:
         """Command and status for the latest pose at time `now_s` (s, the pose's clock)."""
         if self._state != TrackerState.FOLLOWING:
             return self._command, self._status
-        cfg, g = self.config, self._geometry
+        cfg, g, machine = self.config, self._geometry, self.machine
         assert g is not None and self._route is not None
-        ix, iy = cfg.implement.centre_from_rear_axle(pose.x, pose.y, pose.yaw)
+        ix, iy = self.implement.centre_from_rear_axle(pose.x, pose.y, pose.yaw)
         if not self._at_cusp:
             self._target, self._at_cusp = advance(g, self._lbo, self._target, ix, iy)
             if self._at_cusp and self._target == g.count - 1:
@@ -316,17 +317,17 @@ class Tracker:
         steer = steering_angle(
             la_lateral,
             la_heading,
-            wheelbase_m=cfg.tractor.wheelbase_m,
+            wheelbase_m=machine.tractor.wheelbase_m,
             gain_p=cfg.gain_p,
             gain_d=cfg.gain_d,
             sideslip_front_rad=beta_f,
             sideslip_rear_rad=beta_r,
             curvature_per_m=curvature,
-            max_steer_rad=cfg.tractor.max_steer_rad,
+            max_steer_rad=machine.tractor.max_steer_rad,
         )
         arc = g.arc_of(i, ix, iy)
         if arc < self._settle_until_arc:
-            feedforward = math.atan(cfg.tractor.wheelbase_m * curvature)
+            feedforward = math.atan(machine.tractor.wheelbase_m * curvature)
             limit = cfg.cusp_feedback_limit_rad
             steer = feedforward + min(max(steer - feedforward, -limit), limit)
         if reverse:
@@ -336,13 +337,13 @@ class Tracker:
         target_speed = min(
             target_speed, max(cfg.creep_speed_mps, cfg.approach_gain_per_s * remaining)
         )
-        hitch = self._route[g.segment_at(arc + cfg.hitch_delay_s * speed)].hitch
-        wings = self._route[g.segment_at(arc + cfg.wings_delay_s * speed)].wings
+        hitch = self._route[g.segment_at(arc + machine.hitch_delay_s * speed)].hitch
+        wings = self._route[g.segment_at(arc + machine.wings_delay_s * speed)].wings
         if self._starting:
             # stand until the implement is where the first segment wants it
             self._starting = False
-            waits = [cfg.hitch_delay_s] if hitch != self._command.hitch else []
-            waits += [cfg.wings_delay_s] if wings != self._command.wings else []
+            waits = [machine.hitch_delay_s] if hitch != self._command.hitch else []
+            waits += [machine.wings_delay_s] if wings != self._command.wings else []
             self._dwell_until = now_s + max(waits, default=0.0)
         if now_s < self._dwell_until:
             target_speed = 0.0

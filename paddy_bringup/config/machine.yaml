@@ -1,0 +1,1 @@
+../../src/paddy/data/machine.yaml
