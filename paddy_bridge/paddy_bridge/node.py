@@ -41,7 +41,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from paddy.errors import ConfigError, PaddyError
-from paddy.machine import DEFAULT_MACHINE_FILE, Machine, load_machine
+from paddy.machine import DEFAULT_MACHINE_FILE, Implement, Machine, load_machine
 
 
 @cache
@@ -258,17 +258,27 @@ class NodeMachine:
             read_only=True, dynamic_typing=True,
         )
         path = node.declare_parameter(self.PARAMETER, "", descriptor).value
+        if not isinstance(path, str):
+            self._fail(ConfigError(f"{self.PARAMETER} must be a file name, got {path!r}"))
         try:
-            if not isinstance(path, str):
-                raise ConfigError(f"{self.PARAMETER} must be a file name, got {path!r}")
             self.machine: Machine = load_machine(path or None)
         except ConfigError as exc:
-            node.get_logger().fatal(str(exc))
-            raise SystemExit(1) from None
+            self._fail(exc)
         self.source = path or str(DEFAULT_MACHINE_FILE)
         node.get_logger().info(
             f"machine {self.machine.name} ({self.machine.short_digest}) from {self.source}"
         )
+
+    def implement(self, name: str) -> Implement:
+        """The machine's implement `name`; the node ends with the reason if it has none."""
+        try:
+            return self.machine.implement(name)
+        except ConfigError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: ConfigError) -> typing.NoReturn:
+        self._node.get_logger().fatal(str(exc))
+        raise SystemExit(1) from None
 
     def status(self) -> DiagnosticStatus:
         """Its `/diagnostics` status (`paddy_bridge.convert.machine_status`)."""

@@ -1,4 +1,5 @@
-# The Paddy graph against the simulator: planner, simulator, command watchdog, tracker.
+# The Paddy graph against the simulator: planner, simulator, command watchdog, tracker, all
+# given the one machine description (config/machine.yaml, the core's paddy/data/machine.yaml).
 # Here:               install/paddy_bringup/lib/paddy_bringup/launch paddy_bringup sim.launch.yaml
 # On a Jazzy install: ros2 launch paddy_bringup sim.launch.yaml rate_factor:=10.0
 launch:
@@ -6,6 +7,7 @@ launch:
 - arg: {name: use_sim_time, default: "true"}
 - arg: {name: soil, default: "wet"}
 - arg: {name: seed, default: "0"}
+- arg: {name: machine_file, default: "$(find-pkg-share paddy_bringup)/config/machine.yaml"}
 
 - node:
     pkg: paddy_planner
@@ -13,6 +15,7 @@ launch:
     name: planner
     param:
     - {from: "$(find-pkg-share paddy_planner)/config/planner.yaml"}
+    - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "$(var use_sim_time)"}
 
 - node:
@@ -21,6 +24,7 @@ launch:
     name: simulator
     param:
     - {from: "$(find-pkg-share paddy_sim)/config/simulator.yaml"}
+    - {name: machine_file, value: "$(var machine_file)"}
     - {name: rate_factor, value: "$(var rate_factor)"}
     - {name: publish_clock, value: "$(var use_sim_time)"}
     - {name: soil, value: "$(var soil)"}
@@ -35,6 +39,7 @@ launch:
     name: cmd_watchdog
     param:
     - {from: "$(find-pkg-share paddy_drivers)/config/cmd_watchdog.yaml"}
+    - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "$(var use_sim_time)"}
 
 - node:
@@ -43,4 +48,5 @@ launch:
     name: tracker
     param:
     - {from: "$(find-pkg-share paddy_tracker)/config/tracker.yaml"}
+    - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "$(var use_sim_time)"}

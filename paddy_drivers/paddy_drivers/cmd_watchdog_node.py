@@ -1,7 +1,8 @@
 """cmd_watchdog: passes `cmd` on to `cmd_safe` while fresh, the safe state once stale.
 
 Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes `cmd_safe` at `rate_hz`, and a
-`/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with the age).
+`/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with the age),
+with the machine it was given (parameter machine_file, `paddy_bridge.node.NodeMachine`).
 The safe state is speed 0, NEUTRAL, steering held at the last commanded angle (NaN,
 "hold", before any command), hitch and wings unchanged, `safe_stop` set.
 """
@@ -12,7 +13,7 @@ import math
 import sys
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from paddy_bridge.node import ConfigParameters, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, run
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from std_msgs.msg import Header
@@ -36,6 +37,7 @@ def safe_command(last: VehicleCommand | None) -> VehicleCommand:
 class CommandWatchdogNode(Node):
     def __init__(self) -> None:
         super().__init__("cmd_watchdog")
+        self._machine = NodeMachine(self)
         self._params = ConfigParameters(self, WatchdogConfig)
         self._watchdog: CommandWatchdog[VehicleCommand] = CommandWatchdog(self._params.config)
         self._params.on_change(self._reconfigure)
@@ -97,7 +99,9 @@ class CommandWatchdogNode(Node):
             values=[KeyValue(key="age_s", value=f"{age_s:.3f}")],
         )
         header = Header(stamp=self.get_clock().now().to_msg())
-        self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
+        self._diagnostics.publish(
+            DiagnosticArray(header=header, status=[status, self._machine.status()])
+        )
 
 
 def main(args: list[str] | None = None) -> int:

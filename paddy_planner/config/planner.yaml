@@ -1,11 +1,10 @@
-# planner: defaults for request fields left 0/NaN/empty (dissertation chapters 3-5).
+# planner: defaults for request fields left 0/NaN/empty (dissertation chapters 3-5). The
+# tractor and implement geometry is the machine's (machine_file).
 planner:
   ros__parameters:
     operation: tillage          # tillage | puddling
     pattern: C                  # X | C headland turns (tillage)
-    implement_width_m: 2.2      # rotary cultivator
-    wings_width_m: 5.64         # harrow with wings unfolded (puddling)
-    min_turn_radius_m: 4.0
+    implement: ""               # '': the operation's (tillage: rotary, puddling: harrow)
     overlap_init_m: 0.1
     overlap_min_m: 0.07
     work_speed_mps: 1.1111      # 4 km/h

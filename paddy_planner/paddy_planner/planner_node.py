@@ -12,13 +12,14 @@ Publishes (transient local: late subscribers get the last one)
   route            paddy_msgs/Route          the last successful coverage plan
   route_path       nav_msgs/Path             the same, for RViz and generic tools
   field_boundary   paddy_msgs/FieldBoundary  the field it was planned for
+  /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz): the machine planned for
 Parameters
-  the request defaults (`PlanRequest` fields), and `PlannerLimits`: plan_time_budget_s,
-  max_parallel_plans
+  the request defaults (`PlanRequest` fields), `PlannerLimits`: plan_time_budget_s,
+  max_parallel_plans, and machine_file (read only; `paddy_bridge.node.NodeMachine`)
 
 A bad request gets success=false and a message saying what is wrong; the node keeps serving.
-Request numbers left 0 (or NaN) take this node's parameters, which default to the
-dissertation's machine (TX853, rotary 2.2 m, harrow 2.4/5.64 m, R 4 m, 4/2 km/h).
+Request numbers left 0 (or NaN) take this node's parameters (the dissertation's 4/2 km/h).
+The tractor and implement geometry is the machine's: a request picks an implement by name.
 
 No plan runs on the executor: each one runs in a worker process (`paddy_planner.workers`)
 that is killed at its time budget, on cancel and at shutdown. The node spins a
@@ -37,7 +38,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from paddy_bridge.convert import (
     field_from_msg,
@@ -46,7 +47,7 @@ from paddy_bridge.convert import (
     route_to_msg,
     route_to_path,
 )
-from paddy_bridge.node import ConfigParameters, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, run
 from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import FieldBoundary
 from paddy_msgs.msg import Route as RouteMsg
@@ -88,9 +89,10 @@ def request_from_msg(
         changes["pattern"] = msg.pattern
     if msg.sequence:
         changes["sequence"] = msg.sequence
-    for name in ("implement_width", "wings_width", "min_turn_radius", "overlap_init",
-                 "overlap_min", "work_speed", "turn_speed", "lbo", "start_weight",
-                 "end_weight"):
+    if msg.implement:
+        changes["implement"] = msg.implement
+    for name in ("overlap_init", "overlap_min", "work_speed", "turn_speed", "lbo",
+                 "start_weight", "end_weight"):
         value = getattr(msg, name)
         if _given(value):
             changes[PlanRequest.FIELD_OF_SERVICE[name]] = value
@@ -145,6 +147,7 @@ ERROR_CODES = {
 class PlannerNode(Node):
     def __init__(self) -> None:
         super().__init__("planner")
+        self._machine = NodeMachine(self)
         self._defaults = ConfigParameters(self, PlanRequest)
         self._limits = ConfigParameters(self, PlannerLimits)
         self._closing = threading.Event()
@@ -153,6 +156,8 @@ class PlannerNode(Node):
         self._route_pub = self.create_publisher(RouteMsg, "route", LATCHED)
         self._path_pub = self.create_publisher(Path, "route_path", LATCHED)
         self._field_pub = self.create_publisher(FieldBoundary, "field_boundary", LATCHED)
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(1.0, self._publish_diagnostics)
         planning = ReentrantCallbackGroup()  # a waiting plan must not hold the next caller
         self.create_service(PlanCoverage, "plan_coverage", self._on_plan_coverage,
                             callback_group=planning)
@@ -178,6 +183,11 @@ class PlannerNode(Node):
         self._workers.close()  # kills the plans: their callbacks return at once
         self._action.destroy()
         super().destroy_node()
+
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics.publish(
+            DiagnosticArray(header=self._header(), status=[self._machine.status()])
+        )
 
     def _stopping(self) -> bool:
         return self._closing.is_set() or not self.context.ok()
@@ -212,7 +222,7 @@ class PlannerNode(Node):
             self.get_logger().warning(f"coverage request refused: {exc}")
             return None, Failed("refused", str(exc))
         return field_, self._run("coverage plan", workers.plan_coverage, field_, request,
-                                 stop=stop, on_progress=on_progress)
+                                 self._machine.machine, stop=stop, on_progress=on_progress)
 
     def _planned(self, field_: Field, outcome: Done, answer, began: float) -> bool:
         """Fill `answer` (service response or action result) with the route and publish it;
@@ -296,15 +306,15 @@ class PlannerNode(Node):
             kind = SegmentKind.from_code(request.segment)
             if kind not in (SegmentKind.ENTRY, SegmentKind.EXIT):
                 raise PaddyError(f"segment must be ENTRY or EXIT, got {kind.value}")
-            machine = defaults.replace(**{
-                attribute: value for attribute, value in (
-                    ("implement_width_m", request.implement_width),
-                    ("min_turn_radius_m", request.min_turn_radius),
+            asked = defaults.replace(
+                **({"implement": request.implement} if request.implement else {}),
+                **{attribute: value for attribute, value in (
                     ("work_speed_mps", request.speed), ("turn_speed_mps", request.turn_speed),
-                ) if _given(value)
-            })
+                ) if _given(value)},
+            )
             config = dataclasses.replace(
-                machine.entry_exit_config(), u_obstacles=not request.disable_u_obstacles,
+                asked.entry_exit_config(self._machine.machine),
+                u_obstacles=not request.disable_u_obstacles,
                 **{attribute: value for attribute, value in (
                     ("lookahead_m", request.lookahead), ("grid_m", request.grid_resolution),
                 ) if _given(value)},

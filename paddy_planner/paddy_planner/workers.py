@@ -36,6 +36,7 @@ from typing import Any
 
 from paddy.errors import PaddyError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
+from paddy.machine import Machine
 from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit import EntryExitConfig, Pose2D, plan_path
 from paddy.planning.request import PlanRequest, plan
@@ -88,9 +89,9 @@ Outcome = Done | Failed
 # --- the jobs (run in the worker) ----------------------------------------------------------
 
 
-def plan_coverage(field: Field, request: PlanRequest) -> Route:
+def plan_coverage(field: Field, request: PlanRequest, machine: Machine) -> Route:
     """`paddy.planning.request.plan`: the coverage route, with entry and exit when asked."""
-    return plan(field, request)
+    return plan(field, request, machine=machine)
 
 
 def plan_entry_exit(

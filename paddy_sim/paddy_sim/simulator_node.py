@@ -12,6 +12,10 @@ and, from the simulator only,
   sim/ground_truth nav_msgs/Odometry     the true pose
   joint_states     sensor_msgs/JointState front_wheel_steer (rad), hitch and wings (0/1)
   /clock           rosgraph_msgs/Clock   when `publish_clock` (run with use_sim_time)
+  /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz): the machine simulated
+Parameters
+  `SimulatorNodeConfig`'s, `GnssInsConfig`'s under gnss., and machine_file (read only; the
+  tractor with the rotary cultivator; `paddy_bridge.node.NodeMachine`)
 Services
   ~/set_rtk_fixed  std_srvs/SetBool  (false: an RTK outage from now on)
   ~/set_dropout    std_srvs/SetBool  (true: no GNSS/INS output from now on)
@@ -29,10 +33,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
-from paddy_bridge.node import ConfigParameters, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, run
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
@@ -45,6 +50,7 @@ from std_srvs.srv import SetBool
 
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
+from paddy.machine import ROTARY
 from paddy.sim.scenario import SimConfig, start_state
 from paddy.sim.sensors import GnssIns, GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, Vehicle, VehicleState
@@ -88,12 +94,16 @@ class SimulatorNodeConfig:
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
+        self._machine = NodeMachine(self)
+        machine = self._machine.machine
         p = ConfigParameters(self, SimulatorNodeConfig).config
         self._sensor_params = ConfigParameters(self, GnssInsConfig, prefix="gnss.")
         soil = SOILS[p.soil]
         base = SimConfig()
         self._config = dataclasses.replace(
-            base, vehicle=dataclasses.replace(base.vehicle, soil=soil),
+            base, vehicle=dataclasses.replace(
+                base.vehicle, soil=soil, machine=machine, implement=self._machine.implement(ROTARY)
+            ),
             sensors=self._sensor_params.config,
         )
         self._frame = p.frame_id
@@ -122,6 +132,7 @@ class SimulatorNode(Node):
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
         self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
         self._joints = self.create_publisher(JointState, "joint_states", 10)
+        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._clock_pub = (
             self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
         )
@@ -130,6 +141,7 @@ class SimulatorNode(Node):
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
         self.create_timer(self._wall_period_s, self._tick)
+        self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f"simulating a {soil.name} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
@@ -179,6 +191,10 @@ class SimulatorNode(Node):
         response.message = "output stopped" if request.data else "output restored"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
         return response
+
+    def _publish_diagnostics(self) -> None:
+        header = Header(stamp=self.get_clock().now().to_msg())
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[self._machine.status()]))
 
     # --- the tick ------------------------------------------------------------------------
 

@@ -1,5 +1,6 @@
 # tracker: pure pursuit on the extended kinematic bicycle (dissertation eq. 5.2) with the
-# sideslip observer (eqs. 5.3-5.5), controlling the implement centre.
+# sideslip observer (eqs. 5.3-5.5), controlling the implement centre. Tractor, implement and
+# hitch delays are the machine's (machine_file, paddy_bringup/config/machine.yaml).
 tracker:
   ros__parameters:
     gain_p: 0.8             # K_P of eq. 5.2
@@ -10,10 +11,4 @@ tracker:
     require_rtk: true       # no RTK fix -> SAFE_STOP
     max_lateral_error_m: 2.5
     safe_hitch: hold        # hold | raise | lower in the safe state
-    hitch_delay_s: 1.0
-    tractor:
-      wheelbase_m: 2.2
-      min_turn_radius_m: 4.0
-    implement:
-      width_m: 2.2
-      offset_m: 1.6         # rear axle to implement centre
+    implement: rotary       # the machine's implement the routes follow (read only)

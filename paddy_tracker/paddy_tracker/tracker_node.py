@@ -8,7 +8,9 @@ Subscribes
 Publishes
   cmd              paddy_msgs/VehicleCommand   (one per control step)
   tracking_status  paddy_msgs/TrackingStatus
-  /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz)
+  /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz): tracking, and the machine
+Parameters
+  `TrackerConfig`'s, and machine_file (read only; `paddy_bridge.node.NodeMachine`)
 Services
   ~/start, ~/resume  std_srvs/Trigger
 
@@ -23,7 +25,7 @@ import sys
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_to_msg, pose_from_odometry, route_from_msg, status_to_msg
-from paddy_bridge.node import ConfigParameters, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, run
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
@@ -45,9 +47,11 @@ WATCH_PERIOD_S = 0.05
 class TrackerNode(Node):
     def __init__(self) -> None:
         super().__init__("tracker")
+        self._machine = NodeMachine(self)
         self._params = ConfigParameters(self, TrackerConfig)
         self._params.on_change(self._reconfigure)
-        self._tracker = Tracker(self._params.config)
+        self._machine.implement(self._params.config.implement)  # (read only) or the node ends
+        self._tracker = self._new_tracker(self._params.config)
         self._pose: PoseSample | None = None
         self._rtk_fixed = False
         self._last_step_s = -1.0
@@ -73,6 +77,9 @@ class TrackerNode(Node):
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def _new_tracker(self, config: TrackerConfig) -> Tracker:
+        return Tracker(config, machine=self._machine.machine)
+
     def _reconfigure(self, config: TrackerConfig) -> None:
         if self._tracker.state == TrackerState.FOLLOWING:
             self.get_logger().warning("new tracker parameters take effect with the next route")
@@ -84,7 +91,7 @@ class TrackerNode(Node):
         try:
             route = route_from_msg(msg)
             if self._pending_config is not None and self._tracker.state != TrackerState.FOLLOWING:
-                self._tracker = Tracker(self._pending_config)
+                self._tracker = self._new_tracker(self._pending_config)
                 self._pending_config = None
             self._tracker.load(route)
         except PaddyError as exc:
@@ -162,7 +169,9 @@ class TrackerNode(Node):
         diag = DiagnosticStatus(name=f"{self.get_name()}: tracking", hardware_id="tractor",
                                 level=level, message=message, values=values)
         header = Header(stamp=self.get_clock().now().to_msg())
-        self._diagnostics.publish(DiagnosticArray(header=header, status=[diag]))
+        self._diagnostics.publish(
+            DiagnosticArray(header=header, status=[diag, self._machine.status()])
+        )
 
 
 def main(args: list[str] | None = None) -> int:
