@@ -13,7 +13,7 @@ import pytest
 from paddy.cli import main
 from paddy.route import Route, write_csv
 from paddy.sim.scenario import straight_route
-from paddy.vehicle import ROTARY_CULTIVATOR
+from paddy.machine import ROTARY_CULTIVATOR
 
 
 @dataclass(frozen=True)

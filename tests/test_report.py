@@ -10,7 +10,7 @@ from paddy.field import reference_field
 from paddy.report import plot_plan, plot_traffic
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import ROTARY_CULTIVATOR
+from paddy.machine import ROTARY_CULTIVATOR
 
 
 @pytest.fixture

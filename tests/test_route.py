@@ -18,7 +18,7 @@ from paddy.route import (
     read_csv,
     write_csv,
 )
-from paddy.vehicle import ROTARY_CULTIVATOR
+from paddy.machine import ROTARY_CULTIVATOR
 
 # --- what write_csv writes -------------------------------------------------------------------
 

@@ -15,7 +15,7 @@ from paddy.planning.diagnostics import (
     turn_excess,
 )
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.vehicle import Implement, Tractor
+from paddy.machine import Implement, Tractor
 
 FIELD = Field.from_vertices([(0, 0), (60, 0), (60, 40), (0, 40)])
 IMPLEMENT, TRACTOR = Implement(width_m=2.2, offset_m=1.6), Tractor()

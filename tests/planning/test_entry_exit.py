@@ -40,7 +40,7 @@ from paddy.planning.entry_exit import (
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
 from paddy.route import KMH, Route, SegmentKind, Waypoint
-from paddy.vehicle import PADDY_HARROW, Tractor
+from paddy.machine import PADDY_HARROW, Tractor
 
 COARSE = EntryExitConfig(grid_m=0.2)
 """20 cm cells keep the pentagon cases fast; the bench runs the dissertation's 10 cm."""

@@ -26,7 +26,7 @@ from paddy.planning.puddling import (
 from paddy.planning.sequence import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
 from paddy.route import SegmentKind
-from paddy.vehicle import Implement
+from paddy.machine import Implement
 
 
 @pytest.fixture(scope="module")

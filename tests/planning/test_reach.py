@@ -7,7 +7,7 @@ from paddy.field import Field, reference_field
 from paddy.planning.reach import coverage_bound_pct, reachable_swath
 from paddy.planning.tillage import TillageConfig, plan_tillage
 from paddy.sim.coverage import CoverageRaster
-from paddy.vehicle import Implement, Tractor
+from paddy.machine import Implement, Tractor
 
 TRACTOR, IMPLEMENT = Tractor(), Implement(width_m=2.2)
 SQUARE = Field.from_vertices([(0, 0), (60, 0), (60, 60), (0, 60)])

@@ -27,7 +27,7 @@ from paddy.planning.tracks import inner_tracks
 from paddy.planning.turns import CTurn, XTurn
 from paddy.route import KMH, Route, SegmentKind
 from paddy.sim.coverage import CoverageRaster, CoverageReport
-from paddy.vehicle import Implement, Tractor
+from paddy.machine import Implement, Tractor
 
 FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
 PATTERNS = (TurnPattern.X, TurnPattern.C)

@@ -20,7 +20,7 @@ from paddy.planning.turns import (
     turn_legs,
 )
 from paddy.route import SegmentKind
-from paddy.vehicle import Implement
+from paddy.machine import Implement
 
 R = 4.0
 

@@ -9,7 +9,7 @@ from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster, travel_directions
-from paddy.vehicle import PADDY_HARROW
+from paddy.machine import PADDY_HARROW
 
 CELL = 0.05
 

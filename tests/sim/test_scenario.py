@@ -24,7 +24,7 @@ from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
-from paddy.vehicle import ROTARY_CULTIVATOR
+from paddy.machine import ROTARY_CULTIVATOR
 
 ROUTE = c_turn_route(work_kmh=4.0, turn_kmh=2.0)
 
@@ -114,7 +114,7 @@ def test_paddy_simulate_writes_the_output_contract(tmp_path):
 
     from paddy.cli import main
     from paddy.route import write_csv
-    from paddy.vehicle import ROTARY_CULTIVATOR
+    from paddy.machine import ROTARY_CULTIVATOR
 
     write_csv(ROUTE, tmp_path / "in.csv", implement=ROTARY_CULTIVATOR)
     out = tmp_path / "run"

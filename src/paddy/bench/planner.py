@@ -1,7 +1,7 @@
 """`paddy bench planner --json`: the tillage planner on the reference fields.
 
-Per reference field and pattern (X, C), on the default machine (rotary 2.2 m, R 4 m), with
-the default driving angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
+Per reference field and pattern (X, C), the default machine, with the default driving
+angle and with the angle search: planning time (planning alone), n_h, n_i, w_o, predicted
 time and distance per segment kind and group, ideal-following coverage and skipped area,
 and `coverage_bound_pct`, the most any route could cover with the same outline margin
 (`paddy.planning.reach`). Every plan is checked first (diagnostics, swept area outside the
