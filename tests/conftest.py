@@ -1,4 +1,5 @@
-"""Builders shared by the core tests: running the `paddy` command line, route.csv files."""
+"""Builders shared by the core tests: running the `paddy` command line, route.csv files,
+machine files."""
 
 from __future__ import annotations
 
@@ -9,11 +10,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import yaml
 
 from paddy.cli import main
+from paddy.machine import DEFAULT_MACHINE_FILE, ROTARY, default_machine
 from paddy.route import Route, write_csv
 from paddy.sim.scenario import straight_route
-from paddy.machine import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 
 @dataclass(frozen=True)
@@ -31,6 +35,29 @@ class CliRun:
         assert message in self.err
         assert self.err.count("\n") == 1 and self.err.endswith("\n"), self.err
         assert "Traceback" not in self.err
+
+
+@pytest.fixture
+def machine_file(tmp_path) -> Callable[..., Path]:
+    """`machine_file({"tractor.min_turn_radius_m": 1000.0})`: the default machine file with
+    the values at those dotted keys changed (None removes the key), written to tmp_path."""
+
+    def write(changes: dict[str, object]) -> Path:
+        data = yaml.safe_load(DEFAULT_MACHINE_FILE.read_text())
+        for dotted, value in changes.items():
+            *parents, key = dotted.split(".")
+            section = data
+            for parent in parents:
+                section = section[parent]
+            if value is None:
+                del section[key]
+            else:
+                section[key] = value
+        path = tmp_path / "machine.yaml"
+        path.write_text(yaml.safe_dump(data))
+        return path
+
+    return write
 
 
 @pytest.fixture

@@ -19,7 +19,7 @@ SUMMARY_KEYS = {
 def test_plan_default_field_writes_route_geojson_summary_and_plot(tmp_path, capsys):
     out = tmp_path / "plan"
     code = main(["plan", "default", "--operation", "tillage", "--pattern", "X",
-                 "--implement-width", "2.2", "--min-turn-radius", "4", "--out", str(out)])
+                 "--out", str(out)])
     assert code == 0
     written = {p.name for p in out.iterdir()}
     assert written == {"route.csv", "route.geojson", "summary.json", "plan.png"}
@@ -60,8 +60,8 @@ def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
     ("arguments", "message"),
     [
         (["no/such/field.txt"], "cannot read field file"),
-        (["default", "--implement-width", "-1"], "implement_width_m must be a positive number"),
-        (["default", "--implement-width", "60"], "does not fit"),
+        (["default", "--implement", "plank"], "has no implement 'plank'; it has harrow, rotary"),
+        (["default", "--machine", "no/such/machine.yaml"], "machine file no/such/machine.yaml: "),
         (["default", "--overlap", "0.05", "--headland-passes", "0"], "headland_passes must be"),
         (["default", "--pattern", "X", "--sequence", "ga"], "X drives the tracks one way"),
         (["default", "--sequence", "ga", "--seed", "-1"], "--seed must be >= 0, got -1"),
@@ -74,6 +74,31 @@ def test_bad_input_exits_2_with_a_one_line_error(tmp_path, capsys, arguments, me
     assert code == 2
     assert err.startswith("paddy plan: error:") and message in err
     assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"implements.rotary.width_m": -1}, "implement width_m must be positive, got -1.0"),
+        ({"implements.rotary.width_m": 60.0}, "does not fit"),
+        ({"tractor.wheelbase_m": None}, "missing tractor.wheelbase_m"),
+    ],
+)
+def test_a_machine_the_planner_cannot_use_exits_2_with_a_one_line_error(
+    tmp_path, paddy, machine_file, changes, message
+):
+    machine = machine_file(changes)
+    paddy("plan", "default", "--machine", machine, "--out", tmp_path / "out").assert_refused(
+        "plan", message
+    )
+
+
+def test_the_machine_file_sets_the_implement_the_route_is_planned_for(tmp_path, machine_file):
+    wide = machine_file({"implements.rotary.width_m": 3.0})
+    assert main(["plan", "default", "--machine", str(wide), "--out", str(tmp_path / "w")]) == 0
+    assert main(["plan", "default", "--out", str(tmp_path / "d")]) == 0
+    inner = [json.loads((tmp_path / d / "summary.json").read_text())["n_i"] for d in "wd"]
+    assert inner[0] < inner[1]
 
 
 def test_with_the_planners_own_levee_gaps_ideal_coverage_reaches_99_percent(tmp_path):
@@ -179,8 +204,8 @@ def test_a_failed_plan_into_a_used_folder_leaves_none_of_the_previous_runs_files
     out.mkdir()
     for name in (*OUTPUTS, "notes.txt"):
         (out / name).write_text("from the previous run")
-    paddy("plan", "default", "--implement-width", "-1", "--out", out).assert_refused(
-        "plan", "implement_width_m must be a positive number"
+    paddy("plan", "default", "--implement", "plank", "--out", out).assert_refused(
+        "plan", "has no implement 'plank'"
     )
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
 
@@ -243,11 +268,13 @@ def test_a_second_entrance_line_in_a_text_field_is_an_error_not_an_override(tmp_
     )
 
 
-def test_a_plan_past_its_time_budget_stops_with_one_line_and_leaves_no_files(tmp_path, paddy):
+def test_a_plan_past_its_time_budget_stops_with_one_line_and_leaves_no_files(
+    tmp_path, paddy, machine_file
+):
     # R = 1000 m leaves the corner-turn searches nothing to find: minutes without a budget
     out = tmp_path / "out"
-    run = paddy("plan", "default", "--min-turn-radius", "1000", "--time-budget", "1",
-                "--out", out)
+    slow = machine_file({"tractor.min_turn_radius_m": 1000.0})
+    run = paddy("plan", "default", "--machine", slow, "--time-budget", "1", "--out", out)
     run.assert_refused("plan", "planning exceeded its time budget of 1 s")
     assert not any(out.iterdir())
 

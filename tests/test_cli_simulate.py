@@ -7,9 +7,11 @@ import json
 import pytest
 
 from paddy.commands.simulate import EXIT_RUN_FAILED, OUTPUTS
+from paddy.machine import ROTARY, default_machine
 from paddy.route import MAX_STEP_M, Route, write_csv
 from paddy.sim.scenario import straight_route
-from paddy.machine import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 FIELD_40_BY_20 = "crs EPSG:5186\n212900 410200\n212940 410200\n212940 410220\n212900 410220\n"
 """A 40 x 20 m field; its local frame starts at the south-west corner."""

@@ -7,10 +7,12 @@ import pytest
 from matplotlib.image import imread
 
 from paddy.field import reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.report import plot_plan, plot_traffic
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster
-from paddy.machine import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 
 @pytest.fixture

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from paddy.errors import RouteError
+from paddy.machine import ROTARY, default_machine
 from paddy.route import (
     CSV_COLUMNS,
     END_LINE,
@@ -18,7 +19,8 @@ from paddy.route import (
     read_csv,
     write_csv,
 )
-from paddy.machine import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 # --- what write_csv writes -------------------------------------------------------------------
 

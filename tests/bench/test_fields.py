@@ -11,10 +11,11 @@ from paddy.bench.corpus import CorpusField, dense_ring, generate
 from paddy.bench.fields import ROW_KEYS, BudgetExceeded, Settings, bench, summarise, time_budget
 from paddy.cli import main
 from paddy.field import Field
+from paddy.machine import default_machine
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.request import PlanRequest
 
-CONFIG = PlanRequest().tillage_config()
+CONFIG = PlanRequest().tillage_config(default_machine())
 RECTANGLE = np.array([(0.0, 0.0), (45.0, 0.0), (45.0, 30.0), (0.0, 30.0)])
 
 

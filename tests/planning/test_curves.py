@@ -8,6 +8,7 @@ import pytest
 
 from paddy.errors import PlanningError
 from paddy.field import Field
+from paddy.machine import default_machine
 from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
 from paddy.planning.headland import CURVE_MAX_TURN_DEG, headland_offsets, headland_passes
 from paddy.planning.request import PlanRequest, plan
@@ -46,7 +47,8 @@ def total_time_s(route: Route) -> float:
 
 def assert_plan_holds(field: Field, route: Route) -> None:
     """Every diagnostic passes, the tractor path keeps radius >= R, the swaths stay inside."""
-    tractor, implement = REQUEST.tillage_config().tractor, REQUEST.tillage_config().implement
+    config = REQUEST.tillage_config(default_machine())
+    tractor, implement = config.tractor, config.implement
     assert check_route(field, route, tractor, implement) == []
     reverse = route.column("reverse").astype(bool)
     same = reverse[1:-1] == reverse[2:]  # triples within one travel direction: a cusp is no arc

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from paddy.field import Field
+from paddy.machine import HARROW, ROTARY, default_machine
 from paddy.planning.diagnostics import (
     TURN_TOL_RAD,
     ConvexField,
@@ -15,10 +16,9 @@ from paddy.planning.diagnostics import (
     turn_excess,
 )
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.machine import Implement, Tractor
 
 FIELD = Field.from_vertices([(0, 0), (60, 0), (60, 40), (0, 40)])
-IMPLEMENT, TRACTOR = Implement(width_m=2.2, offset_m=1.6), Tractor()
+IMPLEMENT, TRACTOR = default_machine().implement(ROTARY), default_machine().tractor
 
 
 def _route(points, heading=0.0, **flags):
@@ -55,7 +55,7 @@ def test_failures_are_reported_by_check_and_waypoint(points, check):
 
 
 def test_unfolded_wings_are_checked_with_their_width():
-    harrow = Implement(width_m=2.4, wings_width_m=5.64, offset_m=1.7)
+    harrow = default_machine().implement(HARROW)
     route = _route([(10.0, 2.0), (20.0, 2.0)], wings=True)  # 2.82 m half-width at 2 m
     checks = {p.check for p in check_route(FIELD, route, TRACTOR, harrow)}
     assert {"inside_operating_limit", "implement_outline"} <= checks

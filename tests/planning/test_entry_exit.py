@@ -16,6 +16,7 @@ from shapely.geometry import LineString, Point, Polygon
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
+from paddy.machine import HARROW, default_machine
 from paddy.planning.diagnostics import arc_radii, check_route
 from paddy.planning.entry_exit import (
     SAMPLE_STEP_M,
@@ -40,7 +41,6 @@ from paddy.planning.entry_exit import (
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
 from paddy.route import KMH, Route, SegmentKind, Waypoint
-from paddy.machine import PADDY_HARROW, Tractor
 
 COARSE = EntryExitConfig(grid_m=0.2)
 """20 cm cells keep the pentagon cases fast; the bench runs the dissertation's 10 cm."""
@@ -193,8 +193,10 @@ def test_free_cells_are_the_cells_whose_square_lies_in_the_search_space(pentagon
             assert grid.space.distance(edge) == pytest.approx(1.1, abs=1e-4)  # round caps
 
 
-def test_config_for_vehicle_takes_r_and_the_folded_width():
-    config = EntryExitConfig.for_vehicle(Tractor(min_turn_radius_m=5.0), PADDY_HARROW, grid_m=0.2)
+def test_config_takes_r_from_the_tractor_and_w_from_the_folded_implement():
+    machine = default_machine()
+    tractor = dataclasses.replace(machine.tractor, min_turn_radius_m=5.0)
+    config = EntryExitConfig(tractor=tractor, implement=machine.implement(HARROW), grid_m=0.2)
     assert (config.implement_width_m, config.min_turn_radius_m, config.grid_m) == (2.4, 5.0, 0.2)
 
 
@@ -544,8 +546,8 @@ headland-only route starts on the outermost pass, as every puddling route does: 
 def tilled(request) -> tuple[Field, Route, Route, EntryExitConfig]:
     field = reference_field(request.param)
     plan = PlanRequest()
-    coverage = plan_tillage(field, plan.tillage_config())
-    config = dataclasses.replace(plan.entry_exit_config(), grid_m=0.2)
+    coverage = plan_tillage(field, plan.tillage_config(default_machine()))
+    config = dataclasses.replace(plan.entry_exit_config(default_machine()), grid_m=0.2)
     return field, coverage, complete_route(field, coverage, config,
                                            without_u_if_too_narrow=True), config
 
@@ -653,8 +655,9 @@ def test_a_complete_tillage_route_passes_the_tillage_diagnostics_and_coverage(na
     route = plan(field, request)
     kinds = [w.kind for w in route.waypoints]
     assert kinds[0] is SegmentKind.ENTRY and kinds[-1] is SegmentKind.EXIT
-    implement = request.tillage_config().implement
-    assert check_route(field, route, request.tractor, implement) == []
+    machine = default_machine()
+    implement = request.route_implement(machine)
+    assert check_route(field, route, machine.tractor, implement) == []
     raster = CoverageRaster(field)
     raster.sweep_route(route, implement)
     report = raster.report()
@@ -673,8 +676,9 @@ def test_a_complete_route_that_starts_on_the_outermost_pass_keeps_the_body_insid
     field = reference_field(name)
     request = PlanRequest(operation=operation, entry_exit=True)
     route = plan(field, request)
-    assert check_route(field, route, request.tractor, request.tillage_config().implement) == []
-    assert check_entry_exit(field, route, request.entry_exit_config()) == []
+    machine = default_machine()
+    assert check_route(field, route, machine.tractor, request.route_implement(machine)) == []
+    assert check_entry_exit(field, route, request.entry_exit_config(machine)) == []
     entry = route.info["entry"]
     assert entry["body_inside"] and entry["min_clearance_m"] >= 0.0 and entry["reverse_m"] > 0.0
     n_entry = sum(w.kind is SegmentKind.ENTRY for w in route)

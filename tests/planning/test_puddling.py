@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ import shapely
 from paddy.cli import main
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.diagnostics import check_route
 from paddy.planning.puddling import (
     PuddlingConfig,
@@ -26,7 +28,6 @@ from paddy.planning.puddling import (
 from paddy.planning.sequence import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
 from paddy.route import SegmentKind
-from paddy.machine import Implement
 
 
 @pytest.fixture(scope="module")
@@ -242,7 +243,8 @@ def test_traffic_rasters_sweep_the_rotary_and_the_harrow_by_its_wings():
     [
         ({"geometry": TillageConfig(headland_passes=1)}, "headland_passes >= 2"),
         ({"geometry": TillageConfig(pattern=TurnPattern.X)}, "C turns"),
-        ({"harrow": Implement(name="plank", width_m=2.4)}, "'plank' has no wings"),
+        ({"harrow": replace(default_machine().implement(ROTARY), name="plank")},
+         "'plank' has no wings"),
         ({"start_weight": -1.0}, "w1 -1.0"),
         ({"leveling_target_pct": 0.0}, "leveling_target_pct 0.0"),
     ],

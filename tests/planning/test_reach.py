@@ -4,12 +4,12 @@ import pytest
 import shapely
 
 from paddy.field import Field, reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.reach import coverage_bound_pct, reachable_swath
 from paddy.planning.tillage import TillageConfig, plan_tillage
 from paddy.sim.coverage import CoverageRaster
-from paddy.machine import Implement, Tractor
 
-TRACTOR, IMPLEMENT = Tractor(), Implement(width_m=2.2)
+TRACTOR, IMPLEMENT = default_machine().tractor, default_machine().implement(ROTARY)
 SQUARE = Field.from_vertices([(0, 0), (60, 0), (60, 60), (0, 60)])
 
 

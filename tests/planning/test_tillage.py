@@ -11,6 +11,7 @@ from shapely.geometry import MultiPoint
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
+from paddy.machine import ROTARY, Implement, default_machine
 from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import (
@@ -27,13 +28,12 @@ from paddy.planning.tracks import inner_tracks
 from paddy.planning.turns import CTurn, XTurn
 from paddy.route import KMH, Route, SegmentKind
 from paddy.sim.coverage import CoverageRaster, CoverageReport
-from paddy.machine import Implement, Tractor
 
 FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
 PATTERNS = (TurnPattern.X, TurnPattern.C)
 R = 4.0
-IMPLEMENT = Implement(width_m=2.2)
-TRACTOR = Tractor(min_turn_radius_m=R)
+IMPLEMENT = default_machine().implement(ROTARY)
+TRACTOR = replace(default_machine().tractor, min_turn_radius_m=R)
 
 
 @functools.cache
@@ -253,7 +253,7 @@ def test_concave_field_is_refused_with_a_clear_message():
 
 def test_implement_wider_than_the_field_is_refused():
     field = Field.from_vertices([(0, 0), (60, 0), (60, 8), (0, 8)])
-    config = TillageConfig(implement=Implement(width_m=9.0), overlap_init_m=0.1)
+    config = TillageConfig(implement=replace(IMPLEMENT, width_m=9.0), overlap_init_m=0.1)
     with pytest.raises(PlanningError, match=r"implement width 9\.0 m does not fit"):
         plan_tillage(field, config)
 
@@ -394,8 +394,8 @@ def _random_fields(seed: int, count: int) -> list[Field]:
 @pytest.mark.parametrize("field", _random_fields(4242, 3), ids=lambda f: f.name)
 def test_seeded_random_fields_plan_inside_the_levee(field):
     route = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
-    assert check_route(field, route, Tractor(), Implement()) == []
-    report = _coverage(field, route, Implement())
+    assert check_route(field, route, TRACTOR, IMPLEMENT) == []
+    report = _coverage(field, route, IMPLEMENT)
     assert report.outside_m2 == 0.0
     assert report.covered_pct >= 98.0
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from paddy.errors import PlanningError
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.diagnostics import arc_radii
 from paddy.planning.turns import (
     CTurn,
@@ -20,7 +21,6 @@ from paddy.planning.turns import (
     turn_legs,
 )
 from paddy.route import SegmentKind
-from paddy.machine import Implement
 
 R = 4.0
 
@@ -146,7 +146,7 @@ def test_turn_legs_place_the_canonical_turn_between_map_poses():
 
 
 def test_waypoints_are_the_implement_centre_behind_the_rear_axle():
-    implement = Implement(width_m=2.2, offset_m=1.6)
+    implement = default_machine().implement(ROTARY)
     legs = [
         Leg(SegmentKind.INNER_TRACK, np.array([[0.0, 0.0, 0.0], [25.0, 0.0, 0.0]]), hitch=True),
         Leg(SegmentKind.HEADLAND_TURN, arc(np.array([25.0, 0.0, 0.0]), R, math.pi / 2)),

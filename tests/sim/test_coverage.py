@@ -7,9 +7,9 @@ import pytest
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.machine import HARROW, default_machine
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.sim.coverage import CoverageRaster, travel_directions
-from paddy.machine import PADDY_HARROW
 
 CELL = 0.05
 
@@ -206,7 +206,7 @@ def test_sweep_route_uses_the_wings_width_and_the_hitch_of_each_segment(field):
         wp(45.0, hitch=True, wings=True),  # 10 m unfolded: 5.64 m
     ))
     raster = CoverageRaster(field)
-    raster.sweep_route(route, PADDY_HARROW)
+    raster.sweep_route(route, default_machine().implement(HARROW))
     # 10 * 2.4 + 10 * (2.4 + 5.64) / 2 + 10 * 5.64
     expected = 24.0 + 40.2 + 56.4
     assert raster.report().covered_m2 == pytest.approx(expected, abs=40.0 * CELL)

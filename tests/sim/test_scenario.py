@@ -11,6 +11,7 @@ import pytest
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.machine import ROTARY, default_machine
 from paddy.route import Route, SegmentKind
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
@@ -24,7 +25,8 @@ from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
-from paddy.machine import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 ROUTE = c_turn_route(work_kmh=4.0, turn_kmh=2.0)
 
@@ -114,8 +116,6 @@ def test_paddy_simulate_writes_the_output_contract(tmp_path):
 
     from paddy.cli import main
     from paddy.route import write_csv
-    from paddy.machine import ROTARY_CULTIVATOR
-
     write_csv(ROUTE, tmp_path / "in.csv", implement=ROTARY_CULTIVATOR)
     out = tmp_path / "run"
     assert main(["simulate", str(tmp_path / "in.csv"), "--soil", "dry", "--out", str(out)]) == 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from paddy.errors import ConfigError
+from paddy.machine import default_machine
 from paddy.sim.vehicle import (
     SOILS,
     Soil,
@@ -91,8 +93,9 @@ def test_a_faster_turn_slides_by_the_cornering_stiffness(soil):
     assert s.yaw_rate > s.speed * math.tan(steer) / 2.2
 
 
-def test_hitch_and_wings_move_after_their_delays():
-    v = drive(go(1.0, hitch=True, wings=True), 0.5, hitch_delay_s=1.0, wings_delay_s=3.0)
+def test_hitch_and_wings_move_after_the_machines_delays():
+    machine = dataclasses.replace(default_machine(), hitch_delay_s=1.0, wings_delay_s=3.0)
+    v = drive(go(1.0, hitch=True, wings=True), 0.5, machine=machine)
     assert not v.state.hitch and not v.state.wings
     v.advance(60)
     assert v.state.hitch and not v.state.wings

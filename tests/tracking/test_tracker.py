@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from paddy.errors import ConfigError
+from paddy.machine import HARROW, ROTARY, default_machine
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.sim.scenario import SimConfig, c_turn_route, simulate, straight_route
 from paddy.sim.sensors import GnssInsConfig
@@ -25,7 +26,6 @@ NOISELESS = GnssInsConfig().noiseless()
         ({"gain_p": 0.0}, "gain_p must be a positive number"),
         ({"lookahead_m": -1.0}, "lookahead_m must be a positive number"),
         ({"pose_timeout_s": float("nan")}, "pose_timeout_s must be a positive number"),
-        ({"hitch_delay_s": -0.5}, "hitch_delay_s must be >= 0"),
         ({"max_sideslip_rad": 1.0}, "small-angle linearisation"),
         ({"creep_speed_mps": 0.04}, "must exceed stopped_speed_mps"),
     ],
@@ -33,6 +33,18 @@ NOISELESS = GnssInsConfig().noiseless()
 def test_impossible_tracker_configs_are_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         TrackerConfig(**kwargs)
+
+
+def test_a_machine_without_the_implement_the_routes_follow_is_refused():
+    with pytest.raises(ConfigError, match="has no implement 'plank'"):
+        Tracker(TrackerConfig(implement="plank"))
+
+
+def test_the_tracker_follows_the_centre_of_the_machines_implement():
+    machine = default_machine()
+    for name in (ROTARY, HARROW):
+        tracker = Tracker(TrackerConfig(implement=name), machine=machine)
+        assert tracker.implement is machine.implement(name)
 
 
 @pytest.mark.parametrize("speed_kmh", [2.0, 4.5])
@@ -110,7 +122,8 @@ def test_the_tracker_uses_the_lookahead_policy_it_is_given():
 
 
 def test_at_the_start_the_tractor_stands_until_the_implement_is_down():
-    tracker = Tracker(TrackerConfig(initial_hitch=False, hitch_delay_s=1.0))
+    machine = replace(default_machine(), hitch_delay_s=1.0)
+    tracker = Tracker(TrackerConfig(initial_hitch=False), machine=machine)
     tracker.load(straight_route(20.0))
     assert tracker.start()
     pose = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
