@@ -89,8 +89,9 @@ Outcome = Done | Failed
 # --- the jobs (run in the worker) ----------------------------------------------------------
 
 
-def plan_coverage(field: Field, request: PlanRequest, machine: Machine) -> Route:
-    """`paddy.planning.request.plan`: the coverage route, with entry and exit when asked."""
+def plan_coverage(field: Field, request: PlanRequest, machine: Machine | None = None) -> Route:
+    """`paddy.planning.request.plan`: the coverage route, with entry and exit when asked, on
+    `machine` (None: the default machine)."""
     return plan(field, request, machine=machine)
 
 

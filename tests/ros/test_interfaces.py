@@ -80,3 +80,12 @@ def test_the_coverage_action_carries_the_service_request_and_response_fields():
     assert PlanCoverageAction.Feedback.get_fields_and_field_types() == {
         "stage": "string", "progress": "float", "elapsed": "builtin_interfaces/Duration",
     }
+
+
+@pytest.mark.parametrize("request_type", [PlanCoverage.Request, PlanEntryExit.Request],
+                         ids=lambda t: t.__name__)
+def test_a_plan_request_names_the_implement_and_carries_no_machine_geometry(request_type):
+    # widths, offsets and R are the planner's machine (its machine_file), never a request's
+    fields = request_type.get_fields_and_field_types()
+    assert fields["implement"] == "string"
+    assert not {"implement_width", "wings_width", "min_turn_radius"} & set(fields)

@@ -14,6 +14,7 @@ import pytest
 from paddy_planner.workers import KILL_GRACE_S, Done, Failed, PlanWorkers
 
 from paddy.field import default_field
+from paddy.machine import default_machine
 from paddy.planning.entry_exit import Pose2D
 from paddy.planning.request import PlanRequest, plan
 from paddy.route import SegmentKind
@@ -21,8 +22,8 @@ from paddy_planner import workers
 
 from .graph import process_gone
 
-SLOW = PlanRequest(min_turn_radius_m=1000.0)
-"""Minutes in the corner clean-up search."""
+SLOW = PlanRequest(sequence="exact")
+"""Minutes in the exact track order of the default field's C pattern."""
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +89,8 @@ def test_more_plans_than_max_jobs_are_refused_as_busy_at_once():
 def test_a_refused_request_and_a_bug_each_come_back_as_one_line(pool):
     pose = Pose2D(40.0, 40.0, 0.0)
     refused = pool.run(workers.plan_entry_exit, default_field(), pose, pose,
-                       PlanRequest().entry_exit_config(), SegmentKind.INNER_TRACK, budget_s=10.0)
+                       PlanRequest().entry_exit_config(default_machine()), SegmentKind.INNER_TRACK,
+                       budget_s=10.0)
     assert isinstance(refused, Failed) and refused.reason == "refused"
     assert "ENTRY or EXIT" in refused.message and "\n" not in refused.message
     bug = pool.run(workers.plan_coverage, default_field(), None, budget_s=10.0)
@@ -109,7 +111,7 @@ def test_a_worker_dies_with_a_node_that_is_killed(tmp_path):
         if __name__ == "__main__":
             pool = workers.PlanWorkers(max_jobs=1)
             threading.Thread(target=pool.run, daemon=True, args=(
-                workers.plan_coverage, default_field(), PlanRequest(min_turn_radius_m=1000.0)),
+                workers.plan_coverage, default_field(), PlanRequest(sequence="exact")),
                 kwargs={"budget_s": 60.0}).start()
             deadline = time.monotonic() + 20.0
             while not pool._jobs and time.monotonic() < deadline:

@@ -69,6 +69,12 @@ def test_planner_refuses_an_unknown_operation_with_its_name(client, planner):
     assert not response.success and "ploughing" in response.message
 
 
+def test_planner_refuses_an_implement_its_machine_lacks_naming_those_it_has(client, planner):
+    response = call(client, planner, _request(field_to_msg(default_field()), implement="plank"))
+    assert not response.success
+    assert "has no implement 'plank'; it has harrow, rotary" in response.message
+
+
 def test_service_round_trip_returns_the_route_the_core_plans(client, planner):
     received: list[Route] = []
     client.create_subscription(Route, "route", received.append, LATCHED)
@@ -125,8 +131,8 @@ def test_entry_exit_service_replans_from_a_pose_to_the_entrance_and_refuses_nons
 
 # --- the action, the time budget, cancel and shutdown ------------------------------------------
 
-SLOW = {"min_turn_radius": 1000.0}
-"""The issue's request: minutes in the corner clean-up search (a 1000 m radius fits nowhere)."""
+SLOW = {"sequence": "exact"}
+"""Minutes in the exact track order of the default field's C pattern (more than 30 s)."""
 Result = PlanCoverageAction.Result
 
 
