@@ -182,7 +182,7 @@ class Machine:
     """Human name of the machine, e.g. 'TYM TX853'."""
     tractor: Tractor
     implements: tuple[Implement, ...]
-    """Every implement the machine carries, by `Implement.name`."""
+    """Every implement the machine carries (`Implement.name`s distinct)."""
     hitch_delay_s: float
     """Time from a hitch command to the implement reaching its new position."""
     wings_delay_s: float
@@ -268,8 +268,8 @@ def machine_from_mapping(data: Any) -> Machine:
             rear_overhang_m=tractor.number("rear_overhang_m"),
             mass_kg=tractor.number("mass_kg"),
         ),
-        implements=tuple(
-            _implement(name, implements.section(name)) for name in implements.names()
+        implements=tuple(  # by name: the file's order means nothing
+            _implement(name, implements.section(name)) for name in sorted(implements.names())
         ),
         hitch_delay_s=top.number("hitch_delay_s"),
         wings_delay_s=top.number("wings_delay_s"),

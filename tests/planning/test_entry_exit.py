@@ -424,8 +424,6 @@ def test_plan_path_refuses_a_kind_other_than_entry_or_exit(pentagon):
 
 @pytest.mark.parametrize(("options", "message"), [
     ({"grid_m": 0.0}, "grid_m must be a positive number, got 0.0"),
-    ({"implement_width_m": -2.2}, "implement_width_m must be a positive number"),
-    ({"min_turn_radius_m": math.nan}, "min_turn_radius_m must be a positive number"),
     ({"grid_m": 1.0}, "grid_m 1.0 m is too coarse"),
     ({"turn_speed_mps": 2.0, "speed_mps": 1.0}, "turn_speed_mps 2.0 exceeds speed_mps 1.0"),
     ({"lbo_m": 3.0}, "lbo_m 3.0 must be below lookahead_m 3.0"),

@@ -51,7 +51,7 @@ from shapely.geometry.polygon import orient
 from paddy.bench.corpus import KINDS, CorpusField, generate
 from paddy.errors import PaddyError
 from paddy.field import DUPLICATE_TOL_M, Field
-from paddy.machine import Implement, Tractor
+from paddy.machine import Implement, Tractor, default_machine
 from paddy.planning.budget import PlanBudget
 from paddy.planning.diagnostics import ConvexField, body_points, check_route
 from paddy.planning.reach import HEADING_STEP_DEG, coverage_bound_pct
@@ -160,7 +160,7 @@ def bench(
 def evaluate(item: CorpusField, settings: Settings) -> list[dict]:
     """Plan one corpus field with X and C, check and measure the routes (one row each)."""
     request = PlanRequest()
-    config = request.tillage_config()
+    config = request.tillage_config(default_machine())
     tractor, implement = config.tractor, config.implement
     levee = _levee(item.vertices, item.name)
     try:
