@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import pytest
@@ -9,6 +10,8 @@ import pytest
 from paddy.tracking.steering import steering_angle
 
 L = 2.2
+steer = functools.partial(steering_angle, wheelbase_m=L, max_steer_rad=math.radians(35.0))
+"""eq. 5.2 for the TX853's wheelbase and steering lock."""
 
 
 @pytest.mark.parametrize(
@@ -24,16 +27,16 @@ L = 2.2
     ],
 )
 def test_eq_5_2_steers_back_towards_the_line(lateral, heading, expected):
-    assert steering_angle(lateral, heading, wheelbase_m=L) == pytest.approx(expected)
+    assert steer(lateral, heading) == pytest.approx(expected)
 
 
 def test_the_steering_angle_is_clamped_to_the_lock():
-    assert steering_angle(5.0, 0.0, wheelbase_m=L) == pytest.approx(math.radians(35.0))
-    assert steering_angle(-5.0, 0.0, wheelbase_m=L) == pytest.approx(-math.radians(35.0))
+    assert steer(5.0, 0.0) == pytest.approx(math.radians(35.0))
+    assert steer(-5.0, 0.0) == pytest.approx(-math.radians(35.0))
 
 
 def test_a_huge_heading_error_stays_finite():
-    assert steering_angle(0.0, math.radians(120.0), wheelbase_m=L) == pytest.approx(
+    assert steer(0.0, math.radians(120.0)) == pytest.approx(
         math.radians(35.0)
     )
 
@@ -45,11 +48,11 @@ def test_sideslip_is_compensated_on_the_line():
     expected = math.atan(
         2.2 * (-0.3 * math.tan(br)) * math.cos(br) ** 3 / math.cos(br) + math.tan(br)
     ) - bf
-    got = steering_angle(0.0, 0.0, wheelbase_m=L, sideslip_front_rad=bf, sideslip_rear_rad=br)
+    got = steer(0.0, 0.0, sideslip_front_rad=bf, sideslip_rear_rad=br)
     assert got == pytest.approx(expected)
 
 
 def test_with_curvature_and_no_error_the_law_is_the_kinematic_feedforward():
-    assert steering_angle(0.0, 0.0, wheelbase_m=L, curvature_per_m=0.25) == pytest.approx(
+    assert steer(0.0, 0.0, curvature_per_m=0.25) == pytest.approx(
         math.atan(2.2 * 0.25)
     )

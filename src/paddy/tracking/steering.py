@@ -29,12 +29,12 @@ def steering_angle(
     heading_rad: float,
     *,
     wheelbase_m: float,
+    max_steer_rad: float,
     gain_p: float = 0.8,
     gain_d: float = 0.3,
     sideslip_front_rad: float = 0.0,
     sideslip_rear_rad: float = 0.0,
     curvature_per_m: float = 0.0,
-    max_steer_rad: float = math.radians(35.0),
 ) -> float:
     """Front-wheel angle (rad, positive left) of eq. 5.2, clamped to +-`max_steer_rad`.
 
