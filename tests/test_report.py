@@ -8,9 +8,11 @@ from matplotlib.image import imread
 
 from paddy.coverage import CoverageRaster
 from paddy.field import reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.report import plot_plan, plot_traffic
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.vehicle import ROTARY_CULTIVATOR
+
+ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
 
 
 @pytest.fixture

@@ -8,17 +8,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from paddy.geometry.frames import place
+from paddy.machine import HARROW, ROTARY, default_machine
 from paddy.rig import DENSIFY_STEP_M, body_points, densified_poses, rear_axle_xy, rig_reach_m
 from paddy.route import Route, SegmentKind, Waypoint
-from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Tractor
 
 untimed = settings(deadline=None)
 """Property tests without a per-example time limit: no wall-clock assertion."""
 
-TRACTOR = Tractor()
+MACHINE = default_machine()
+TRACTOR = MACHINE.tractor
+ROTARY_IMPLEMENT, HARROW_IMPLEMENT = MACHINE.implement(ROTARY), MACHINE.implement(HARROW)
 
 
-@pytest.mark.parametrize("implement", [ROTARY_CULTIVATOR, PADDY_HARROW], ids=lambda i: i.name)
+@pytest.mark.parametrize("implement", [ROTARY_IMPLEMENT, HARROW_IMPLEMENT], ids=lambda i: i.name)
 def test_the_outline_is_the_tractor_and_the_implement_placed_behind_it(implement):
     body = body_points(TRACTOR, implement)
     pose = (12.0, -3.0, 0.7)
@@ -51,5 +53,5 @@ def test_densified_poses_run_from_waypoint_to_waypoint_in_short_steps(points, wh
 def test_the_rear_axle_path_is_offset_ahead_of_the_implement():
     route = Route(tuple(Waypoint(x=float(k), y=0.0, heading=math.pi / 2,
                                  kind=SegmentKind.INNER_TRACK) for k in range(3)))
-    np.testing.assert_allclose(rear_axle_xy(route, ROTARY_CULTIVATOR),
-                               [[k, ROTARY_CULTIVATOR.offset_m] for k in range(3)], atol=1e-12)
+    np.testing.assert_allclose(rear_axle_xy(route, ROTARY_IMPLEMENT),
+                               [[k, ROTARY_IMPLEMENT.offset_m] for k in range(3)], atol=1e-12)

@@ -36,6 +36,7 @@ from typing import Any
 
 from paddy.errors import PaddyError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
+from paddy.machine import Machine
 from paddy.planning.budget import PlanBudget
 from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
 from paddy.planning.entry_exit.planner import plan_path
@@ -89,9 +90,10 @@ Outcome = Done | Failed
 # --- the jobs (run in the worker) ----------------------------------------------------------
 
 
-def plan_coverage(field: Field, request: PlanRequest) -> Route:
-    """`paddy.planning.request.plan`: the coverage route, with entry and exit when asked."""
-    return plan(field, request)
+def plan_coverage(field: Field, request: PlanRequest, machine: Machine | None = None) -> Route:
+    """`paddy.planning.request.plan`: the coverage route, with entry and exit when asked, on
+    `machine` (None: the default machine)."""
+    return plan(field, request, machine=machine)
 
 
 def plan_entry_exit(

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from paddy.geometry.frames import rear_axle_from_centre
+from paddy.machine import Implement, Tractor
 from paddy.route import Route
-from paddy.vehicle import Implement, Tractor
 
 DENSIFY_STEP_M = 0.1
 """Straight-line interpolation step between waypoints for the outline check."""

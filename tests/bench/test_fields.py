@@ -10,9 +10,10 @@ from paddy.bench import fields
 from paddy.bench.corpus import CorpusField
 from paddy.bench.fields import ROW_KEYS, BudgetExceeded, Settings, bench, summarise, time_budget
 from paddy.cli import main
+from paddy.machine import default_machine
 from paddy.planning.request import PlanRequest
 
-CONFIG = PlanRequest().tillage_config()
+CONFIG = PlanRequest().tillage_config(default_machine())
 RECTANGLE = np.array([(0.0, 0.0), (45.0, 0.0), (45.0, 30.0), (0.0, 30.0)])
 
 

@@ -13,7 +13,7 @@ from paddy.geometry.frames import (
     to_frame,
     transform,
 )
-from paddy.vehicle import Implement
+from paddy.machine import Implement
 
 untimed = settings(deadline=None)
 """Property tests without a per-example time limit: no wall-clock assertion."""
@@ -76,7 +76,8 @@ def test_axle_to_centre_and_back_is_the_identity_at_offset_behind(xy, yaws, offs
 @untimed
 @given(st.lists(pose, min_size=1, max_size=8), offset)
 def test_a_scalar_pose_converts_exactly_as_the_arrays_do(poses, offset_m):
-    implement = Implement(offset_m=offset_m)
+    implement = Implement(name="probe", width_m=2.0, wings_width_m=None, offset_m=offset_m,
+                          depth_m=0.9)
     x, y, yaw = np.array(poses).T
     ax, ay = rear_axle_from_centre(x, y, yaw, offset_m)
     cx, cy = centre_from_rear_axle(x, y, yaw, offset_m)

@@ -8,6 +8,7 @@ import shapely
 
 from paddy.coverage import CoverageRaster
 from paddy.field import Field, reference_field
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.reach import (
     PAIRWISE_MAX_EDGES,
     coverage_bound_pct,
@@ -15,9 +16,8 @@ from paddy.planning.reach import (
     reachable_swath,
 )
 from paddy.planning.tillage import TillageConfig, plan_tillage
-from paddy.vehicle import Implement, Tractor
 
-TRACTOR, IMPLEMENT = Tractor(), Implement(width_m=2.2)
+TRACTOR, IMPLEMENT = default_machine().tractor, default_machine().implement(ROTARY)
 SQUARE = Field.from_vertices([(0, 0), (60, 0), (60, 60), (0, 60)])
 
 

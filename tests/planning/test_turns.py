@@ -9,6 +9,7 @@ import pytest
 from paddy.errors import PlanningError
 from paddy.geometry.arcs import arc_radii
 from paddy.geometry.frames import to_frame, transform
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.turns import (
     CTurn,
     Leg,
@@ -19,7 +20,6 @@ from paddy.planning.turns import (
     turn_legs,
 )
 from paddy.route import SegmentKind
-from paddy.vehicle import Implement
 
 R = 4.0
 
@@ -145,7 +145,7 @@ def test_turn_legs_place_the_canonical_turn_between_map_poses():
 
 
 def test_waypoints_are_the_implement_centre_behind_the_rear_axle():
-    implement = Implement(width_m=2.2, offset_m=1.6)
+    implement = default_machine().implement(ROTARY)
     legs = [
         Leg(SegmentKind.INNER_TRACK, np.array([[0.0, 0.0, 0.0], [25.0, 0.0, 0.0]]), hitch=True),
         Leg(SegmentKind.HEADLAND_TURN, arc(np.array([25.0, 0.0, 0.0]), R, math.pi / 2)),

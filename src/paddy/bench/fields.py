@@ -51,6 +51,7 @@ from paddy.bench.corpus import KINDS, CorpusField, generate
 from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError
 from paddy.field import DUPLICATE_TOL_M, Field
+from paddy.machine import default_machine
 from paddy.planning.budget import PlanBudget
 from paddy.planning.diagnostics import check_route
 from paddy.planning.reach import coverage_bound_pct
@@ -154,7 +155,7 @@ def bench(
 def evaluate(item: CorpusField, settings: Settings) -> list[dict]:
     """Plan one corpus field with X and C, check and measure the routes (one row each)."""
     request = PlanRequest()
-    config = request.tillage_config()
+    config = request.tillage_config(default_machine())
     tractor, implement = config.tractor, config.implement
     levee = _levee(item.vertices, item.name)
     try:

@@ -27,9 +27,9 @@ import shapely
 from paddy.field import Field
 from paddy.geometry.arcs import turn_excess
 from paddy.geometry.frames import place, rear_axle_from_centre
+from paddy.machine import Implement, Tractor
 from paddy.rig import densified_poses, rear_axle_xy, rig_reach_m
 from paddy.route import Route, SegmentKind
-from paddy.vehicle import Implement, Tractor
 
 INSIDE_TOL_M = 1e-6
 """Rounding allowance of every inside test."""

@@ -29,8 +29,8 @@ from shapely.geometry.base import BaseGeometry
 
 from paddy.field import Field
 from paddy.geometry.clearance import ConvexField
+from paddy.machine import Implement, Tractor
 from paddy.rig import body_points
-from paddy.vehicle import Implement, Tractor
 
 HEADING_STEP_DEG = 0.5
 """Heading sampling of `reachable_swath`."""

@@ -9,9 +9,9 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from paddy.field import Field
+from paddy.machine import Implement, Tractor
 from paddy.planning.entry_exit.config import EntryExitConfig
 from paddy.planning.entry_exit.space import entrance_poses
-from paddy.vehicle import Implement, Tractor
 
 
 def rig_length_m(tractor: Tractor, implement: Implement) -> float:
