@@ -1,8 +1,10 @@
 """`paddy simulate`: bad routes refused in one line (exit 2), failed runs exit 3 after
 writing their files, and the output folder never mixes two runs."""
 
+import csv
 import dataclasses
 import json
+import math
 
 import pytest
 
@@ -152,3 +154,43 @@ def test_a_failed_run_leaves_none_of_the_previous_runs_files_but_keeps_its_input
     simulate(paddy, source, out).assert_refused("simulate", "hitch '2' must be 0 or 1")
     assert [p.name for p in out.iterdir()] == ["route.csv"]
     assert "hitch" in source.read_text()  # the input, untouched
+
+
+# --- one frame for the files of a run ------------------------------------------------------------
+
+
+def first_rows(path, n: int) -> list[dict[str, str]]:
+    with path.open(newline="") as fh:
+        return [row for _, row in zip(range(n), csv.DictReader(fh), strict=False)]
+
+
+def test_route_csv_and_trajectory_csv_of_one_run_overlay_in_the_fields_projected_frame(
+    tmp_path, paddy, field_file
+):
+    line = straight_route(20.0, speed_kmh=4.0)
+    inside = Route(tuple(dataclasses.replace(w, x=w.x + 8.0, y=10.0) for w in line.waypoints))
+    source = write_route(tmp_path / "in.csv", inside, field_file)
+    out = tmp_path / "out"
+    assert simulate(paddy, source, out, "--field", field_file).code == 0
+    route, trajectory = first_rows(out / "route.csv", 1)[0], first_rows(out / "trajectory.csv", 5)
+    # the implement starts on the route's first waypoint, both in EPSG:5186 metres
+    for row in trajectory:
+        gap = math.hypot(float(row["impl_x"]) - float(route["x"]),
+                         float(row["impl_y"]) - float(route["y"]))
+        assert gap < 0.1, (row, route)
+        assert 212900.0 < float(row["x"]) < 212940.0 and 410200.0 < float(row["y"]) < 410220.0
+    frame = json.loads((out / "metrics.json").read_text())["frame"]
+    assert frame == {"coordinates": "projected", "crs": "EPSG:5186",
+                     "local_origin_e": 212900.0, "local_origin_n": 410200.0}
+
+
+def test_a_route_csv_without_its_field_is_simulated_in_its_own_local_frame(
+    tmp_path, paddy, route_file
+):
+    out = tmp_path / "out"
+    assert simulate(paddy, route_file.path, out).code == 0
+    route, trajectory = first_rows(out / "route.csv", 1)[0], first_rows(out / "trajectory.csv", 1)
+    assert (float(route["x"]), float(route["y"])) == (0.0, 0.0)  # `a_route()` starts there
+    assert math.hypot(float(trajectory[0]["impl_x"]), float(trajectory[0]["impl_y"])) < 0.1
+    frame = json.loads((out / "metrics.json").read_text())["frame"]
+    assert frame["coordinates"] == "local" and frame["local_origin_e"] is None

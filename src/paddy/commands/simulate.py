@@ -1,10 +1,12 @@
 """`paddy simulate ROUTE_OR_FIELD [--soil wet] [--speed-kmh 4] [--seed 0] --out DIR`.
 
 Drives a route with the tracker against the simulated tractor (`paddy.sim.scenario.simulate`)
-and writes DIR/route.csv (the route followed; x/y projected like `paddy plan` writes them
-when the field is known), DIR/trajectory.csv (true state at 20 Hz,
+and writes DIR/route.csv (the route followed), DIR/trajectory.csv (true state at 20 Hz,
 `TRAJECTORY_COLUMNS`), DIR/metrics.json (coverage and boundary figures null without a
-field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
+field; the files' frame under `frame`) and DIR/report.png. route.csv and trajectory.csv
+share one frame: the field's projected coordinates, as `paddy plan` writes them, when the
+field is known (a field planned here, or --field), else the route's local frame
+(`paddy.sim.plots.write_run`). ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
 tillage with the C pattern, or puddling with `--implement harrow`
 (`paddy.planning.request.plan`), which also gives coverage and boundary figures.

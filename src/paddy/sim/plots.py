@@ -2,7 +2,8 @@
 (report.png), with route.csv, trajectory.csv and metrics.json (`write_run`).
 
 Drawn with matplotlib's object API on an Agg canvas, like `paddy.report`, in the local `map`
-frame (metres, ENU).
+frame (metres, ENU); the files are in the field's projected frame when it has one
+(`write_run`).
 """
 
 from __future__ import annotations
@@ -71,11 +72,25 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
 def write_run(
     result: SimResult, out: Path, metrics: dict, *, title: str, georef: Georeference | None = None
 ) -> None:
-    """The files of a run in `out`: route.csv (the route followed; projected
-    x/y with `georef`), trajectory.csv, metrics.json and report.png, each whole or not at all
-    (`paddy.outputs.atomic_path`)."""
+    """The files of a run in `out`, each whole or not at all (`paddy.outputs.atomic_path`):
+    route.csv (the route followed) and trajectory.csv in one frame, `georef`'s projected
+    coordinates when given (as `paddy plan` writes route.csv), else the local `map` frame;
+    metrics.json with that frame under `frame` (`output_frame`); report.png (local frame)."""
     write_csv(result.route, out / "route.csv", implement=result.vehicle_config.implement,
               georef=georef)
-    write_trajectory_csv(result, out / "trajectory.csv")
+    write_trajectory_csv(result, out / "trajectory.csv", georef=georef)
+    metrics = {**metrics, "frame": output_frame(georef)}
     write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=1))
     plot_run(result, out / "report.png", title=title)
+
+
+def output_frame(georef: Georeference | None) -> dict:
+    """The frame of a run's route.csv and trajectory.csv, as metrics.json records it:
+    `coordinates` 'projected' (x = local x + `local_origin_e`, y = local y +
+    `local_origin_n`, metres in `crs`, None when the field gave none) or 'local' (the `map`
+    frame of a route given without its field: origin and CRS unknown)."""
+    if georef is None:
+        return {"coordinates": "local", "crs": None, "local_origin_e": None,
+                "local_origin_n": None}
+    return {"coordinates": "projected", "crs": georef.crs, "local_origin_e": georef.origin_e,
+            "local_origin_n": georef.origin_n}

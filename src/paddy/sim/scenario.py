@@ -22,6 +22,7 @@ import shapely
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.geo import Georeference
 from paddy.outputs import atomic_open
 from paddy.planning.diagnostics import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
@@ -54,7 +55,8 @@ TRAJECTORY_COLUMNS = (
     "lateral_error",
     "lookahead",
 )
-"""trajectory.csv header: true state (SI, map frame) then what the tracker reported."""
+"""trajectory.csv header: true state (SI) then what the tracker reported. x/y and
+impl_x/impl_y are in route.csv's frame (`write_trajectory_csv`)."""
 
 
 FIELD_METRICS = ("covered_pct", "skipped_pct", "overlapped_m2", "outside_m2",
@@ -487,15 +489,23 @@ def c_turn_route(
     )
 
 
-def write_trajectory_csv(result: SimResult, path: Path) -> None:
+def write_trajectory_csv(
+    result: SimResult, path: Path, *, georef: Georeference | None = None
+) -> None:
     """trajectory.csv: one row per sensor period, `TRAJECTORY_COLUMNS`; the file appears
-    whole or not at all (`paddy.outputs.atomic_open`)."""
+    whole or not at all (`paddy.outputs.atomic_open`). Positions (x/y, impl_x/impl_y) are in
+    the frame `paddy.route.write_csv` writes route.csv in: `georef`'s projected coordinates
+    (its offset added back) when given, else the local `map` frame."""
     integer = {"hitch", "wings", "waypoint", "state"}
+    columns = dict(result.columns)
+    if georef is not None:
+        for x, y in (("x", "y"), ("impl_x", "impl_y")):
+            projected = georef.to_projected(np.column_stack([columns[x], columns[y]]))
+            columns[x], columns[y] = projected[:, 0], projected[:, 1]
     with atomic_open(path, newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(TRAJECTORY_COLUMNS)
-        columns = [result.columns[name] for name in TRAJECTORY_COLUMNS]
-        for row in zip(*columns, strict=True):
+        for row in zip(*(columns[name] for name in TRAJECTORY_COLUMNS), strict=True):
             writer.writerow(
                 [
                     str(int(v)) if name in integer else f"{v:.5f}"
