@@ -167,3 +167,18 @@ def test_projected_route_csv_reads_back_in_the_local_frame(tmp_path, route_file)
     write_csv(route, tmp_path / "route.csv", implement=ROTARY_CULTIVATOR, georef=field.georef)
     assert np.allclose(read_csv(tmp_path / "route.csv", georef=field.georef).xy, route.xy,
                        atol=1e-4)
+
+
+def test_route_geojson_without_a_crs_is_in_route_csvs_projected_metres(tmp_path, route_file):
+    from paddy.geo import Georeference
+    from paddy.route import to_geojson
+
+    georef = Georeference(212900.0, 410200.0)  # a text field without a 'crs' line
+    write_csv(route_file.route, tmp_path / "route.csv", implement=ROTARY_CULTIVATOR,
+              georef=georef)
+    geojson = to_geojson(route_file.route, georef)
+    first = geojson["features"][0]["geometry"]["coordinates"][0]
+    header, row = (tmp_path / "route.csv").read_text().splitlines()[:2]
+    cells = dict(zip(header.split(","), row.split(","), strict=True))
+    assert first == pytest.approx([float(cells["x"]), float(cells["y"])]) == [212900.0, 410200.0]
+    assert geojson["properties"]["crs"] == "projected (CRS unknown)"

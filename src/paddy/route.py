@@ -372,11 +372,17 @@ def _read_rows(path: Path) -> list[tuple[int, dict[str, str]]]:
 def to_geojson(route: Route, georef: Georeference | None = None) -> dict[str, Any]:
     """A FeatureCollection of LineStrings, one per run of segments of equal kind and commands.
 
-    Coordinates are lon/lat (RFC 7946) when a georeference is known, else local metres.
+    Coordinates are lon/lat (RFC 7946) when the georeference has a CRS, else metres in
+    route.csv's frame (`write_csv`): projected (the offset added back) or, without a
+    georeference, local.
     """
     xy = route.xy
-    georef = georef if georef is not None and georef.has_crs else None
-    coords = np.column_stack(georef.to_lonlat(xy)) if georef is not None else xy
+    if georef is not None and georef.has_crs:
+        coords, crs = np.column_stack(georef.to_lonlat(xy)), "EPSG:4326"
+    elif georef is not None:
+        coords, crs = georef.to_projected(xy), "projected (CRS unknown)"
+    else:
+        coords, crs = xy, "local"
     features = []
     first = 1  # segment i runs from waypoint i-1 to waypoint i
     for last in range(1, len(route)):
@@ -392,7 +398,6 @@ def to_geojson(route: Route, georef: Georeference | None = None) -> dict[str, An
             },
         })
         first = last + 1
-    crs = "local" if georef is None else "EPSG:4326"
     return {"type": "FeatureCollection", "properties": {"crs": crs, **route.info},
             "features": features}
 
