@@ -3,9 +3,10 @@
 A core config is a frozen dataclass whose `__post_init__` judges its values
 (`paddy.errors.ConfigError`). `ConfigParameters` declares one ROS parameter per field
 (nested dataclasses flattened as `implement.width_m`), with the field's docstring as the
-parameter description, builds the config from them, and refuses a `ros2 param set` that the
-config would refuse. A field's `metadata` may add to its descriptor: `range` (from, to) and
-`read_only` (`ros2 param describe` shows them; rclpy itself then refuses what they exclude).
+parameter description, builds the config from them, and refuses (never corrects) a value the
+config would refuse, at start-up and on `ros2 param set`. A field's `metadata` may add to its
+descriptor: `range` (from, to) and `read_only` (`ros2 param describe` shows them; rclpy itself
+then refuses what they exclude).
 """
 
 from __future__ import annotations
@@ -26,18 +27,21 @@ from functools import cache
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from std_msgs.msg import Header
 
-from paddy.errors import PaddyError
+from paddy.errors import ConfigError, PaddyError
 
 
 @cache
@@ -177,26 +181,47 @@ def _build(cls: type, values: dict[str, Any], default: Any, prefix: str = "") ->
 
 
 class ConfigParameters:
-    """ROS parameters mirroring one core config dataclass, under `prefix` (e.g. 'tracker.')."""
+    """ROS parameters mirroring one core config dataclass, under `prefix` (e.g. 'tracker.').
+
+    A value the config refuses is refused, never corrected: outside its descriptor's range
+    (rclpy refuses it), of the wrong type, or making an impossible combination (the
+    dataclass's `__post_init__` raises). At start-up a refused override leaves its parameter
+    at the declared default, so `ros2 param get` shows the value in use (the overrides are
+    taken together when they fit together, else one by one in declaration order); at run
+    time the parameter keeps its previous value. Either way the reason goes to the error
+    log and to `/diagnostics` (WARN, one status per config, `PARAMETERS_DIAGNOSTICS_S`), and
+    the node keeps serving.
+    """
 
     def __init__(self, node: Node, cls: type, *, prefix: str = "", default: Any = None) -> None:
         self._node, self._cls, self._prefix = node, cls, prefix
         self._default = default if default is not None else cls()
         self._spec = parameter_spec(cls, self._default)
+        self._refused: dict[str, str] = {}
+        """Parameter name (without prefix) -> why its last refused value was refused."""
+        self._diagnostics = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         metadata = field_metadata(cls)
+        self._ranges = {name: meta["range"] for name, meta in metadata.items() if "range" in meta}
+        overrides = {}
         for name, (value, doc, leaf, optional) in self._spec.items():
             descriptor = descriptor_of(doc, leaf, optional, metadata.get(name, {}))
             try:
-                node.declare_parameter(prefix + name, value, descriptor)
+                declared = node.declare_parameter(prefix + name, value, descriptor).value
             except InvalidParameterValueException as exc:  # outside the descriptor's range
-                node.get_logger().error(
-                    f"invalid {cls.__name__} parameter {prefix + name}, using its default "
-                    f"{value!r} instead: {exc}"
-                )
+                reason = str(exc.args[0]).split("Reason: ", 1)[-1]
+                self._refuse([name], f"refused {prefix + name}: {reason}; keeps its default "
+                                     f"{value!r}")
                 node.declare_parameter(prefix + name, value, descriptor, ignore_override=True)
-        self.config = self._build_or_default()
+                continue
+            if not _same(declared, value):
+                overrides[name] = declared
+        self.config = self._start_up(overrides)
         self._listeners: list[Callable[[Any], None]] = []
+        node.add_pre_set_parameters_callback(self._out_of_range)
         node.add_on_set_parameters_callback(self._check)
+        node.create_timer(PARAMETERS_DIAGNOSTICS_S, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._publish_diagnostics()
 
     def on_change(self, listener: Callable[[Any], None]) -> None:
         """Call `listener(config)` after an accepted parameter change."""
@@ -209,34 +234,107 @@ class ConfigParameters:
         values.update(overrides or {})
         return values
 
-    def _build_or_default(self) -> Any:
-        try:
-            return _build(self._cls, self._values(), self._default)
-        except (PaddyError, ValueError, TypeError) as exc:
-            self._node.get_logger().error(
-                f"invalid {self._cls.__name__} parameters, using the defaults instead: {exc}"
-            )
-            return self._default
+    def _judged(self, changes: dict[str, Any]) -> Any:
+        """The config with `changes` (parameter name -> ROS value) on the defaults or, at run
+        time, the values in use; ConfigError, TypeError or ValueError with the reason when
+        a change lies outside its range or the config refuses it."""
+        for name, value in changes.items():
+            low, high = self._ranges.get(name, (-math.inf, math.inf))
+            number = isinstance(value, int | float) and not isinstance(value, bool)
+            if number and not low <= value <= high:
+                raise ConfigError(f"{self._prefix + name} {value!r} lies outside its range "
+                                  f"[{low}, {high}]")
+        return _build(self._cls, self._values(changes), self._default)
 
-    def _check(self, params: list[Parameter]) -> SetParametersResult:
+    def _start_up(self, overrides: dict[str, Any]) -> Any:
+        """The config of the start-up `overrides` that fit (all of them together, else one by
+        one); each that does not is refused and its parameter set back to its default."""
+        try:
+            return self._judged(overrides)
+        except (PaddyError, ValueError, TypeError):
+            pass
+        for name in overrides:  # back to the defaults, then each override in turn
+            self._node.set_parameters([Parameter(self._prefix + name, value=self._spec[name][0])])
+        for name, value in overrides.items():
+            try:
+                self._judged({name: value})
+            except (PaddyError, ValueError, TypeError) as exc:
+                self._refuse([name], f"refused {self._prefix + name} = {value!r}: {exc}; keeps "
+                                     f"its default {self._spec[name][0]!r}")
+                continue
+            self._node.set_parameters([Parameter(self._prefix + name, value=value)])
+        return self._judged({})
+
+    def _mine(self, params: list[Parameter]) -> dict[str, Any]:
         n = len(self._prefix)
-        mine = {
+        return {
             p.name[n:]: p.value
             for p in params
             if p.name.startswith(self._prefix) and p.name[n:] in self._spec
         }
+
+    def _out_of_range(self, params: list[Parameter]) -> list[Parameter]:
+        """Before rclpy applies the descriptors: report a value rclpy will refuse as outside
+        its range (one of the range's type; `_check` refuses the others); the list goes on
+        unchanged."""
+        for name, value in self._mine(params).items():
+            if name not in self._ranges:
+                continue
+            low, high = self._ranges[name]
+            if type(value) is self._spec[name][2] and not low <= value <= high:
+                self._refuse([name], f"refused {self._prefix + name} = {value!r}: outside its "
+                                     f"range [{low}, {high}]; keeps {self._current(name)!r}")
+        return params
+
+    def _current(self, name: str) -> Any:
+        return self._node.get_parameter(self._prefix + name).value
+
+    def _check(self, params: list[Parameter]) -> SetParametersResult:
+        mine = self._mine(params)
         if not mine:
             return SetParametersResult(successful=True)
         try:
-            config = _build(self._cls, self._values(mine), self._default)
+            config = self._judged(mine)
         except (PaddyError, ValueError, TypeError) as exc:
-            reason = f"rejected {sorted(mine)}: {exc}"
-            self._node.get_logger().error(reason)
+            kept = ", ".join(f"{n} {self._current(n)!r}" for n in sorted(mine))
+            reason = f"rejected {sorted(mine)}: {exc}; keeps {kept}"
+            self._refuse(list(mine), reason)
             return SetParametersResult(successful=False, reason=reason)
         self.config = config
+        if any(self._refused.pop(name, None) for name in mine):
+            self._publish_diagnostics()
         for listener in self._listeners:
             listener(config)
         return SetParametersResult(successful=True)
+
+    def _refuse(self, names: list[str], reason: str) -> None:
+        """Log `reason` as an error and report it on `/diagnostics` for `names`."""
+        self._node.get_logger().error(reason)
+        self._refused.update(dict.fromkeys(names, reason))
+        self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        """One status: OK with every value accepted, WARN naming each refused parameter."""
+        status = DiagnosticStatus(
+            name=f"{self._node.get_name()}: {self._cls.__name__} parameters",
+            level=DiagnosticStatus.WARN if self._refused else DiagnosticStatus.OK,
+            message=f"{len(self._refused)} refused" if self._refused else "all accepted",
+            values=[KeyValue(key=self._prefix + name, value=reason)
+                    for name, reason in self._refused.items()],
+        )
+        header = Header(stamp=self._node.get_clock().now().to_msg())
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
+
+
+PARAMETERS_DIAGNOSTICS_S = 1.0
+"""Period (wall clock) of each `ConfigParameters`' status on `/diagnostics`."""
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Whether two ROS parameter values are equal (NaN, the automatic value, equals NaN)."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return type(a) is type(b) and a == b
 
 
 SHUTDOWN_WAIT_S = 0.5

@@ -283,7 +283,7 @@ def test_an_invalid_time_budget_is_refused_with_the_reason_and_the_old_one_kept(
         (_double(-1.0), "out of range"),  # rclpy, from the descriptor's range
         (_double(1e5), "out of range"),
         (ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=0),
-         "must lie in [0.1, 3600], got 0.0"),  # an integer passes rclpy's range: the config's
+         "0 lies outside its range [0.1, 3600.0]"),  # an integer passes rclpy's range: ours
         (ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="soon"), "soon"),
     ]:
         result = _set(client, "plan_time_budget_s", value)
@@ -303,6 +303,6 @@ def test_a_planner_started_with_an_impossible_budget_logs_why_and_plans_on_the_d
 ):
     graph, service, _ = _start_planner(client, start_graph, plan_time_budget_s=-5.0)
     text = graph.logs["planner"].read_text()
-    assert "plan_time_budget_s" in text and "using its default 60.0" in text
+    assert "plan_time_budget_s" in text and "keeps its default 60.0" in text
     assert "time budget 60 s" in text
     assert call(client, service, _request(field_to_msg(default_field()))).success

@@ -10,7 +10,7 @@ they were (nothing raised or lowered unexpectedly).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Generic, TypeVar
 
 from paddy.errors import ConfigError, require_numbers
@@ -20,9 +20,9 @@ Command = TypeVar("Command")
 
 @dataclass(frozen=True, kw_only=True)
 class WatchdogConfig:
-    timeout_s: float = 0.25
+    timeout_s: float = field(default=0.25, metadata={"range": (0.05, 5.0)})
     """A command older than this (s, by arrival time) is stale."""
-    rate_hz: float = 20.0
+    rate_hz: float = field(default=20.0, metadata={"range": (4.0, 200.0)})
     """How often the checked command is sent on to the actuators."""
 
     def __post_init__(self) -> None:

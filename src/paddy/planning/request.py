@@ -50,9 +50,9 @@ class PlanRequest:
     """Working width with the harrow's wings unfolded (puddling/leveling)."""
     min_turn_radius_m: float = 4.0
     """Minimum turning radius R of the tractor."""
-    overlap_init_m: float = 0.1
+    overlap_init_m: float = dataclasses.field(default=0.1, metadata={"range": (0.07, 1.0)})
     """Initial overlap w_o-init (eq. 3.1)."""
-    overlap_min_m: float = 0.07
+    overlap_min_m: float = dataclasses.field(default=0.07, metadata={"range": (0.0, 0.1)})
     """Lower limit of the adaptive overlap."""
     driving_angle_rad: float | None = None
     """Direction of the inner tracks, ENU; None: along the longest edge."""
@@ -60,17 +60,17 @@ class PlanRequest:
     """Search the driving angle that minimises the predicted time."""
     headland_passes: int | None = None
     """n_h; None: the smallest that passes the diagnostics."""
-    work_speed_mps: float = 4.0 * KMH
+    work_speed_mps: float = dataclasses.field(default=4.0 * KMH, metadata={"range": (0.1, 3.0)})
     """Speed on work segments."""
-    turn_speed_mps: float = 2.0 * KMH
+    turn_speed_mps: float = dataclasses.field(default=2.0 * KMH, metadata={"range": (0.1, 3.0)})
     """Speed in turns."""
-    lbo_m: float = 0.1
+    lbo_m: float = dataclasses.field(default=0.1, metadata={"range": (0.01, 2.0)})
     """Limit of boundary offset of every waypoint."""
-    levee_clearance_m: float = 0.10
+    levee_clearance_m: float = dataclasses.field(default=0.10, metadata={"range": (0.05, 1.0)})
     """Gap between the outermost headland pass's implement edge and the levee
     (`TillageConfig.levee_clearance_m`): what the path tracker needs on that pass (closed loop,
     wet and dry soil, RTK noise: 0.10 m keeps the outline inside, 0.05 m does not)."""
-    levee_margin_m: float = 0.05
+    levee_margin_m: float = dataclasses.field(default=0.05, metadata={"range": (0.0, 0.1)})
     """Gap kept between the levee and any corner of tractor or implement in the manoeuvres
     (`TillageConfig.levee_margin_m`); at most `levee_clearance_m`."""
     shift_out: bool = False
@@ -83,11 +83,11 @@ class PlanRequest:
     puddling planner's leveling target (`PuddlingConfig.leveling_target_pct`; False: none)."""
     entry_exit: bool = False
     """Add the entry path from and the exit path back to the field's entrance."""
-    seed: int = 0
+    seed: int = dataclasses.field(default=0, metadata={"range": (0, 2147483647)})
     """Seed of the genetic algorithm."""
-    start_weight: float = 1.0
+    start_weight: float = dataclasses.field(default=1.0, metadata={"range": (0.0, 100.0)})
     """w1 of eq. 4.6: weight of the entrance -> first track distance (puddling order)."""
-    end_weight: float = 1.0
+    end_weight: float = dataclasses.field(default=1.0, metadata={"range": (0.0, 100.0)})
     """w2 of eq. 4.6: weight of the last track -> entrance distance (puddling order)."""
 
     FIELD_OF_SERVICE: ClassVar[dict[str, str]] = {

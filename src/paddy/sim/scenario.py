@@ -70,13 +70,13 @@ class SimConfig:
 
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     sensors: GnssInsConfig = field(default_factory=GnssInsConfig)
-    start_lateral_m: float = 0.0
+    start_lateral_m: float = field(default=0.0, metadata={"range": (-5.0, 5.0)})
     """Implement start offset from waypoint 0, right of travel positive."""
-    start_heading_rad: float = 0.0
+    start_heading_rad: float = field(default=0.0, metadata={"range": (-1.6, 1.6)})
     """Start heading error, right of travel positive (eq. 3.10)."""
     max_time_s: float | None = None
     """End the run here; None: 2 x the route's predicted time + 120 s."""
-    settle_after_stop_s: float = 3.0
+    settle_after_stop_s: float = field(default=3.0, metadata={"range": (0.0, 60.0)})
     """Keep simulating this long after a safe stop, then end the run."""
 
     def __post_init__(self) -> None:

@@ -13,7 +13,7 @@ Each sample is stamped with its time of measurement and delivered `latency_s` la
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,18 +28,18 @@ Interval = tuple[float, float]
 class GnssInsConfig:
     """Output rate, noise (1 sigma), latency and on-demand faults of the GNSS/INS."""
 
-    rate_hz: float = 20.0
-    position_noise_m: float = 0.015
+    rate_hz: float = field(default=20.0, metadata={"range": (1.0, 200.0)})
+    position_noise_m: float = field(default=0.015, metadata={"range": (0.0, 1.0)})
     """Per-axis position error with RTK fixed (1-2 cm)."""
-    position_noise_tau_s: float = 2.0
+    position_noise_tau_s: float = field(default=2.0, metadata={"range": (0.0, 60.0)})
     """Correlation time of the position error (0: white)."""
-    heading_noise_rad: float = math.radians(0.1)
-    heading_noise_tau_s: float = 1.0
-    speed_noise_mps: float = 0.01
+    heading_noise_rad: float = field(default=math.radians(0.1), metadata={"range": (0.0, 0.1)})
+    heading_noise_tau_s: float = field(default=1.0, metadata={"range": (0.0, 60.0)})
+    speed_noise_mps: float = field(default=0.01, metadata={"range": (0.0, 1.0)})
     """White noise on the reported speed."""
-    float_noise_m: float = 0.3
+    float_noise_m: float = field(default=0.3, metadata={"range": (0.0, 5.0)})
     """Per-axis position error while RTK is lost (float / SBAS solution)."""
-    latency_s: float = 0.02
+    latency_s: float = field(default=0.02, metadata={"range": (0.0, 0.5)})
     """From measurement to delivery."""
     dropouts: tuple[Interval, ...] = ()
     """Intervals without any output."""

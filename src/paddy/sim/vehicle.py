@@ -43,15 +43,15 @@ class SoilCondition:
     """How the ground changes the tyres' grip (dimensionless factors, angles in rad)."""
 
     name: str
-    stiffness_factor: float
+    stiffness_factor: float = field(metadata={"range": (0.05, 1.5)})
     """Multiplies both cornering stiffnesses (1 on dry ground)."""
-    longitudinal_slip: float
+    longitudinal_slip: float = field(metadata={"range": (0.0, 0.9)})
     """Fraction s in [0, 1): ground speed = (1 - s) wheel speed."""
-    drift_rad: float = 0.0
+    drift_rad: float = field(default=0.0, metadata={"range": (-0.2, 0.2)})
     """Constant extra sideslip of both axles (positive left), e.g. from an uneven hardpan."""
-    slip_noise_rad: float = 0.0
+    slip_noise_rad: float = field(default=0.0, metadata={"range": (0.0, 0.2)})
     """Standard deviation of the Gauss-Markov sideslip noise added to both axles."""
-    slip_noise_tau_s: float = 2.0
+    slip_noise_tau_s: float = field(default=2.0, metadata={"range": (0.05, 60.0)})
     """Correlation time of that noise, s."""
 
     def __post_init__(self) -> None:

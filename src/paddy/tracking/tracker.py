@@ -70,18 +70,18 @@ class TrackerConfig:
 
     tractor: Tractor = field(default_factory=Tractor)
     implement: Implement = ROTARY_CULTIVATOR
-    gain_p: float = 0.8
+    gain_p: float = field(default=0.8, metadata={"range": (0.01, 10.0)})
     """K_P of eq. 5.2 (1/m^2 in the travelled distance)."""
-    gain_d: float = 0.3
+    gain_d: float = field(default=0.3, metadata={"range": (0.01, 10.0)})
     """K_D of eq. 5.2 (1/m)."""
-    lookahead_m: float = 5.0
+    lookahead_m: float = field(default=5.0, metadata={"range": (0.5, 20.0)})
     """Look-ahead distance D of the default fixed policy, from the implement centre. The
     lead D - a adds damping to eq. 5.2 (module docstring): with the wet soil's sideslip noise
     and RTK noise, D = 3 m leaves the loop underdamped (straight 300 m, 4 km/h, 3 seeds:
     lateral RMSE 3.2 cm, worst excursion 12.6 cm), D = 5 m settles it (2.5 cm, 8.6 cm;
     beyond 5.5 m nothing more is gained), which is what keeps the outermost headland pass
     inside a levee 0.10 m beyond its implement edge."""
-    reverse_lookahead_m: float = 3.0
+    reverse_lookahead_m: float = field(default=3.0, metadata={"range": (0.5, 20.0)})
     """D of the default fixed policy on segments driven in reverse (`FixedLookahead`): the
     observer is frozen there, and a shorter D leaves less of the sideslip as an offset
     (simulated corner turns, wet soil: D = 5 m ends the reverse legs 8-9 cm off, into the
@@ -89,49 +89,51 @@ class TrackerConfig:
     curvature_feedforward: bool = True
     """Use the route's curvature (Lenain's law before eq. 5.2's c = 0 simplification); False
     is eq. 5.2 exactly."""
-    curvature_lead_s: float = 0.5
+    curvature_lead_s: float = field(default=0.5, metadata={"range": (0.0, 5.0)})
     """The curvature is taken this far (times the speed) ahead of the look-ahead point's
     projection, to make up for the steering actuator's lag and rate limit."""
-    pose_timeout_s: float = 0.3
+    pose_timeout_s: float = field(default=0.3, metadata={"range": (0.01, 5.0)})
     """A pose older than this stops the tractor."""
     require_rtk: bool = True
     """Stop when the GNSS/INS reports no RTK fixed solution."""
-    max_lateral_error_m: float = 2.5
+    max_lateral_error_m: float = field(default=2.5, metadata={"range": (0.05, 10.0)})
     """Stop when the implement is farther than this from its segment."""
     safe_hitch: SafeHitch = SafeHitch.HOLD
     """Hitch in the safe state (default: held as it is)."""
     initial_hitch: bool = False
     """Hitch command before the first start (False: raised, as the tractor is parked)."""
-    hitch_delay_s: float = 1.0
+    hitch_delay_s: float = field(default=1.0, metadata={"range": (0.0, 30.0)})
     """Time from a hitch command to the implement reaching its new position."""
-    wings_delay_s: float = 3.0
+    wings_delay_s: float = field(default=3.0, metadata={"range": (0.0, 60.0)})
     """Time from a wings command to the wings reaching their new position."""
     observer: bool = True
     """Estimate the sideslip (eqs. 5.3-5.5); False uses beta_f = beta_r = 0 in eq. 5.2."""
-    observer_gain: float = 1.0
+    observer_gain: float = field(default=1.0, metadata={"range": (0.01, 10.0)})
     """H = -observer_gain * I (the chapter's H = diag(-1, -1)), 1/s."""
-    sideslip_filter_s: float = 10.0
+    sideslip_filter_s: float = field(default=10.0, metadata={"range": (0.1, 120.0)})
     """Time constant of the low-pass filter on the observer output, s: eq. 5.5 differentiates
     the measured errors, and with RTK noise of 1-2 cm a shorter filter feeds that noise into
     the steering (simulated: 5.6 cm lateral RMSE at 1.5 s against 3.2 cm at 10 s, wet soil)."""
-    max_sideslip_rad: float = math.radians(10.0)
+    max_sideslip_rad: float = field(default=math.radians(10.0), metadata={"range": (0.001, 0.78)})
     """Clamp of the estimated sideslip angles (eq. 5.3 linearises around 0)."""
-    observer_min_speed_mps: float = 0.3
+    observer_min_speed_mps: float = field(default=0.3, metadata={"range": (0.0, 3.0)})
     """Below this forward speed the observer is frozen (it holds its estimate)."""
-    stopped_speed_mps: float = 0.05
+    stopped_speed_mps: float = field(default=0.05, metadata={"range": (0.001, 0.1)})
     """At a cusp, the tractor counts as stopped below this speed."""
-    cusp_dwell_s: float = 1.0
+    cusp_dwell_s: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
     """Standstill at a cusp after stopping, steering already for the new direction."""
-    cusp_settle_m: float = 2.0
+    cusp_settle_m: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
     """Distance (m, implement travel) after a cusp onto a work segment over which the steering
     feedback is limited (manoeuvres keep it all: their reverse S needs full lock at once)."""
-    cusp_feedback_limit_rad: float = math.radians(4.0)
+    cusp_feedback_limit_rad: float = field(
+        default=math.radians(4.0), metadata={"range": (0.001, 0.7)}
+    )
     """Limit of the feedback part of the steering over `cusp_settle_m` after a cusp."""
-    creep_speed_mps: float = 0.15
+    creep_speed_mps: float = field(default=0.15, metadata={"range": (0.1, 2.0)})
     """Slowest speed commanded on the approach to a cusp or the route end."""
-    approach_gain_per_s: float = 0.5
+    approach_gain_per_s: float = field(default=0.5, metadata={"range": (0.01, 10.0)})
     """On the approach, speed <= approach_gain * remaining distance (m/s per m)."""
-    full_throttle_speed_mps: float = 8.0 * KMH
+    full_throttle_speed_mps: float = field(default=8.0 * KMH, metadata={"range": (0.5, 10.0)})
     """Speed the hand throttle gives at position 1 (VehicleCommand.throttle = speed / this)."""
 
     def __post_init__(self) -> None:

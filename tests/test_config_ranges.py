@@ -1,0 +1,48 @@
+"""The `range` a config field's metadata gives its ROS parameter descriptor lies inside what
+the config itself accepts: its default is in it, and either end builds, the other fields at
+their defaults (`paddy_bridge.node.ConfigParameters` refuses what lies outside)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from paddy.devices.watchdog import WatchdogConfig
+from paddy.planning.request import PlanRequest
+from paddy.sim.scenario import SimConfig
+from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import SOILS, SoilCondition
+from paddy.tracking.tracker import TrackerConfig
+
+CONFIGS = [TrackerConfig(), WatchdogConfig(), GnssInsConfig(), SimConfig(), PlanRequest(),
+           *SOILS.values()]
+MACHINE = {"implement_width_m", "wings_width_m", "min_turn_radius_m"}
+"""PlanRequest's fields that describe the machine rather than the plan."""
+RANGED = [
+    pytest.param(config, f, id=f"{type(config).__name__}.{f.name}"
+                 + (f"[{config.name}]" if isinstance(config, SoilCondition) else ""))
+    for config in CONFIGS for f in dataclasses.fields(config) if "range" in f.metadata
+]
+
+
+@pytest.mark.parametrize(("config", "field"), RANGED)
+def test_a_fields_range_holds_its_default_and_both_ends_build(config, field):
+    low, high = field.metadata["range"]
+    default = getattr(config, field.name)
+    assert low < high and low <= default <= high
+    assert all(type(bound) is type(default) for bound in (low, high))  # int or float, as ROS
+    for end in (low, high):
+        dataclasses.replace(config, **{field.name: end})
+
+
+@pytest.mark.parametrize(
+    "config", [TrackerConfig, WatchdogConfig, GnssInsConfig, SimConfig, PlanRequest,
+               SoilCondition])
+def test_every_numeric_field_but_the_machines_has_a_range(config):
+    # left without: the machine's geometry (Tractor, Implement and the request's copies of
+    # their widths and R), the optional fields (None = automatic, NaN over ROS, which no range
+    # holds) and tuples of fault intervals
+    numeric = {f.name for f in dataclasses.fields(config) if f.type in ("float", "int")}
+    ranged = {f.name for f in dataclasses.fields(config) if "range" in f.metadata}
+    assert numeric - MACHINE == ranged, numeric - MACHINE - ranged
