@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import pickle
-import time
 
 import numpy as np
 import pytest
@@ -157,14 +156,31 @@ def test_astar_stops_at_the_budget():
             astar(walled, (0, 0), (299, 299))
 
 
-def test_the_best_known_order_search_stops_soon_after_its_budget():
+class ExpiringClock(FakeClock):
+    """A clock that jumps past any budget at its `reads`-th reading and counts the readings
+    after that."""
+
+    def __init__(self, reads: int) -> None:
+        super().__init__()
+        self.reads, self.late_reads = reads, 0
+
+    def __call__(self) -> float:
+        self.reads -= 1
+        if self.reads < 0:
+            self.late_reads += 1
+            return self.now + 1e9
+        return self.now
+
+
+def test_the_best_known_order_search_stops_at_its_first_check_past_the_budget():
     # 24 tracks in one block: past Held-Karp, the local search runs ~20 s here
     layout = TrackEnds.parallel(np.arange(24) * 2.1, end_along_m=60.0)
     problem = SequenceProblem.build(layout, odd_then_even=False, entrance_xy=(0.0, 0.0))
-    began = time.perf_counter()
-    with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.3 s"), PlanBudget(0.3):
+    clock = ExpiringClock(reads=50)
+    with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.3 s"), \
+            PlanBudget(0.3, clock=clock):
         ExactOrder().order(problem)
-    assert time.perf_counter() - began < 0.3 + 0.5  # one local-search round past the deadline
+    assert clock.late_reads == 1  # the check that found the deadline passed
 
 
 def test_the_exact_order_refuses_a_block_its_search_cannot_finish():
@@ -174,11 +190,13 @@ def test_the_exact_order_refuses_a_block_its_search_cannot_finish():
         ExactOrder().order(problem)
 
 
-def test_a_puddling_plan_stops_soon_after_its_budget():
-    began = time.perf_counter()
-    with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.2 s"):
-        plan(reference_field("field_test"), PlanRequest(operation="puddling"), time_budget_s=0.2)
-    assert time.perf_counter() - began < 0.2 + 1.0  # the steps between two checks
+@pytest.mark.parametrize("reads", [1, 20, 200])
+def test_a_puddling_plan_stops_at_its_first_check_past_the_budget(reads):
+    clock = ExpiringClock(reads)
+    with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.2 s"), \
+            PlanBudget(0.2, clock=clock):
+        plan(reference_field("field_test"), PlanRequest(operation="puddling"))
+    assert clock.late_reads == 1
 
 
 def test_a_generous_budget_plans_the_same_route_and_reports_progress_to_the_end():
