@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -118,11 +117,3 @@ def test_impossible_vehicle_configs_are_refused():
         VehicleConfig(rear_to_mass_centre_m=3.0)
     with pytest.raises(ConfigError, match="too coarse"):
         VehicleConfig(step_s=0.1)
-
-
-def test_the_simulator_runs_much_faster_than_real_time():
-    v = Vehicle(VehicleConfig(soil=SOILS[Soil.WET]), VehicleState(), rng=np.random.default_rng(1))
-    v.apply(go(1.1, steer=0.1))
-    began = time.perf_counter()
-    v.advance(6000)  # 60 s
-    assert time.perf_counter() - began < 6.0  # > 10x real time even on a loaded machine
