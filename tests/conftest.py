@@ -1,4 +1,5 @@
-"""Builders shared by the core tests: running the `paddy` command line, route.csv files."""
+"""Fixtures shared by the core tests: running the `paddy` command line, route.csv files
+(checks and builders without fixtures: `checkers.py`, `builders.py`)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from paddy.cli import main
 from paddy.route import Route, write_csv
 from paddy.sim.scenario import straight_route
 from paddy.vehicle import ROTARY_CULTIVATOR
+
+pytest.register_assert_rewrite("checkers")  # the shared checkers' asserts explain themselves
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,32 @@
+"""Readable builders of what tests plan and drive on: fields and routes."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+from paddy.field import Field
+from paddy.route import Route, SegmentKind, Waypoint
+
+
+def rectangle(width_m: float, depth_m: float, *, x0: float = 0.0, y0: float = 0.0,
+              **options) -> Field:
+    """A `width_m` (east) x `depth_m` (north) paddy with its south-west corner at (x0, y0),
+    local frame; `options` go to `Field.from_vertices` (entrance, name, ...)."""
+    return Field.from_vertices([(x0, y0), (x0 + width_m, y0), (x0 + width_m, y0 + depth_m),
+                                (x0, y0 + depth_m)], **options)
+
+
+def route_through(points: Iterable[tuple[float, float]], *, heading: float = 0.0,
+                  kind: SegmentKind = SegmentKind.INNER_TRACK, **flags) -> Route:
+    """Waypoints at `points` (implement centre, m), all of one heading, kind and `flags`
+    (hitch, wings, reverse, speed_mps, lbo_m)."""
+    return Route(tuple(Waypoint(x=x, y=y, heading=heading, kind=kind, **flags)
+                       for x, y in points))
+
+
+def moved(route: Route, *, dx: float = 0.0, dy: float = 0.0, **changes) -> Route:
+    """`route` shifted by (dx, dy) metres, every waypoint also given `changes` (kind, hitch,
+    ...); the info is kept."""
+    return Route(tuple(dataclasses.replace(w, x=w.x + dx, y=w.y + dy, **changes)
+                       for w in route.waypoints), dict(route.info))
