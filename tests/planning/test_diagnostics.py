@@ -4,8 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from builders import rectangle, route_through
+from checkers import assert_route_drivable
 
-from paddy.field import Field
 from paddy.planning.diagnostics import (
     TURN_TOL_RAD,
     ConvexField,
@@ -17,15 +18,8 @@ from paddy.planning.diagnostics import (
 from paddy.route import Route, SegmentKind, Waypoint
 from paddy.vehicle import Implement, Tractor
 
-FIELD = Field.from_vertices([(0, 0), (60, 0), (60, 40), (0, 40)])
+FIELD = rectangle(60.0, 40.0)
 IMPLEMENT, TRACTOR = Implement(width_m=2.2, offset_m=1.6), Tractor()
-
-
-def _route(points, heading=0.0, **flags):
-    return Route(tuple(
-        Waypoint(x=x, y=y, heading=heading, kind=SegmentKind.INNER_TRACK, hitch=True, **flags)
-        for x, y in points
-    ))
 
 
 def test_convex_field_clearance_is_the_distance_to_the_nearest_edge():
@@ -36,8 +30,8 @@ def test_convex_field_clearance_is_the_distance_to_the_nearest_edge():
 
 
 def test_a_straight_track_well_inside_passes():
-    route = _route([(5.0, 20.0), (15.0, 20.0), (25.0, 20.0)])
-    assert check_route(FIELD, route, TRACTOR, IMPLEMENT) == []
+    route = route_through([(5.0, 20.0), (15.0, 20.0), (25.0, 20.0)], hitch=True)
+    assert_route_drivable(FIELD, route, TRACTOR, IMPLEMENT)
 
 
 @pytest.mark.parametrize(
@@ -49,14 +43,15 @@ def test_a_straight_track_well_inside_passes():
     ],
 )
 def test_failures_are_reported_by_check_and_waypoint(points, check):
-    problems = check_route(FIELD, _route(points), TRACTOR, IMPLEMENT)
+    problems = check_route(FIELD, route_through(points, hitch=True), TRACTOR, IMPLEMENT)
     assert check in {p.check for p in problems}
     assert all(0 <= p.index < len(points) for p in problems)
 
 
 def test_unfolded_wings_are_checked_with_their_width():
     harrow = Implement(width_m=2.4, wings_width_m=5.64, offset_m=1.7)
-    route = _route([(10.0, 2.0), (20.0, 2.0)], wings=True)  # 2.82 m half-width at 2 m
+    # 2.82 m half-width at 2 m
+    route = route_through([(10.0, 2.0), (20.0, 2.0)], hitch=True, wings=True)
     checks = {p.check for p in check_route(FIELD, route, TRACTOR, harrow)}
     assert {"inside_operating_limit", "implement_outline"} <= checks
 
@@ -84,4 +79,4 @@ def test_outlines_are_checked_between_waypoints_only_where_the_heading_turns():
     # a straight's corners move on straight lines: inside at both ends is inside throughout
     assert np.count_nonzero(whole_owner <= 2) == 3 < np.count_nonzero(owner <= 2)
     assert np.array_equal(whole[whole_owner > 2], every[owner > 2])
-    assert check_route(FIELD, route, TRACTOR, IMPLEMENT) == []
+    assert_route_drivable(FIELD, route, TRACTOR, IMPLEMENT)
