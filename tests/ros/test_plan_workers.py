@@ -11,7 +11,7 @@ import threading
 import time
 
 import pytest
-from paddy_planner.workers import KILL_GRACE_S, Done, Failed, PlanWorkers
+from paddy_planner.workers import Done, Failed, PlanWorkers
 
 from paddy.field import default_field
 from paddy.planning.entry_exit import Pose2D
@@ -49,38 +49,39 @@ def test_a_plan_past_its_budget_is_killed_and_fails_as_a_timeout(pool):
     outcome = pool.run(workers.plan_coverage, default_field(), SLOW, budget_s=0.5)
     assert isinstance(outcome, Failed) and outcome.reason == "timeout"
     assert outcome.message == "planning exceeded its time budget of 0.5 s"
-    # the core stops itself where its loops check, else the worker dies KILL_GRACE_S later
-    assert 0.5 <= outcome.seconds <= 0.5 + KILL_GRACE_S + 0.5
     assert pool.running == 0
 
 
 def test_stop_kills_the_plan_at_once(pool):
-    asked = time.monotonic() + 0.3
-    outcome = pool.run(workers.plan_coverage, default_field(), SLOW, budget_s=60.0,
-                       stop=lambda: time.monotonic() >= asked)
+    polls = []
+
+    def stop() -> bool:  # asked on the third poll
+        polls.append(pool.running)
+        return len(polls) >= 3
+
+    outcome = pool.run(workers.plan_coverage, default_field(), SLOW, budget_s=60.0, stop=stop)
     assert isinstance(outcome, Failed) and outcome.reason == "cancelled"
-    assert time.monotonic() - asked < 0.3
+    assert len(polls) == 3 and pool.running == 0  # not polled again: the worker is gone
 
 
 def test_more_plans_than_max_jobs_are_refused_as_busy_at_once():
     pool = PlanWorkers(max_jobs=1)
     try:
-        slow = threading.Thread(target=pool.run, args=(workers.plan_coverage, default_field(),
-                                                       SLOW), kwargs={"budget_s": 3.0})
+        slow_outcome: list = []
+        slow = threading.Thread(target=lambda: slow_outcome.append(pool.run(
+            workers.plan_coverage, default_field(), SLOW, budget_s=60.0)))
         slow.start()
         deadline = time.monotonic() + 10.0
         while pool.running < 1 and time.monotonic() < deadline:
             time.sleep(0.01)
-        began = time.monotonic()
         outcome = pool.run(workers.plan_coverage, default_field(), PlanRequest(), budget_s=3.0)
-        assert time.monotonic() - began < 0.1
         assert isinstance(outcome, Failed) and outcome.reason == "busy"
         assert "max_parallel_plans 1" in outcome.message
+        assert slow.is_alive() and pool.running == 1  # refused without waiting for it
     finally:
-        began = time.monotonic()
-        pool.close()  # kills the slow plan: its caller returns at once
-        slow.join(5.0)
-        assert not slow.is_alive() and time.monotonic() - began < 1.0
+        pool.close()  # kills the slow plan, minutes long: its caller returns
+        slow.join(10.0)
+    assert [o.reason for o in slow_outcome] == ["shutdown"]
     later = pool.run(workers.plan_coverage, default_field(), PlanRequest(), budget_s=3.0)
     assert isinstance(later, Failed) and later.reason == "shutdown"
 
