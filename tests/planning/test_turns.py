@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from checkers import assert_arcs_at_least, assert_joined
 
 from paddy.errors import PlanningError
-from paddy.planning.diagnostics import arc_radii
 from paddy.planning.turns import (
     CTurn,
     Leg,
@@ -27,16 +27,6 @@ R = 4.0
 
 def _end(pieces):
     return pieces[-1][0][-1]
-
-
-def _assert_continuous(pieces):
-    for (a, _), (b, _) in itertools.pairwise(pieces):
-        assert b[0] == pytest.approx(a[-1])
-
-
-def _arc_radii_of(pieces):
-    radii = [arc_radii(p[:, :2]) for p, _ in pieces if len(p) > 2]
-    return np.concatenate(radii) if radii else np.zeros(0)
 
 
 # --- arcs ------------------------------------------------------------------------------
@@ -89,14 +79,14 @@ def test_transform_and_to_frame_are_inverse():
 )
 def test_x_turn_reaches_the_next_track_with_arcs_of_r_and_one_reverse(dx, lateral):
     pieces = XTurn(R).canonical(dx, lateral)
-    _assert_continuous(pieces)
+    assert_joined([p for p, _ in pieces])
     assert _end(pieces) == pytest.approx([dx, lateral, math.copysign(math.pi, lateral)])
     reversing = [p for p, rev in pieces if rev]
     assert len(reversing) == 1
     back = reversing[0]
     # reverse straight: 2R - |s|, e.g. 2 * 4 - 2.1 = 5.9 m
     assert np.hypot(*(back[-1, :2] - back[0, :2])) == pytest.approx(2 * R - abs(lateral))
-    assert _arc_radii_of(pieces).min() >= R - 1e-6
+    assert_arcs_at_least([p for p, _ in pieces], R)
 
 
 def test_x_turn_refuses_tracks_2r_apart():
@@ -118,14 +108,14 @@ def test_x_turn_refuses_tracks_2r_apart():
 )
 def test_c_turn_is_two_arcs_of_r_and_their_tangent(dx, lateral, straight_m):
     pieces = CTurn(R).canonical(dx, lateral)
-    _assert_continuous(pieces)
+    assert_joined([p for p, _ in pieces])
     assert _end(pieces) == pytest.approx([dx, lateral, math.copysign(math.pi, lateral)], abs=1e-9)
     assert not any(rev for _, rev in pieces)
     tangent = pieces[1][0]
     assert np.hypot(*(tangent[-1, :2] - tangent[0, :2])) == pytest.approx(straight_m)
     turned = sum(abs(p[-1, 2] - p[0, 2]) for p, _ in pieces)
     assert turned == pytest.approx(math.pi)
-    assert _arc_radii_of(pieces).min() >= R - 1e-6
+    assert_arcs_at_least([p for p, _ in pieces], R)
 
 
 def test_c_turn_refuses_tracks_closer_than_2r():
