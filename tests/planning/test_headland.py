@@ -5,10 +5,12 @@ import math
 
 import numpy as np
 import pytest
+from builders import rectangle
+from checkers import assert_arcs_at_least, assert_inside_levee, assert_joined
 
 from paddy.errors import PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, arc_radii, pose_clearance
+from paddy.planning.diagnostics import ConvexField, arc_radii
 from paddy.planning.headland import (
     SEARCH_STEP_M,
     SHORTEST_WINDOW_M,
@@ -29,6 +31,7 @@ from paddy.route import SegmentKind
 
 W, WO, R = 2.2, 0.1, 4.0
 LIMITS = TillageConfig().limits()
+RECTANGLE = rectangle(60.0, 50.0)
 
 
 def test_operating_limit_follows_eq_3_3():
@@ -128,13 +131,10 @@ def test_corner_turn_reverses_into_the_corner_inside_the_levee(theta_deg, loop):
     assert legs[-1].reverse
     assert legs[-1].end[:2] == pytest.approx(target[:2], abs=1e-9)
     assert math.cos(legs[-1].end[2] - target[2]) == pytest.approx(1.0)
-    # outlines keep the margin, the implement centre 0.5 w, from the levee
-    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
-    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6
-    # every arc of the rear-axle path has radius >= R
-    for leg in legs:
-        if len(leg.poses) > 2:
-            assert arc_radii(leg.poses[:, :2]).min() >= R - 1e-6
+    # outlines keep the margin, the implement centre 0.5 w, from the levee; every arc of the
+    # rear-axle path has radius >= R
+    assert_inside_levee(cf, poses, LIMITS)
+    assert_arcs_at_least([leg.poses for leg in legs], R)
     # the implement centre on the next pass starts p_k past the previous edge's crossing
     # (or 0.5 w from it where the centre rule binds)
     start_centre = target[:2] - 1.6 * np.array([math.cos(target[2]), math.sin(target[2])])
@@ -160,14 +160,12 @@ def test_shortest_corner_turn_ends_no_later_and_drives_no_farther(theta_deg):
     assert t + sum(leg.length_m for leg in legs) <= (
         latest + sum(leg.length_m for leg in latest_legs) + 1e-9
     )
-    poses = np.vstack([leg.poses for leg in legs])
-    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert_inside_levee(cf, np.vstack([leg.poses for leg in legs]), LIMITS)
     assert legs[-1].end[:2] == pytest.approx(target[:2], abs=1e-9)
 
 
 def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
-    cf = ConvexField(field.vertices)
+    cf = ConvexField(RECTANGLE.vertices)
     offsets = headland_offsets(4, W, WO, 0.05)
     passes = headland_passes(cf, offsets, 0, LIMITS)
     assert len(passes) == 16  # 4 rounds x 4 edges
@@ -175,33 +173,25 @@ def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
     work = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_PASS]
     assert len(work) == 16 and all(leg.hitch for leg in work)
     assert all(not leg.hitch for leg in legs if leg.kind is SegmentKind.CORNER_TURN)
-    for a, b in itertools.pairwise(legs):
-        assert b.poses[0][:2] == pytest.approx(a.end[:2])
-        assert math.cos(b.poses[0][2] - a.end[2]) == pytest.approx(1.0)
-    poses = np.vstack([leg.poses for leg in legs])
-    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
+    assert_joined([leg.poses for leg in legs])
+    assert_inside_levee(cf, np.vstack([leg.poses for leg in legs]), LIMITS)
 
 
 def test_headland_too_narrow_for_a_corner_turn_is_refused():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
-    cf = ConvexField(field.vertices)
+    cf = ConvexField(RECTANGLE.vertices)
     passes = headland_passes(cf, headland_offsets(1, W, WO, 0.05), 0, LIMITS)
     with pytest.raises(PlanningError, match="headland is too narrow"):
         headland_legs(cf, passes, LIMITS, cover_band_m=2.25)  # n_h = 1: d_HL = 2.2 + 0.05
 
 
 def test_connection_turns_to_run_along_the_edge_ahead():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
-    cf = ConvexField(field.vertices)
+    cf = ConvexField(RECTANGLE.vertices)
     exit_pose = np.array([45.0, 25.0, 0.0])  # heading east into edge 1 (x = 60)
     first_edge, legs, (_, direction, _, t_hi) = connection_start(cf, exit_pose, LIMITS)
     assert first_edge == 2  # the round starts on the edge after the one ahead
     assert direction == pytest.approx([0.0, 1.0])  # counter-clockwise along edge 1: north
     assert legs[0].end[:2] == pytest.approx([45.0 + R, 25.0 + R])  # a left quarter circle of R
     assert t_hi > 0.0
-
-
-RECTANGLE = Field.from_vertices([(0, 0), (60, 0), (60, 50), (0, 50)])
 
 
 def test_a_clean_up_drives_each_outermost_pass_back_from_the_corner_it_ran_into():
@@ -252,14 +242,9 @@ def test_clean_ups_till_the_notch_each_outermost_pass_leaves_and_stay_inside():
         ended = (work[i - 1].end[:2] - 1.6 * ahead) @ ahead
         assert (work[i].poses[0][:2] + 1.6 * ahead) @ ahead > ended + 2.0
         assert (work[i].end[:2] + 1.6 * ahead) @ ahead <= ended + 1e-9
-    for a, b in itertools.pairwise(legs):
-        assert b.poses[0][:2] == pytest.approx(a.end[:2])
-    poses = np.vstack([leg.poses for leg in legs])
-    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
-    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6
-    for leg in legs:
-        if len(leg.poses) > 2:
-            assert arc_radii(leg.poses[:, :2]).min() >= R - 1e-6
+    assert_joined([leg.poses for leg in legs])
+    assert_inside_levee(cf, np.vstack([leg.poses for leg in legs]), LIMITS)
+    assert_arcs_at_least([leg.poses for leg in legs], R)
 
 
 @pytest.mark.parametrize("threshold", [9.9, 7.3, 4.0, 0.6, 0.0])
@@ -308,8 +293,5 @@ def test_outermost_passes_shift_out_to_the_margin_and_back_before_their_corner_t
     for back, p in zip(after, outer, strict=True):
         assert back.reverse and back.kind is SegmentKind.CORNER_TURN
         assert cf.distances(back.end[:2])[p.edge] == pytest.approx(p.offset_m)
-    for a, b in itertools.pairwise(legs):
-        assert b.poses[0][:2] == pytest.approx(a.end[:2])
-    poses = np.vstack([leg.poses for leg in legs])
-    assert pose_clearance(cf, poses, LIMITS.body).min() >= LIMITS.margin_m - 1e-6
-    assert pose_clearance(cf, poses, LIMITS.points[-1:]).min() >= 0.5 * W - 1e-6
+    assert_joined([leg.poses for leg in legs])
+    assert_inside_levee(cf, np.vstack([leg.poses for leg in legs]), LIMITS)
