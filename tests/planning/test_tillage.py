@@ -1,17 +1,24 @@
 """The tillage planner on the reference fields: diagnostics, coverage, radii, continuity."""
 
 import functools
-import itertools
 import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from builders import rectangle
+from checkers import (
+    assert_covers,
+    assert_joined,
+    assert_rear_axle_arcs_at_least,
+    assert_route_drivable,
+    ideal_coverage,
+)
 from shapely.geometry import MultiPoint
 
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
-from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.planning.diagnostics import ConvexField, rear_axle_xy
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import (
     TillageConfig,
@@ -26,7 +33,7 @@ from paddy.planning.tillage import (
 from paddy.planning.tracks import inner_tracks
 from paddy.planning.turns import CTurn, XTurn
 from paddy.route import KMH, Route, SegmentKind
-from paddy.sim.coverage import CoverageRaster, CoverageReport
+from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
 
 FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
@@ -40,13 +47,6 @@ TRACTOR = Tractor(min_turn_radius_m=R)
 def _plan(name: str, pattern: TurnPattern) -> Route:
     config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, pattern=pattern)
     return plan_tillage(reference_field(name), config)
-
-
-def _coverage(field: Field, route: Route, implement: Implement = IMPLEMENT) -> CoverageReport:
-    """Ideal-following coverage of `route` (5 cm raster)."""
-    raster = CoverageRaster(field)
-    raster.sweep_route(route, implement)
-    return raster.report()
 
 
 CASES = [
@@ -63,26 +63,17 @@ CASES = [
 def test_route_passes_every_diagnostic(name, pattern):
     # implement centres 0.5 w inside the levee, no turn sharper than R, tractor and
     # implement outlines inside the levee at every waypoint and every 0.1 m between
-    route = _plan(name, pattern)
-    assert check_route(reference_field(name), route, TRACTOR, IMPLEMENT) == []
+    assert_route_drivable(reference_field(name), _plan(name, pattern), TRACTOR, IMPLEMENT)
 
 
 @pytest.mark.parametrize(("name", "pattern"), CASES)
 def test_ideal_following_covers_99_percent_and_nothing_outside(name, pattern):
-    report = _coverage(reference_field(name), _plan(name, pattern))
-    assert report.outside_m2 == 0.0
-    assert report.covered_pct >= 99.0
+    assert_covers(reference_field(name), _plan(name, pattern), IMPLEMENT, at_least_pct=99.0)
 
 
 @pytest.mark.parametrize(("name", "pattern"), CASES)
 def test_every_arc_of_the_tractor_path_has_radius_at_least_r(name, pattern):
-    route = _plan(name, pattern)
-    axle = rear_axle_xy(route, IMPLEMENT)
-    reverse = route.column("reverse").astype(bool)
-    # triples within one run of travel direction (a cusp is no arc)
-    same = reverse[1:-1] == reverse[2:]
-    radii = arc_radii(axle)[same]
-    assert radii.min() >= R * (1.0 - 1e-6)
+    assert_rear_axle_arcs_at_least(_plan(name, pattern), IMPLEMENT, R)
 
 
 @pytest.mark.parametrize(("name", "pattern"), CASES)
@@ -174,8 +165,10 @@ def test_outermost_passes_shift_out_to_work_the_margin_from_the_levee():
     # reversed onto 0.05 m from the levee, then an S out to the 0.01 m margin
     assert worked_at(plain, 0.5 * IMPLEMENT.width_m + 0.01) == 0.0
     assert worked_at(shifted, 0.5 * IMPLEMENT.width_m + 0.01) > 100.0
-    assert _coverage(field, shifted).covered_pct > _coverage(field, plain).covered_pct + 0.15
-    assert not check_route(field, shifted, TRACTOR, IMPLEMENT)
+    gain = (ideal_coverage(field, shifted, IMPLEMENT).covered_pct
+            - ideal_coverage(field, plain, IMPLEMENT).covered_pct)
+    assert gain > 0.15
+    assert_route_drivable(field, shifted, TRACTOR, IMPLEMENT)
 
 
 # --- options --------------------------------------------------------------------------
@@ -204,7 +197,7 @@ def test_angle_search_is_no_slower_than_the_longest_edge(name, pattern):
     searched = _searched(name, pattern)
     default = _plan(name, pattern).info["predicted_time_s"]["total"]
     assert searched.info["predicted_time_s"]["total"] <= default + 1e-6
-    assert check_route(reference_field(name), searched, TRACTOR, IMPLEMENT) == []
+    assert_route_drivable(reference_field(name), searched, TRACTOR, IMPLEMENT)
 
 
 def test_screened_angle_search_finds_the_exhaustive_searchs_plan():
@@ -252,10 +245,9 @@ def test_concave_field_is_refused_with_a_clear_message():
 
 
 def test_implement_wider_than_the_field_is_refused():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 8), (0, 8)])
     config = TillageConfig(implement=Implement(width_m=9.0), overlap_init_m=0.1)
     with pytest.raises(PlanningError, match=r"implement width 9\.0 m does not fit"):
-        plan_tillage(field, config)
+        plan_tillage(rectangle(60.0, 8.0), config)
 
 
 @pytest.mark.parametrize(
@@ -292,7 +284,7 @@ def test_a_field_too_small_for_inner_tracks_is_worked_in_headland_rounds(pattern
     assert route.info["headland_only"] and "X and C give the same route" in route.info["note"]
     assert (route.info["n_h"], route.info["n_i"]) == (4, 0)
     assert {w.kind for w in route.waypoints} == {SegmentKind.HEADLAND_PASS, SegmentKind.CORNER_TURN}
-    assert check_route(field, route, TRACTOR, IMPLEMENT) == []
+    assert_route_drivable(field, route, TRACTOR, IMPLEMENT)
     other = PATTERNS[1 - PATTERNS.index(pattern)]
     assert route.xy.tolist() == _plan("trapezoid", other).xy.tolist()
     raster = CoverageRaster(field)
@@ -324,8 +316,8 @@ def test_corner_clean_ups_trade_route_time_for_coverage():
     cleaned = _plan("trapezoid", TurnPattern.X)
     coverage = {}
     for name, route in (("plain", plain), ("cleaned", cleaned)):
-        assert check_route(field, route, TRACTOR, IMPLEMENT) == []
-        coverage[name] = _coverage(field, route).covered_pct
+        assert_route_drivable(field, route, TRACTOR, IMPLEMENT)
+        coverage[name] = ideal_coverage(field, route, IMPLEMENT).covered_pct
     # without them every corner keeps its notch; with them the clean-ups' work and their
     # half turns and reversing make the route half as long again
     assert coverage["plain"] == pytest.approx(95.49, abs=0.05)
@@ -394,16 +386,13 @@ def _random_fields(seed: int, count: int) -> list[Field]:
 @pytest.mark.parametrize("field", _random_fields(4242, 3), ids=lambda f: f.name)
 def test_seeded_random_fields_plan_inside_the_levee(field):
     route = plan_tillage(field, TillageConfig(pattern=TurnPattern.X))
-    assert check_route(field, route, Tractor(), Implement()) == []
-    report = _coverage(field, route, Implement())
-    assert report.outside_m2 == 0.0
-    assert report.covered_pct >= 98.0
+    assert_route_drivable(field, route, Tractor(), Implement())
+    assert_covers(field, route, Implement(), at_least_pct=98.0)
 
 
 def _square_layout():
     """Inner tracks of an 80 x 60 m rectangle, running east (4 headland passes' border)."""
-    field = Field.from_vertices([(0, 0), (80, 0), (80, 60), (0, 60)])
-    return inner_tracks(field, width_m=2.2, inner_border_m=8.55, overlap_init_m=0.1,
+    return inner_tracks(rectangle(80.0, 60.0), width_m=2.2, inner_border_m=8.55, overlap_init_m=0.1,
                         overlap_min_m=0.07, angle_rad=0.0)
 
 
@@ -427,8 +416,7 @@ def test_connect_tracks_joins_any_order_with_alternating_directions():
     assert tracks[0].poses[0, :2] == pytest.approx(entry_end - np.array([1.6, 0.0]))
     turns = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_TURN]
     assert any(leg.reverse for leg in turns)  # the X turn between tracks 1 and 2
-    for a, b in itertools.pairwise(legs):
-        assert b.poses[0, :2] == pytest.approx(a.end[:2])
+    assert_joined([leg.poses for leg in legs])
 
 
 def test_connect_tracks_without_fallback_refuses_close_tracks():
@@ -459,7 +447,7 @@ def test_a_genetic_track_order_shortens_the_c_patterns_headland_turning(name):
     config = TillageConfig(implement=IMPLEMENT, tractor=TRACTOR, pattern=TurnPattern.C,
                            orderer=GeneticOrder(seed=0))
     optimised = plan_tillage(field, config)
-    assert check_route(field, optimised, TRACTOR, IMPLEMENT) == []
+    assert_route_drivable(field, optimised, TRACTOR, IMPLEMENT)
     turning = {r is optimised: r.info["predicted_distance_m"]["headland_turn"]
                for r in (gathering, optimised)}
     assert turning[True] < 0.85 * turning[False]
