@@ -5,15 +5,15 @@ import math
 
 import numpy as np
 import pytest
+from checkers import assert_rear_axle_arcs_at_least, assert_route_drivable, ideal_coverage
 
 from paddy.errors import PlanningError
 from paddy.field import Field
-from paddy.planning.diagnostics import ConvexField, arc_radii, check_route, rear_axle_xy
+from paddy.planning.diagnostics import ConvexField
 from paddy.planning.headland import CURVE_MAX_TURN_DEG, headland_offsets, headland_passes
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import TillageConfig
 from paddy.route import Route, SegmentKind
-from paddy.sim.coverage import CoverageRaster
 
 W, WO = 2.2, 0.1
 REQUEST = PlanRequest()
@@ -47,14 +47,9 @@ def total_time_s(route: Route) -> float:
 def assert_plan_holds(field: Field, route: Route) -> None:
     """Every diagnostic passes, the tractor path keeps radius >= R, the swaths stay inside."""
     tractor, implement = REQUEST.tillage_config().tractor, REQUEST.tillage_config().implement
-    assert check_route(field, route, tractor, implement) == []
-    reverse = route.column("reverse").astype(bool)
-    same = reverse[1:-1] == reverse[2:]  # triples within one travel direction: a cusp is no arc
-    radii = arc_radii(rear_axle_xy(route, implement))[same]
-    assert radii.min() >= tractor.min_turn_radius_m * (1.0 - 1e-6)
-    raster = CoverageRaster(field)
-    raster.sweep_route(route, implement)
-    assert raster.report().outside_m2 < 0.5
+    assert_route_drivable(field, route, tractor, implement)
+    assert_rear_axle_arcs_at_least(route, implement, tractor.min_turn_radius_m)
+    assert ideal_coverage(field, route, implement).outside_m2 < 0.5
 
 
 @pytest.mark.parametrize("vertices", [40, 400])
