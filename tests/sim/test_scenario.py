@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from builders import moved, rectangle
 
 from paddy.errors import ConfigError
-from paddy.field import Field
 from paddy.route import Route, SegmentKind
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
@@ -31,8 +31,7 @@ ROUTE = c_turn_route(work_kmh=4.0, turn_kmh=2.0)
 
 @pytest.fixture(scope="module")
 def noisy():
-    field = Field.from_vertices([(-6, -6), (40, -6), (40, 15), (-6, 15)])
-    return simulate(ROUTE, seed=4, field=field)
+    return simulate(ROUTE, seed=4, field=rectangle(46.0, 21.0, x0=-6.0, y0=-6.0))
 
 
 def test_a_noisy_run_reports_the_issue_metrics(noisy):
@@ -52,7 +51,7 @@ def test_a_noisy_run_reports_the_issue_metrics(noisy):
 
 
 def test_leaving_the_field_is_counted_as_boundary_violations():
-    small = Field.from_vertices([(-6, -6), (27, -6), (27, 15), (-6, 15)])
+    small = rectangle(33.0, 21.0, x0=-6.0, y0=-6.0)
     result = simulate(ROUTE, seed=4, field=small, sim_config=SimConfig(max_time_s=40.0))
     assert result.boundary_violations() > 10
     # the turn reaches x = 25 + 1.6 + 4 for the rear axle; the front overhang goes farther
@@ -61,9 +60,7 @@ def test_leaving_the_field_is_counted_as_boundary_violations():
 
 def entering_route(kind: SegmentKind) -> Route:
     """The implement starting 3 m outside the west levee, driving east into the field."""
-    line = straight_route(20.0, speed_kmh=2.0)
-    return Route(tuple(dataclasses.replace(w, x=w.x - 3.0, y=10.0, kind=kind, hitch=False)
-                       for w in line.waypoints))
+    return moved(straight_route(20.0, speed_kmh=2.0), dx=-3.0, dy=10.0, kind=kind, hitch=False)
 
 
 @pytest.mark.parametrize(("kind", "through_gap"),
@@ -71,7 +68,7 @@ def entering_route(kind: SegmentKind) -> Route:
 def test_driving_through_the_entrance_on_the_entry_path_is_not_a_boundary_violation(
     kind, through_gap
 ):
-    gated = Field.from_vertices([(0, 0), (40, 0), (40, 20), (0, 20)], entrance=(0.0, 10.0))
+    gated = rectangle(40.0, 20.0, entrance=(0.0, 10.0))
     result = simulate(entering_route(kind), seed=0, field=gated)
     assert result.final_state == TrackerState.FINISHED
     assert (result.boundary_violations() == 0) is through_gap
@@ -143,8 +140,7 @@ def test_paddy_simulate_takes_a_route_csv_in_its_fields_projected_frame(tmp_path
         "crs EPSG:5186\n212900 410200\n212940 410200\n212940 410220\n212900 410220\n"
     )
     field = read_field(tmp_path / "field.txt")
-    line = straight_route(20.0, speed_kmh=4.0)
-    inside = Route(tuple(dataclasses.replace(w, x=w.x + 8.0, y=10.0) for w in line.waypoints))
+    inside = moved(straight_route(20.0, speed_kmh=4.0), dx=8.0, dy=10.0)
     write_csv(inside, tmp_path / "in.csv", implement=ROTARY_CULTIVATOR, georef=field.georef)
     out = tmp_path / "run"
     assert main(["simulate", str(tmp_path / "in.csv"), "--field", str(tmp_path / "field.txt"),
@@ -162,18 +158,11 @@ def corner_exit_route() -> Route:
     travelling west, hitch up) to a cusp at x = -8, then the pass east, hitch down, 30 m."""
     back = straight_route(8.0, heading=math.pi, reverse=True, speed_kmh=2.0)
     work = straight_route(30.0, speed_kmh=4.0, spacing_m=10.0)
-    return Route(
-        tuple(dataclasses.replace(w, kind=SegmentKind.CORNER_TURN, hitch=False)
-              for w in back.waypoints)
-        + tuple(dataclasses.replace(w, x=w.x - 8.0, kind=SegmentKind.HEADLAND_PASS)
-                for w in work.waypoints[1:])
-    )
+    return moved(back, kind=SegmentKind.CORNER_TURN, hitch=False).then(
+        moved(work, dx=-8.0, kind=SegmentKind.HEADLAND_PASS).waypoints[1:])
 
 
-LEVEE_8CM = Field.from_vertices(
-    [(-20, -10), (40, -10), (40, 0.5 * ROTARY_CULTIVATOR.width_m + 0.08),
-     (-20, 0.5 * ROTARY_CULTIVATOR.width_m + 0.08)]
-)
+LEVEE_8CM = rectangle(60.0, 10.0 + 0.5 * ROTARY_CULTIVATOR.width_m + 0.08, x0=-20.0, y0=-10.0)
 """A levee 8 cm beyond the pass's left implement edge (north of the line y = 0)."""
 
 
