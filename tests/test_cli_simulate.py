@@ -2,14 +2,14 @@
 writing their files, and the output folder never mixes two runs."""
 
 import csv
-import dataclasses
 import json
 import math
 
 import pytest
+from builders import moved, route_through
 
 from paddy.commands.simulate import EXIT_RUN_FAILED, OUTPUTS
-from paddy.route import MAX_STEP_M, Route, write_csv
+from paddy.route import MAX_STEP_M, write_csv
 from paddy.sim.scenario import straight_route
 from paddy.vehicle import ROTARY_CULTIVATOR
 
@@ -115,9 +115,7 @@ def test_a_run_ending_in_safe_stop_writes_its_files_and_exits_3(tmp_path, paddy)
     line = straight_route(12.0, speed_kmh=4.0)
     # a 6 m sidestep at the end of the line: no tractor follows it, the lateral error grows
     # past TrackerConfig.max_lateral_error_m and the tracker stops safe
-    kinked = Route(line.waypoints + tuple(
-        dataclasses.replace(line[-1], x=x, y=6.0) for x in (12.0, 14.0)
-    ))
+    kinked = line.then(route_through([(12.0, 6.0), (14.0, 6.0)], hitch=True))
     run = simulate(paddy, write_route(tmp_path / "kink.csv", kinked), tmp_path / "out")
     assert run.code == EXIT_RUN_FAILED == 3
     assert {p.name for p in (tmp_path / "out").iterdir()} == set(OUTPUTS)
@@ -129,8 +127,7 @@ def test_a_run_ending_in_safe_stop_writes_its_files_and_exits_3(tmp_path, paddy)
 
 def test_a_run_that_crosses_the_levee_exits_3(tmp_path, paddy, field_file):
     # from x = 20 m to 41 m of the 40 m long field: over the east levee at the end
-    past = Route(tuple(dataclasses.replace(w, x=w.x + 20.0, y=10.0)
-                       for w in straight_route(21.0, speed_kmh=4.0).waypoints))
+    past = moved(straight_route(21.0, speed_kmh=4.0), dx=20.0, dy=10.0)
     source = write_route(tmp_path / "past.csv", past, field_file)
     run = simulate(paddy, source, tmp_path / "out", "--field", field_file)
     assert run.code == EXIT_RUN_FAILED
@@ -167,8 +164,7 @@ def first_rows(path, n: int) -> list[dict[str, str]]:
 def test_route_csv_and_trajectory_csv_of_one_run_overlay_in_the_fields_projected_frame(
     tmp_path, paddy, field_file
 ):
-    line = straight_route(20.0, speed_kmh=4.0)
-    inside = Route(tuple(dataclasses.replace(w, x=w.x + 8.0, y=10.0) for w in line.waypoints))
+    inside = moved(straight_route(20.0, speed_kmh=4.0), dx=8.0, dy=10.0)
     source = write_route(tmp_path / "in.csv", inside, field_file)
     out = tmp_path / "out"
     assert simulate(paddy, source, out, "--field", field_file).code == 0
