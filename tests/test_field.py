@@ -1,4 +1,5 @@
-"""Field input: reference fields, GeoJSON and projected text readers, refusals by message."""
+"""Field input: reference fields, GeoJSON and projected text readers, refusals by message;
+properties: random convex fields parse and round trip, random garbage is refused in one line."""
 
 import json
 import math
@@ -6,11 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Point
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LineString, MultiPoint, Point, Polygon
+from shapely.geometry.polygon import orient
 
 from paddy.errors import FieldError
 from paddy.field import (
+    MIN_AREA_M2,
     REFERENCE_FIELDS,
+    SURVEY_TOLERANCE_M,
+    Field,
     default_field,
     field_from_geojson,
     field_from_text,
@@ -280,6 +287,11 @@ def test_concave_field_is_accepted_at_construction():
         ("crs.geojson", json.dumps({**polygon(square_lonlat()), "crs": {
             "type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::5186"}}}),
          "is not WGS84"),
+        ("crs_string.geojson", json.dumps({**polygon(square_lonlat()), "crs": "EPSG:4326"}),
+         "GeoJSON crs must be an object"),
+        ("properties.geojson", json.dumps({"type": "Feature", "properties": [["name", "a"]],
+                                           "geometry": polygon(square_lonlat())}),
+         "GeoJSON Feature properties must be an object"),
     ],
 )
 def test_bad_field_input_is_refused_with_a_message_naming_the_problem(
@@ -319,3 +331,131 @@ def test_field_area_uses_metres_not_degrees():
     field = field_from_geojson(polygon(square_lonlat()))
     assert field.area_m2 > 1000.0
     assert math.isclose(field.georef.origin_n, 0.0)
+
+
+# --- properties: random convex rings parse, round trip, and garbage is refused in one line -------
+
+PROPERTY = settings(max_examples=100, deadline=None, derandomize=True)
+
+
+@st.composite
+def convex_rings(draw, *, min_radius: float = 10.0, max_radius: float = 100.0) -> np.ndarray:
+    """A convex ring (n, 2) of 3-8 corners about the origin, counter-clockwise, no corner
+    sharper than 20 deg, at least twice MIN_AREA_M2 in the drawn units (metres, or degrees
+    scaled by the caller)."""
+    n = draw(st.integers(3, 8))
+    angles = sorted(draw(st.lists(st.floats(0.0, 2.0 * math.pi, exclude_max=True),
+                                  min_size=n, max_size=n, unique=True)))
+    radii = draw(st.lists(st.floats(min_radius, max_radius), min_size=n, max_size=n))
+    hull = MultiPoint([(r * math.cos(a), r * math.sin(a))
+                       for r, a in zip(radii, angles, strict=True)]).convex_hull
+    assume(isinstance(hull, Polygon) and hull.area >= 2.0 * MIN_AREA_M2 * (min_radius / 10.0)**2)
+    ring = np.asarray(orient(hull, sign=1.0).exterior.coords)[:-1]
+    edges = np.roll(ring, -1, axis=0) - ring
+    incoming = np.roll(edges, 1, axis=0)
+    turn = np.arctan2(incoming[:, 0] * edges[:, 1] - incoming[:, 1] * edges[:, 0],
+                      np.einsum("ij,ij->i", incoming, edges))
+    assume(np.degrees(math.pi - turn).min() >= 20.0)
+    return ring
+
+
+def field_text(points: np.ndarray, *, separator: str = " ", closed: bool = False) -> str:
+    """The projected text format of `points` (E, N metres), exact (repr) coordinates."""
+    rows = [*points, points[0]] if closed else list(points)
+    return "".join(f"{float(e)!r}{separator}{float(n)!r}\n" for e, n in rows)
+
+
+@PROPERTY
+@given(convex_rings(), st.floats(1e5, 9e5), st.floats(1e5, 9e5), st.sampled_from([" ", ",", "\t"]),
+       st.booleans(), st.booleans())
+def test_a_random_convex_field_in_the_text_format_parses_and_round_trips(
+    ring, east, north, separator, clockwise, closed
+):
+    points = (ring[::-1] if clockwise else ring) + np.array([east, north])
+    field = field_from_text(field_text(points, separator=separator, closed=closed))
+    assert field.is_convex() and field.boundary.exterior.is_ccw
+    assert (field.georef.origin_e, field.georef.origin_n) == tuple(np.floor(points.min(axis=0)))
+    # conditioned: on or inside the levee as given, a strip of the 5 cm tolerance at most less
+    drawn = Polygon(ring)
+    assert field.area_m2 <= drawn.area + 1e-6
+    assert field.area_m2 >= drawn.area - drawn.length * SURVEY_TOLERANCE_M
+    # written back in the format (projected coordinates) it reads as the same field
+    again = field_from_text(field_text(field.georef.to_projected(field.vertices)))
+    assert again.georef == field.georef
+    assert again.vertices == pytest.approx(field.vertices, abs=1e-9)
+
+
+@PROPERTY
+@given(convex_rings(min_radius=1e-4, max_radius=1e-3), st.floats(126.0, 129.5),
+       st.floats(34.0, 38.5))
+def test_a_random_convex_field_in_geojson_parses_and_round_trips(ring, lon, lat):
+    lonlat = ring + np.array([lon, lat])  # 10-100 m across in Korea
+    field = field_from_geojson(polygon([*lonlat.tolist(), lonlat[0].tolist()]))
+    assert field.is_convex() and field.area_m2 >= MIN_AREA_M2
+    assert field.georef.lonlat_input and field.georef.origin_e == 0.0
+    # the field's own corners as GeoJSON give the same corners again
+    corners = np.column_stack(field.georef.to_lonlat(field.vertices))
+    again = field_from_geojson(polygon([*corners.tolist(), corners[0].tolist()]))
+    assert len(again.vertices) == len(field.vertices)
+    assert again.area_m2 == pytest.approx(field.area_m2, rel=1e-6)
+    assert np.column_stack(again.georef.to_lonlat(again.vertices)) == pytest.approx(
+        corners, abs=1e-9)
+
+
+@PROPERTY
+@given(convex_rings(), st.booleans())
+def test_a_random_convex_ring_makes_a_field_whose_vertices_make_it_again(ring, clockwise):
+    field = Field.from_vertices(ring[::-1] if clockwise else ring)
+    assert field.is_convex() and field.boundary.exterior.is_ccw
+    assert np.array_equal(Field.from_vertices(field.vertices).vertices, field.vertices)
+
+
+def assert_refused_in_one_line(parse) -> None:
+    """`parse()` gives a field or raises a FieldError of one line; nothing else."""
+    try:
+        parse()
+    except FieldError as exc:
+        assert "\n" not in str(exc) and str(exc), repr(str(exc))
+
+
+JSON = st.recursive(
+    st.none() | st.booleans() | st.floats() | st.integers() | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(
+        st.sampled_from(["type", "coordinates", "geometry", "features", "properties", "crs",
+                         "entrance", "name", "Polygon", "Feature"]), inner, max_size=5),
+    max_leaves=30,
+)
+GEOJSON_TYPES = st.sampled_from(["Polygon", "MultiPolygon", "Feature", "FeatureCollection",
+                                 "Point", ""])
+
+
+@PROPERTY
+@given(st.text(max_size=300))
+def test_random_text_is_a_field_or_a_one_line_field_error(text):
+    assert_refused_in_one_line(lambda: field_from_text(text))
+
+
+@PROPERTY
+@given(st.binary(max_size=300), st.sampled_from(["field.txt", "field.geojson", "field.kml", "f"]))
+def test_random_bytes_in_a_file_are_a_field_or_a_one_line_field_error(tmp_path_factory, content,
+                                                                       name):
+    path = tmp_path_factory.mktemp("garbage") / name
+    path.write_bytes(content)
+    assert_refused_in_one_line(lambda: read_field(path))
+
+
+@PROPERTY
+@given(JSON, GEOJSON_TYPES, JSON)
+def test_random_json_is_a_field_or_a_one_line_field_error(obj, kind, coordinates):
+    assert_refused_in_one_line(lambda: field_from_geojson(obj))
+    geometry = {"type": kind, "coordinates": coordinates}
+    assert_refused_in_one_line(lambda: field_from_geojson(geometry))
+    feature = {"type": "Feature", "geometry": geometry, "properties": obj}
+    assert_refused_in_one_line(lambda: field_from_geojson(feature))
+    assert_refused_in_one_line(lambda: field_from_geojson({**geometry, "crs": obj}))
+
+
+@PROPERTY
+@given(st.lists(st.lists(st.floats() | st.integers(-10**6, 10**6), max_size=3), max_size=8))
+def test_random_vertices_are_a_field_or_a_one_line_field_error(vertices):
+    assert_refused_in_one_line(lambda: Field.from_vertices(vertices))

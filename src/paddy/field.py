@@ -809,7 +809,10 @@ def _field_from_geojson(
 ) -> Field:
     if not isinstance(obj, dict) or "type" not in obj:
         raise FieldError("GeoJSON must be an object with a 'type' member")
-    crs_name = str(((obj.get("crs") or {}).get("properties") or {}).get("name", "CRS84"))
+    crs = obj.get("crs") or {}
+    if not (isinstance(crs, dict) and isinstance(crs.get("properties") or {}, dict)):
+        raise FieldError("GeoJSON crs must be an object with an object of 'properties'")
+    crs_name = str((crs.get("properties") or {}).get("name", "CRS84"))
     if not crs_name.upper().endswith(("CRS84", "4326")):
         raise FieldError(f"GeoJSON crs {crs_name!r} is not WGS84; RFC 7946 GeoJSON is lon/lat")
     geometry, properties = _single_polygon(obj)
@@ -921,7 +924,10 @@ def _single_polygon(obj: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
         geometry = obj.get("geometry")
         if not isinstance(geometry, dict):
             raise FieldError("GeoJSON Feature has no geometry")
-        return geometry, dict(obj.get("properties") or {})
+        properties = obj.get("properties") or {}
+        if not isinstance(properties, dict):
+            raise FieldError("GeoJSON Feature properties must be an object")
+        return geometry, dict(properties)
     if kind in ("Polygon", "MultiPolygon"):
         return obj, {}
     raise FieldError(
