@@ -1,4 +1,5 @@
-"""route.csv: what `write_csv` writes, what `read_csv` refuses; predicted figures; jumps."""
+"""route.csv: what `write_csv` writes, what `read_csv` refuses; predicted figures; jumps;
+properties: any route round trips, a file cut anywhere is refused."""
 
 import dataclasses
 import math
@@ -6,11 +7,16 @@ import re
 
 import numpy as np
 import pytest
+from builders import moved
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from paddy.errors import RouteError
+from paddy.geo import Georeference
 from paddy.route import (
     CSV_COLUMNS,
     END_LINE,
+    KMH,
     MAX_STEP_M,
     Route,
     SegmentKind,
@@ -163,14 +169,13 @@ def test_projected_route_csv_reads_back_in_the_local_frame(tmp_path, route_file)
     from paddy.field import reference_field
 
     field = reference_field("rectangle")
-    route = Route(tuple(dataclasses.replace(w, x=w.x + 10.0, y=10.0) for w in route_file.route))
+    route = moved(route_file.route, dx=10.0, dy=10.0)
     write_csv(route, tmp_path / "route.csv", implement=ROTARY_CULTIVATOR, georef=field.georef)
     assert np.allclose(read_csv(tmp_path / "route.csv", georef=field.georef).xy, route.xy,
                        atol=1e-4)
 
 
 def test_route_geojson_without_a_crs_is_in_route_csvs_projected_metres(tmp_path, route_file):
-    from paddy.geo import Georeference
     from paddy.route import to_geojson
 
     georef = Georeference(212900.0, 410200.0)  # a text field without a 'crs' line
@@ -182,3 +187,71 @@ def test_route_geojson_without_a_crs_is_in_route_csvs_projected_metres(tmp_path,
     cells = dict(zip(header.split(","), row.split(","), strict=True))
     assert first == pytest.approx([float(cells["x"]), float(cells["y"])]) == [212900.0, 410200.0]
     assert geojson["properties"]["crs"] == "projected (CRS unknown)"
+
+
+# --- properties: route.csv round trips and truncation --------------------------------------------
+
+PROPERTY = settings(max_examples=100, deadline=None, derandomize=True)
+
+
+def at_precision(decimals: int, low: float, high: float) -> st.SearchStrategy[float]:
+    """Floats that route.csv holds exactly: `decimals` places, within [low, high]."""
+    scale = 10**decimals
+    return st.integers(round(low * scale), round(high * scale)).map(
+        lambda k: float(f"{k / scale:.{decimals}f}"))
+
+
+WAYPOINTS = st.builds(
+    Waypoint,
+    x=at_precision(4, -1e5, 1e5), y=at_precision(4, -1e5, 1e5),
+    heading=at_precision(6, -math.pi, math.pi), kind=st.sampled_from(SegmentKind),
+    speed_mps=at_precision(3, 0.0, 20.0).map(lambda kmh: kmh * KMH),
+    lbo_m=st.floats(0.001, 5.0).map(lambda v: float(f"{v:g}")),
+    hitch=st.booleans(), wings=st.booleans(), reverse=st.booleans(),
+)
+ROUTES = st.lists(WAYPOINTS, min_size=2, max_size=30).map(lambda w: Route(tuple(w)))
+GEOREFS = st.none() | st.builds(Georeference, st.integers(0, 10**6).map(float),
+                                st.integers(0, 10**7).map(float))
+
+
+def written(route: Route, path, georef=None) -> bytes:
+    write_csv(route, path, implement=ROTARY_CULTIVATOR, georef=georef)
+    return path.read_bytes()
+
+
+@PROPERTY
+@given(ROUTES)
+def test_a_route_at_the_files_precision_reads_back_float_exact(tmp_path_factory, route):
+    path = tmp_path_factory.mktemp("route") / "route.csv"
+    written(route, path)
+    back = read_csv(path)
+    for a, b in zip(route, back, strict=True):
+        assert (a.x, a.y, a.heading, a.lbo_m) == (b.x, b.y, b.heading, b.lbo_m)
+        assert (a.kind, a.hitch, a.wings, a.reverse) == (b.kind, b.hitch, b.wings, b.reverse)
+        assert f"{a.speed_mps / KMH:.3f}" == f"{b.speed_mps / KMH:.3f}"
+
+
+@PROPERTY
+@given(ROUTES, GEOREFS)
+def test_any_route_csv_read_and_written_again_is_the_same_file_byte_for_byte(
+    tmp_path_factory, route, georef
+):
+    folder = tmp_path_factory.mktemp("route")
+    first = written(route, folder / "first.csv", georef)
+    again = written(read_csv(folder / "first.csv", georef=georef), folder / "again.csv", georef)
+    assert again == first
+
+
+@PROPERTY
+@given(ROUTES, st.data())
+def test_a_route_csv_cut_anywhere_is_refused(tmp_path_factory, route, data):
+    folder = tmp_path_factory.mktemp("route")
+    whole = written(route, folder / "route.csv")
+    cut = data.draw(st.integers(0, len(whole) - 1), label="bytes kept")
+    path = folder / "cut.csv"
+    path.write_bytes(whole[:cut])
+    if cut >= len(whole) - len(b"\r\n"):  # only the end line's line break lost
+        assert read_csv(path) == read_csv(folder / "route.csv")
+    else:
+        with pytest.raises(RouteError):
+            read_csv(path)
