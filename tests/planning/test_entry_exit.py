@@ -11,6 +11,8 @@ import math
 import numpy as np
 import pytest
 import shapely
+from builders import rectangle
+from checkers import assert_covers, assert_route_drivable
 from shapely.geometry import LineString, Point, Polygon
 
 from paddy.bench import entry_exit as bench
@@ -318,7 +320,7 @@ def test_complete_route_wraps_the_coverage_route_in_entry_and_exit(pentagon):
 
 # --- errors ----------------------------------------------------------------------------
 
-NARROW = Field.from_vertices([(0, 0), (60, 0), (60, 7), (0, 7)], entrance=(30, 0), name="narrow")
+NARROW = rectangle(60.0, 7.0, entrance=(30, 0), name="narrow")
 """7 m wide: the 8 m turning circles of the U obstacles do not fit."""
 DUMBBELL = Field.from_vertices(
     [(0, 0), (20, 0), (20, 9.25), (25, 9.25), (25, 0), (45, 0), (45, 20), (25, 20),
@@ -326,7 +328,7 @@ DUMBBELL = Field.from_vertices(
     entrance=(10, 0), name="dumbbell",
 )
 """Two lobes joined by a 1.5 m neck, narrower than the 2.2 m implement."""
-SQUARE = Field.from_vertices([(0, 0), (30, 0), (30, 30), (0, 30)], name="square")
+SQUARE = rectangle(30.0, 30.0, name="square")
 
 
 def test_a_field_without_entrance_is_refused():
@@ -644,22 +646,15 @@ def test_an_entry_onto_a_line_at_half_the_implement_width_is_reported_not_hidden
     "name", ["triangle", "quadrilateral", "pentagon", "rectangle", "field_test"]
 )
 def test_a_complete_tillage_route_passes_the_tillage_diagnostics_and_coverage(name):
-    from paddy.planning.diagnostics import check_route
-    from paddy.planning.request import PlanRequest, plan
-    from paddy.sim.coverage import CoverageRaster
-
     field = reference_field(name)
     request = PlanRequest(entry_exit=True)
     route = plan(field, request)
     kinds = [w.kind for w in route.waypoints]
     assert kinds[0] is SegmentKind.ENTRY and kinds[-1] is SegmentKind.EXIT
     implement = request.tillage_config().implement
-    assert check_route(field, route, request.tractor, implement) == []
-    raster = CoverageRaster(field)
-    raster.sweep_route(route, implement)
-    report = raster.report()
-    assert report.outside_m2 == 0.0
-    assert report.covered_pct >= 98.5  # the closed loop's levee clearance (PlanRequest)
+    assert_route_drivable(field, route, request.tractor, implement)
+    # 98.5 %: the closed loop's levee clearance (PlanRequest)
+    assert_covers(field, route, implement, at_least_pct=98.5)
 
 
 @pytest.mark.parametrize("name, operation", [
@@ -673,7 +668,7 @@ def test_a_complete_route_that_starts_on_the_outermost_pass_keeps_the_body_insid
     field = reference_field(name)
     request = PlanRequest(operation=operation, entry_exit=True)
     route = plan(field, request)
-    assert check_route(field, route, request.tractor, request.tillage_config().implement) == []
+    assert_route_drivable(field, route, request.tractor, request.tillage_config().implement)
     assert check_entry_exit(field, route, request.entry_exit_config()) == []
     entry = route.info["entry"]
     assert entry["body_inside"] and entry["min_clearance_m"] >= 0.0 and entry["reverse_m"] > 0.0

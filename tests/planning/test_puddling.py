@@ -9,11 +9,12 @@ import math
 import numpy as np
 import pytest
 import shapely
+from builders import rectangle
+from checkers import assert_route_drivable
 
 from paddy.cli import main
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
-from paddy.planning.diagnostics import check_route
 from paddy.planning.puddling import (
     PuddlingConfig,
     harrow_clearance_m,
@@ -104,7 +105,7 @@ def test_every_headland_turn_is_a_forward_c_turn_between_distant_tracks(route):
 def test_route_passes_the_tillage_diagnostics(field_test, route):
     config = PuddlingConfig()
     # judged with the wings' span wherever the route has them out
-    assert check_route(field_test, route, config.geometry.tractor, winged_rotary(config)) == []
+    assert_route_drivable(field_test, route, config.geometry.tractor, winged_rotary(config))
 
 
 def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
@@ -133,7 +134,7 @@ def test_every_reference_field_is_puddled_and_leveled_to_target_inside_the_levee
     assert traffic["leveling"].covered_pct >= config.leveling_target_pct == 99.5
     assert traffic["puddling"].covered_pct >= 98.5
     assert traffic["leveling"].outside_m2 == traffic["puddling"].outside_m2 == 0.0
-    assert check_route(field, routed, config.geometry.tractor, winged_rotary(config)) == []
+    assert_route_drivable(field, routed, config.geometry.tractor, winged_rotary(config))
     assert routed.info["infeasible_transitions"] == 0
 
 
@@ -222,7 +223,7 @@ def test_gathering_sequence_gives_the_gathering_order(field_test):
 
 
 def test_traffic_rasters_sweep_the_rotary_and_the_harrow_by_its_wings():
-    field = Field.from_vertices([(0, 0), (40, 0), (40, 20), (0, 20)])
+    field = rectangle(40.0, 20.0)
     xy = np.column_stack([np.linspace(5.0, 35.0, 31), np.full(31, 10.0)])
     wings = np.arange(31) > 15  # unfolded over the second half
     rasters = traffic_rasters(field, xy, np.zeros(31), np.ones(31, bool), wings,
