@@ -31,7 +31,8 @@ from paddy.route import SegmentKind
 
 W, WO, R = 2.2, 0.1, 4.0
 LIMITS = TillageConfig().limits()
-RECTANGLE = rectangle(60.0, 50.0)
+CF = ConvexField(rectangle(60.0, 50.0).vertices)
+"""A 60 x 50 m paddy's half-planes."""
 
 
 def test_operating_limit_follows_eq_3_3():
@@ -165,7 +166,7 @@ def test_shortest_corner_turn_ends_no_later_and_drives_no_farther(theta_deg):
 
 
 def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     offsets = headland_offsets(4, W, WO, 0.05)
     passes = headland_passes(cf, offsets, 0, LIMITS)
     assert len(passes) == 16  # 4 rounds x 4 edges
@@ -178,14 +179,14 @@ def test_headland_legs_alternate_work_and_corner_turns_and_stay_inside():
 
 
 def test_headland_too_narrow_for_a_corner_turn_is_refused():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     passes = headland_passes(cf, headland_offsets(1, W, WO, 0.05), 0, LIMITS)
     with pytest.raises(PlanningError, match="headland is too narrow"):
         headland_legs(cf, passes, LIMITS, cover_band_m=2.25)  # n_h = 1: d_HL = 2.2 + 0.05
 
 
 def test_connection_turns_to_run_along_the_edge_ahead():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     exit_pose = np.array([45.0, 25.0, 0.0])  # heading east into edge 1 (x = 60)
     first_edge, legs, (_, direction, _, t_hi) = connection_start(cf, exit_pose, LIMITS)
     assert first_edge == 2  # the round starts on the edge after the one ahead
@@ -195,7 +196,7 @@ def test_connection_turns_to_run_along_the_edge_ahead():
 
 
 def test_a_clean_up_drives_each_outermost_pass_back_from_the_corner_it_ran_into():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     offsets = headland_offsets(4, W, WO, 0.05)
     plain = headland_passes(cf, offsets, 0, LIMITS)
     passes = headland_passes(cf, offsets, 0, LIMITS, clean_ups=True)
@@ -217,7 +218,7 @@ def test_a_clean_up_drives_each_outermost_pass_back_from_the_corner_it_ran_into(
 
 
 def test_a_clean_up_moved_in_moves_away_from_its_edge():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     passes = headland_passes(cf, headland_offsets(4, W, WO, 0.05), 0, LIMITS, clean_ups=True)
     clean_up = passes[1]
     moved = clean_up.moved(cf, 0.2, LIMITS)
@@ -228,7 +229,7 @@ def test_a_clean_up_moved_in_moves_away_from_its_edge():
 
 
 def test_clean_ups_till_the_notch_each_outermost_pass_leaves_and_stay_inside():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     passes = headland_passes(cf, headland_offsets(4, W, WO, 0.05), 0, LIMITS, clean_ups=True)
     legs = headland_legs(cf, passes, LIMITS, cover_band_m=8.55)
     work = [leg for leg in legs if leg.kind is SegmentKind.HEADLAND_PASS]
@@ -269,7 +270,7 @@ def test_the_end_search_reports_no_turn_after_a_coarse_sweep():
 
 
 def test_outermost_passes_shift_out_to_the_margin_and_back_before_their_corner_turn():
-    cf = ConvexField(RECTANGLE.vertices)
+    cf = CF
     offsets = headland_offsets(4, W, WO, 0.05)
     work_offset = 0.5 * W + LIMITS.margin_m
     passes = headland_passes(cf, offsets, 0, LIMITS, outermost_work_offset_m=work_offset)
