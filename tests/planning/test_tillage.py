@@ -1,6 +1,7 @@
 """The tillage planner on the reference fields: diagnostics, coverage, radii, continuity."""
 
 import functools
+import json
 import math
 from dataclasses import replace
 
@@ -327,16 +328,15 @@ def test_corner_clean_ups_trade_route_time_for_coverage():
     assert cleaned_s["total"] > 1.4 * plain_s["total"]
 
 
-def test_bench_planner_prints_the_output_contract(capsys):
-    import json
+def _bench_planner_rows(paddy, field: str) -> list[dict]:
+    """The rows `paddy bench planner --json` prints for one field, no angle search."""
+    run = paddy("bench", "planner", "--json", "--fields", field, "--no-search", "--repeat", "1")
+    assert run.code == 0, run.err
+    return json.loads(run.out)
 
-    from paddy.cli import main
 
-    code = main(
-        ["bench", "planner", "--json", "--fields", "rectangle", "--no-search", "--repeat", "1"]
-    )
-    assert code == 0
-    rows = json.loads(capsys.readouterr().out)
+def test_bench_planner_prints_the_output_contract(paddy):
+    rows = _bench_planner_rows(paddy, "rectangle")
     assert [(r["field"], r["pattern"]) for r in rows] == [("rectangle", "X"), ("rectangle", "C")]
     for row in rows:
         assert {"plan_ms", "n_h", "n_i", "w_o_m", "coverage_pct", "skipped_pct"} <= set(row)
@@ -347,16 +347,8 @@ def test_bench_planner_prints_the_output_contract(capsys):
         assert not row["headland_only"] and row["meets_coverage_target"]
 
 
-def test_bench_planner_reports_a_headland_only_plan_below_the_coverage_target(capsys):
-    import json
-
-    from paddy.cli import main
-
-    code = main(
-        ["bench", "planner", "--json", "--fields", "trapezoid", "--no-search", "--repeat", "1"]
-    )
-    assert code == 0
-    rows = json.loads(capsys.readouterr().out)
+def test_bench_planner_reports_a_headland_only_plan_below_the_coverage_target(paddy):
+    rows = _bench_planner_rows(paddy, "trapezoid")
     assert [(r["n_h"], r["n_i"], r["headland_only"]) for r in rows] == [(4, 0, True)] * 2
     assert all(not r["meets_coverage_target"] and r["coverage_pct"] > 97.5 for r in rows)
     assert all(r["coverage_bound_pct"] < 99.1 for r in rows)
