@@ -2,6 +2,7 @@
 
 import pytest
 import shapely
+from builders import rectangle
 
 from paddy.field import Field, reference_field
 from paddy.planning.reach import coverage_bound_pct, reachable_swath
@@ -10,7 +11,7 @@ from paddy.sim.coverage import CoverageRaster
 from paddy.vehicle import Implement, Tractor
 
 TRACTOR, IMPLEMENT = Tractor(), Implement(width_m=2.2)
-SQUARE = Field.from_vertices([(0, 0), (60, 0), (60, 60), (0, 60)])
+SQUARE = rectangle(60.0, 60.0)
 
 
 def test_every_reachable_swath_lies_inside_the_levee_and_misses_only_its_margin_strip():
