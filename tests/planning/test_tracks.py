@@ -4,6 +4,7 @@ import math
 
 import pytest
 import shapely
+from builders import rectangle
 
 from paddy.errors import ConfigError
 from paddy.field import Field
@@ -68,7 +69,7 @@ def test_over_covered_length_is_half_width_times_cot(angle_deg, expected):
 
 
 def test_tracks_of_a_rectangle_fill_the_inner_area_edge_to_edge():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 40), (0, 40)])
+    field = rectangle(60.0, 40.0)
     layout = inner_tracks(field, width_m=W, inner_border_m=6.4, overlap_init_m=WO,
                           overlap_min_m=W_MIN, angle_rad=0.0)
     # inner area 47.2 x 27.2 m: 13 tracks, w_o = (13 * 2.2 - 27.2) / 12
@@ -111,13 +112,13 @@ def test_swaths_cover_the_whole_inner_area():
 
 
 def test_empty_inner_area_gives_no_tracks():
-    field = Field.from_vertices([(0, 0), (20, 0), (20, 10), (0, 10)])
+    field = rectangle(20.0, 10.0)
     layout = inner_tracks(field, width_m=W, inner_border_m=6.4, overlap_init_m=WO,
                           overlap_min_m=W_MIN)
     assert layout.tracks == ()
 
 
 def test_impossible_overlaps_are_refused():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 40), (0, 40)])
+    field = rectangle(60.0, 40.0)
     with pytest.raises(ConfigError, match="overlaps must satisfy"):
         inner_tracks(field, width_m=W, inner_border_m=6.4, overlap_init_m=0.05, overlap_min_m=0.07)
