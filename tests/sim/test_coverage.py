@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from builders import rectangle
 
 from paddy.errors import ConfigError
 from paddy.field import Field
@@ -16,7 +17,7 @@ CELL = 0.05
 
 @pytest.fixture
 def field() -> Field:
-    return Field.from_vertices([(0.0, 0.0), (60.0, 0.0), (60.0, 40.0), (0.0, 40.0)])
+    return rectangle(60.0, 40.0)
 
 
 def straight(start, heading, length, *, steps=1):
