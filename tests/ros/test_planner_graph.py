@@ -17,6 +17,7 @@ from paddy_msgs.srv import PlanCoverage
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from paddy.field import default_field
@@ -150,19 +151,20 @@ def _start_planner(client, start_graph, **params):
     return graph, service, action
 
 
-def _running(client, goal_handle, feedback: list) -> None:
-    """Wait until the goal's plan runs (its first feedback)."""
+def _slow_goal_running(client, action) -> tuple[ClientGoalHandle, list]:
+    """A SLOW goal sent and planning (its first feedback came): its handle and feedback."""
+    feedback: list = []
+    handle = send_goal(client, action, _goal(**SLOW), feedback)
     assert spin_until(client, lambda: bool(feedback), timeout_s=10.0), "no feedback"
-    assert goal_handle.status in (GoalStatus.STATUS_EXECUTING, GoalStatus.STATUS_ACCEPTED)
+    assert handle.status in (GoalStatus.STATUS_EXECUTING, GoalStatus.STATUS_ACCEPTED)
+    return handle, feedback
 
 
 def test_a_plan_past_its_budget_aborts_with_the_reason_and_never_delays_the_next_caller(
     client, start_graph
 ):
     graph, service, action = _start_planner(client, start_graph, plan_time_budget_s=3.0)
-    feedback: list = []
-    slow = send_goal(client, action, _goal(**SLOW), feedback)
-    _running(client, slow, feedback)
+    slow, feedback = _slow_goal_running(client, action)
     # a valid request while the slow plan runs is answered while that plan still runs
     good = call(client, service, _request(field_to_msg(default_field())))
     assert good.success, good.message
@@ -187,9 +189,7 @@ def test_a_plan_past_its_budget_aborts_with_the_reason_and_never_delays_the_next
 
 def test_a_cancelled_goal_ends_canceled_at_once_and_the_next_goal_is_served(client, start_graph):
     graph, _, action = _start_planner(client, start_graph)
-    feedback: list = []
-    slow = send_goal(client, action, _goal(**SLOW), feedback)
-    _running(client, slow, feedback)
+    slow, _ = _slow_goal_running(client, action)
     cancel = slow.cancel_goal_async()
     assert spin_until(client, cancel.done)
     assert len(cancel.result().goals_canceling) == 1
@@ -218,9 +218,7 @@ def _children(pid: int) -> list[int]:
 
 def test_sigterm_while_a_plan_runs_exits_0_at_once_and_kills_the_worker(client, start_graph):
     graph, _, action = _start_planner(client, start_graph)
-    feedback: list = []
-    slow = send_goal(client, action, _goal(**SLOW), feedback)
-    _running(client, slow, feedback)
+    _slow_goal_running(client, action)
     node = graph.processes["planner"]
     workers = [w for server in _children(node.pid) for w in _children(server)]
     assert workers, "no worker process under the planner's fork server"
