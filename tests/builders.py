@@ -30,3 +30,8 @@ def moved(route: Route, *, dx: float = 0.0, dy: float = 0.0, **changes) -> Route
     ...); the info is kept."""
     return Route(tuple(dataclasses.replace(w, x=w.x + dx, y=w.y + dy, **changes)
                        for w in route.waypoints), dict(route.info))
+
+
+def notched(**options) -> Field:
+    """A concave paddy: 60 x 50 m with a V notch from its north edge down to (30, 20)."""
+    return Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)], **options)

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from builders import rectangle
+from builders import notched, rectangle
 from checkers import (
     assert_covers,
     assert_joined,
@@ -240,9 +240,8 @@ def test_field_efficiency_is_work_over_total(work, total, expected):
 
 
 def test_concave_field_is_refused_with_a_clear_message():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)])
     with pytest.raises(PlanningError, match="concave fields are not supported"):
-        plan_tillage(field, TillageConfig())
+        plan_tillage(notched(), TillageConfig())
 
 
 def test_implement_wider_than_the_field_is_refused():
