@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from builders import rectangle
+from builders import notched, rectangle
 from checkers import assert_route_drivable
 
 from paddy.cli import main
@@ -254,9 +254,8 @@ def test_impossible_configs_are_refused(options, message):
 
 
 def test_concave_field_is_refused_by_name():
-    field = Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)], name="ell")
     with pytest.raises(PlanningError, match="'ell' is concave"):
-        plan_puddling(field, PuddlingConfig())
+        plan_puddling(notched(name="ell"), PuddlingConfig())
 
 
 # --- CLI -----------------------------------------------------------------------------------
