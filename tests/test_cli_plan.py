@@ -54,6 +54,10 @@ def test_plan_of_a_projected_text_field_keeps_projected_coordinates(tmp_path):
     assert {r["hitch"] for r in rows} == {"0", "1"}
     route = read_csv(out / "route.csv")
     assert len(route) == len(rows)
+    # summary.json names the frame: local + origin is what route.csv holds
+    assert json.loads((out / "summary.json").read_text())["frame"] == {
+        "coordinates": "projected", "crs": "EPSG:5186", "local_origin_e": 212000.0,
+        "local_origin_n": 410000.0}
 
 
 @pytest.mark.parametrize(

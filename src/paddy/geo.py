@@ -103,3 +103,16 @@ def projected_crs(name: str) -> CRS:
             "give its projected CRS (e.g. EPSG:5186), or give a WGS84 field as GeoJSON"
         )
     return crs
+
+
+def output_frame(georef: Georeference | None) -> dict:
+    """The frame the files of a command are written in (route.csv, trajectory.csv), as
+    summary.json and metrics.json record it: `coordinates` 'projected' (x = local x +
+    `local_origin_e`, y = local y + `local_origin_n`, metres in `crs`, None when the field
+    gave none) or 'local' (the `map` frame of a route given without its field: origin and CRS
+    unknown)."""
+    if georef is None:
+        return {"coordinates": "local", "crs": None, "local_origin_e": None,
+                "local_origin_n": None}
+    return {"coordinates": "projected", "crs": georef.crs, "local_origin_e": georef.origin_e,
+            "local_origin_n": georef.origin_n}

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from paddy.errors import ConfigError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
-from paddy.geo import projected_crs
+from paddy.geo import output_frame, projected_crs
 from paddy.outputs import OutputFolder, write_text_atomic
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.route import KMH, Route, SegmentKind, write_csv, write_geojson
@@ -210,6 +210,7 @@ def _summary(field: Field, route: Route, implement: Implement) -> dict:
         "skipped_pct": round(coverage.skipped_pct, 3),
         "skipped_m2": round(coverage.skipped_m2, 3),
         "outside_m2": round(coverage.outside_m2, 3),
+        "frame": output_frame(field.georef),
         **({} if field.boundary_report is None else {"boundary": field.boundary_report.as_dict()}),
     }
 

@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from paddy.geo import Georeference
+from paddy.geo import Georeference, output_frame
 from paddy.outputs import atomic_path, write_text_atomic
 from paddy.route import write_csv
 from paddy.sim.scenario import SimResult, write_trajectory_csv
@@ -83,14 +83,3 @@ def write_run(
     write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=1))
     plot_run(result, out / "report.png", title=title)
 
-
-def output_frame(georef: Georeference | None) -> dict:
-    """The frame of a run's route.csv and trajectory.csv, as metrics.json records it:
-    `coordinates` 'projected' (x = local x + `local_origin_e`, y = local y +
-    `local_origin_n`, metres in `crs`, None when the field gave none) or 'local' (the `map`
-    frame of a route given without its field: origin and CRS unknown)."""
-    if georef is None:
-        return {"coordinates": "local", "crs": None, "local_origin_e": None,
-                "local_origin_n": None}
-    return {"coordinates": "projected", "crs": georef.crs, "local_origin_e": georef.origin_e,
-            "local_origin_n": georef.origin_n}
