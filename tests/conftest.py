@@ -1,5 +1,5 @@
-"""Builders shared by the core tests: running the `paddy` command line, route.csv files,
-machine files."""
+"""Fixtures shared by the core tests: running the `paddy` command line, route.csv files,
+machine files (checks and builders without fixtures: `checkers.py`, `builders.py`)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,8 @@ from paddy.route import Route, write_csv
 from paddy.sim.scenario import straight_route
 
 ROTARY_CULTIVATOR = default_machine().implement(ROTARY)
+
+pytest.register_assert_rewrite("checkers")  # the shared checkers' asserts explain themselves
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from builders import rectangle
 
 from paddy.coverage import CoverageRaster
 from paddy.field import Field, reference_field
@@ -18,7 +19,7 @@ from paddy.planning.reach import (
 from paddy.planning.tillage import TillageConfig, plan_tillage
 
 TRACTOR, IMPLEMENT = default_machine().tractor, default_machine().implement(ROTARY)
-SQUARE = Field.from_vertices([(0, 0), (60, 0), (60, 60), (0, 60)])
+SQUARE = rectangle(60.0, 60.0)
 
 
 def test_every_reachable_swath_lies_inside_the_levee_and_misses_only_its_margin_strip():

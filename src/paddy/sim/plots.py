@@ -2,7 +2,8 @@
 (report.png), with route.csv, trajectory.csv and metrics.json (`write_run`).
 
 Drawn with matplotlib's object API on an Agg canvas, like `paddy.report`, in the local `map`
-frame (metres, ENU).
+frame (metres, ENU); the files are in the field's projected frame when it has one
+(`write_run`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from paddy.geo import Georeference
+from paddy.geo import Georeference, output_frame
 from paddy.outputs import atomic_path, write_text_atomic
 from paddy.route import write_csv
 from paddy.sim.scenario import SimResult, write_trajectory_csv
@@ -71,11 +72,14 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
 def write_run(
     result: SimResult, out: Path, metrics: dict, *, title: str, georef: Georeference | None = None
 ) -> None:
-    """The files of a run in `out`: route.csv (the route followed; projected
-    x/y with `georef`), trajectory.csv, metrics.json and report.png, each whole or not at all
-    (`paddy.outputs.atomic_path`)."""
+    """The files of a run in `out`, each whole or not at all (`paddy.outputs.atomic_path`):
+    route.csv (the route followed) and trajectory.csv in one frame, `georef`'s projected
+    coordinates when given (as `paddy plan` writes route.csv), else the local `map` frame;
+    metrics.json with that frame under `frame` (`output_frame`); report.png (local frame)."""
     write_csv(result.route, out / "route.csv", implement=result.vehicle_config.implement,
               georef=georef)
-    write_trajectory_csv(result, out / "trajectory.csv")
+    write_trajectory_csv(result, out / "trajectory.csv", georef=georef)
+    metrics = {**metrics, "frame": output_frame(georef)}
     write_text_atomic(out / "metrics.json", json.dumps(metrics, indent=1))
     plot_run(result, out / "report.png", title=title)
+

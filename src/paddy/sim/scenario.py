@@ -22,6 +22,7 @@ import shapely
 
 from paddy.errors import ConfigError
 from paddy.field import Field
+from paddy.geo import Georeference
 from paddy.outputs import atomic_open
 from paddy.rig import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
@@ -54,7 +55,8 @@ TRAJECTORY_COLUMNS = (
     "lateral_error",
     "lookahead",
 )
-"""trajectory.csv header: true state (SI, map frame) then what the tracker reported."""
+"""trajectory.csv header: true state (SI) then what the tracker reported. x/y and
+impl_x/impl_y are in route.csv's frame (`write_trajectory_csv`)."""
 
 
 FIELD_METRICS = ("covered_pct", "skipped_pct", "overlapped_m2", "outside_m2",
@@ -68,13 +70,13 @@ class SimConfig:
 
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     sensors: GnssInsConfig = field(default_factory=GnssInsConfig)
-    start_lateral_m: float = 0.0
+    start_lateral_m: float = field(default=0.0, metadata={"range": (-5.0, 5.0)})
     """Implement start offset from waypoint 0, right of travel positive."""
-    start_heading_rad: float = 0.0
+    start_heading_rad: float = field(default=0.0, metadata={"range": (-1.6, 1.6)})
     """Start heading error, right of travel positive (eq. 3.10)."""
     max_time_s: float | None = None
     """End the run here; None: 2 x the route's predicted time + 120 s."""
-    settle_after_stop_s: float = 3.0
+    settle_after_stop_s: float = field(default=3.0, metadata={"range": (0.0, 60.0)})
     """Keep simulating this long after a safe stop, then end the run."""
 
     def __post_init__(self) -> None:
@@ -487,15 +489,23 @@ def c_turn_route(
     )
 
 
-def write_trajectory_csv(result: SimResult, path: Path) -> None:
+def write_trajectory_csv(
+    result: SimResult, path: Path, *, georef: Georeference | None = None
+) -> None:
     """trajectory.csv: one row per sensor period, `TRAJECTORY_COLUMNS`; the file appears
-    whole or not at all (`paddy.outputs.atomic_open`)."""
+    whole or not at all (`paddy.outputs.atomic_open`). Positions (x/y, impl_x/impl_y) are in
+    the frame `paddy.route.write_csv` writes route.csv in: `georef`'s projected coordinates
+    (its offset added back) when given, else the local `map` frame."""
     integer = {"hitch", "wings", "waypoint", "state"}
+    columns = dict(result.columns)
+    if georef is not None:
+        for x, y in (("x", "y"), ("impl_x", "impl_y")):
+            projected = georef.to_projected(np.column_stack([columns[x], columns[y]]))
+            columns[x], columns[y] = projected[:, 0], projected[:, 1]
     with atomic_open(path, newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(TRAJECTORY_COLUMNS)
-        columns = [result.columns[name] for name in TRAJECTORY_COLUMNS]
-        for row in zip(*columns, strict=True):
+        for row in zip(*(columns[name] for name in TRAJECTORY_COLUMNS), strict=True):
             writer.writerow(
                 [
                     str(int(v)) if name in integer else f"{v:.5f}"
