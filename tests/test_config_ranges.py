@@ -17,8 +17,6 @@ from paddy.tracking.tracker import TrackerConfig
 
 CONFIGS = [TrackerConfig(), WatchdogConfig(), GnssInsConfig(), SimConfig(), PlanRequest(),
            *SOILS.values()]
-MACHINE = {"implement_width_m", "wings_width_m", "min_turn_radius_m"}
-"""PlanRequest's fields that describe the machine rather than the plan."""
 RANGED = [
     pytest.param(config, f, id=f"{type(config).__name__}.{f.name}"
                  + (f"[{config.name}]" if isinstance(config, SoilCondition) else ""))
@@ -39,10 +37,9 @@ def test_a_fields_range_holds_its_default_and_both_ends_build(config, field):
 @pytest.mark.parametrize(
     "config", [TrackerConfig, WatchdogConfig, GnssInsConfig, SimConfig, PlanRequest,
                SoilCondition])
-def test_every_numeric_field_but_the_machines_has_a_range(config):
-    # left without: the machine's geometry (Tractor, Implement and the request's copies of
-    # their widths and R), the optional fields (None = automatic, NaN over ROS, which no range
-    # holds) and tuples of fault intervals
+def test_every_numeric_field_has_a_range(config):
+    # left without: the optional fields (None = automatic, NaN over ROS, which no range
+    # holds) and tuples of fault intervals; the machine's geometry is no config's field
     numeric = {f.name for f in dataclasses.fields(config) if f.type in ("float", "int")}
     ranged = {f.name for f in dataclasses.fields(config) if "range" in f.metadata}
-    assert numeric - MACHINE == ranged, numeric - MACHINE - ranged
+    assert numeric == ranged, numeric - ranged
