@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -13,7 +14,7 @@ import shapely
 from paddy.cli import main
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
-from paddy.planning.diagnostics import check_route
+from paddy.planning.diagnostics import check_route, densified_poses, entrance_zone
 from paddy.planning.puddling import (
     PuddlingConfig,
     harrow_clearance_m,
@@ -21,11 +22,11 @@ from paddy.planning.puddling import (
     route_traffic,
     sequence_problem,
     traffic_rasters,
-    winged_rotary,
 )
+from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.sequence import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
-from paddy.route import SegmentKind
+from paddy.route import Route, SegmentKind
 from paddy.vehicle import Implement
 
 
@@ -35,8 +36,8 @@ def field_test() -> Field:
 
 
 @pytest.fixture(scope="module")
-def route(field_test):
-    return plan_puddling(field_test, PuddlingConfig())
+def route():
+    return planned("field_test", "planner")[0]
 
 
 def runs(route) -> list[tuple[SegmentKind, bool]]:
@@ -103,8 +104,9 @@ def test_every_headland_turn_is_a_forward_c_turn_between_distant_tracks(route):
 
 def test_route_passes_the_tillage_diagnostics(field_test, route):
     config = PuddlingConfig()
-    # judged with the wings' span wherever the route has them out
-    assert check_route(field_test, route, config.geometry.tractor, winged_rotary(config)) == []
+    # the harrow behind the rotary judged with its wings as the route sets them
+    assert check_route(field_test, route, config.geometry.tractor, config.geometry.implement,
+                       towed=config.harrow) == []
 
 
 def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
@@ -123,17 +125,73 @@ def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route)
     assert traffic["puddling"].max_intensity >= 1
 
 
-# field_test: the module's `route` (tests above)
-@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle"])
-def test_every_reference_field_is_puddled_and_leveled_to_target_inside_the_levee(name):
+PUDDLED_FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
+"""The reference fields puddling plans on (the trapezoid leaves no inner track)."""
+
+
+@functools.cache
+def planned(name: str, source: str) -> tuple[Route, PuddlingConfig]:
+    """The puddling route of a reference field and the config it was planned with: the
+    planner's defaults ("planner") or `paddy plan`'s, entry and exit included ("cli")."""
     field = reference_field(name)
-    config = PuddlingConfig()
-    routed = plan_puddling(field, config)
+    if source == "planner":
+        return plan_puddling(field, PuddlingConfig()), PuddlingConfig()
+    request = PlanRequest(operation=Operation.PUDDLING, entry_exit=True)
+    return plan(field, request), request.puddling_config()
+
+
+def rig_crossings(field: Field, route: Route, config: PuddlingConfig) -> list[tuple[int, float]]:
+    """(waypoint, depth m) of every pose, the waypoints and steps of at most 0.1 m between
+    them, at which a corner of the rig on the hitch is beyond the levee: the tractor body,
+    the rotary (whose centre the route's x/y is) and the harrow behind it with its wings as
+    the route's `wings` column sets them for the step. The entry and exit paths' poses in
+    the gap of the entrance do not count."""
+    tractor, rotary, harrow = config.geometry.tractor, config.geometry.implement, config.harrow
+    poses, owner = densified_poses(route)
+    wings = route.column("wings").astype(bool)[owner]
+    local = np.concatenate([
+        np.broadcast_to(tractor.outline(0.0, 0.0, 0.0), (len(poses), 4, 2)),
+        np.broadcast_to(rotary.outline(-rotary.offset_m, 0.0, 0.0), (len(poses), 4, 2)),
+        np.where(wings[:, None, None], harrow.outline(-harrow.offset_m, 0.0, 0.0, wings=True),
+                 harrow.outline(-harrow.offset_m, 0.0, 0.0)),
+    ], axis=1)
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    axle_x, axle_y = poses[:, :1] + rotary.offset_m * c, poses[:, 1:2] + rotary.offset_m * s
+    xs = axle_x + c * local[..., 0] - s * local[..., 1]
+    ys = axle_y + s * local[..., 0] + c * local[..., 1]
+    outside = ~shapely.contains_xy(field.boundary, xs, ys)
+    depth = np.zeros(xs.shape)
+    depth[outside] = shapely.distance(
+        field.boundary.exterior, shapely.points(xs[outside], ys[outside])
+    )
+    in_gap = entrance_zone(field, route, tractor, harrow)
+    worst = np.where(in_gap[owner] | in_gap[np.maximum(owner - 1, 0)], 0.0, depth.max(axis=1))
+    return [(int(owner[p]), float(worst[p])) for p in np.flatnonzero(worst > 0.0)]
+
+
+@pytest.mark.parametrize("source", ["planner", "cli"])
+@pytest.mark.parametrize("name", PUDDLED_FIELDS)
+def test_the_whole_rig_on_the_hitch_stays_inside_the_levee(name, source):
+    field = reference_field(name)
+    routed, config = planned(name, source)
+    crossings = rig_crossings(field, routed, config)
+    assert not crossings, (
+        f"{len(crossings)} poses cross the levee, by up to "
+        f"{1000 * max(d for _, d in crossings):.1f} mm (waypoints {crossings[:5]} ...)"
+    )
+    assert check_route(field, routed, config.geometry.tractor, config.geometry.implement,
+                       towed=config.harrow) == []
+
+
+@pytest.mark.parametrize("name", [n for n in PUDDLED_FIELDS if n != "field_test"])
+def test_every_reference_field_is_puddled_and_leveled_to_target(name):
+    # field_test: the module's `route` (tests above)
+    field = reference_field(name)
+    routed, config = planned(name, "planner")
     traffic = {k: r.report() for k, r in route_traffic(field, routed, config).items()}
     assert traffic["leveling"].covered_pct >= config.leveling_target_pct == 99.5
     assert traffic["puddling"].covered_pct >= 98.5
     assert traffic["leveling"].outside_m2 == traffic["puddling"].outside_m2 == 0.0
-    assert check_route(field, routed, config.geometry.tractor, winged_rotary(config)) == []
     assert routed.info["infeasible_transitions"] == 0
 
 
