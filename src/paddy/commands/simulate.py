@@ -7,7 +7,12 @@ when the field is known), DIR/trajectory.csv (true state at 20 Hz,
 field) and DIR/report.png. ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
 tillage with the C pattern, or puddling with `--implement harrow`
-(`paddy.planning.request.plan`), which also gives coverage and boundary figures.
+(`paddy.planning.request.plan`), which also gives coverage and boundary figures. With
+`--implement harrow` the run is the paddy drive harrow's, towed behind the rotary whose
+centre a puddling route's x/y is: the route is taken at the harrow's centre (the same
+rear-axle poses, `towed_route`), which the tracker keeps on it, the outline checks and
+the coverage (leveling) sweep with the wings as the route sets them; the rotary's outline
+lies within the hull of the tractor's and the harrow's.
 
 Each file appears whole or not at all, and a failed run leaves none of them in DIR
 (`paddy.outputs.OutputFolder`). A route.csv is refused (exit 2) when `paddy.route.read_csv`
@@ -21,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -29,22 +35,21 @@ import numpy as np
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.outputs import OutputFolder
-from paddy.planning.puddling import PuddlingConfig, winged_rotary
 from paddy.planning.turns import STRAIGHT_STEP_M
 from paddy.route import KMH, MAX_STEP_M, Route, read_csv
 from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.tracker import TrackerConfig
-from paddy.vehicle import ROTARY_CULTIVATOR
+from paddy.vehicle import PADDY_HARROW, ROTARY_CULTIVATOR, Implement
 
 EXIT_RUN_FAILED = 3
 """Exit status of a run that did not finish the route or crossed the levee."""
 OUTPUTS = ("route.csv", "trajectory.csv", "metrics.json", "report.png")
 """Every file `paddy simulate` writes into --out (`paddy.sim.plots.write_run`)."""
-IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": winged_rotary(PuddlingConfig())}
-"""--implement choices: the tillage rotary cultivator; for puddling, the point the puddling
-route follows (the rotary's centre) with the harrow's unfolded wings as its span."""
+IMPLEMENTS = {"rotary": ROTARY_CULTIVATOR, "harrow": PADDY_HARROW}
+"""--implement choices: the rotary cultivator (tillage), or the paddy drive harrow behind
+it (puddling and leveling, wings as the route sets them)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -153,26 +158,46 @@ def load_route(
     field: Field | None = None,
 ) -> tuple[Field | None, Route]:
     """(field or None, route) for a route.csv, or a field planned for the implement: C-pattern
-    tillage for the rotary cultivator, puddling for an implement with wings.
+    tillage for the rotary cultivator, puddling for an implement with wings (the harrow).
+    Either way the route's x/y, the rotary's centre as `paddy plan` writes it, is moved to
+    `config.implement`'s centre (`towed_route`).
 
     A route.csv's x/y are taken in `field`'s projected frame when a field is given (as
     `paddy plan` writes them), else as the local frame.
     """
     if source.endswith(".csv"):
         route = read_csv(Path(source), georef=None if field is None else field.georef)
-        return field, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
+        if work_kmh is not None:
+            route = with_work_speed(route, work_kmh * KMH)
+        return field, towed_route(route, config.implement)
     from paddy.planning.request import Operation, PlanRequest, plan
 
     field = load_field(source)
-    wings = config.implement.wings_width_m is not None
+    wings = config.implement.wings_width_m
     request = PlanRequest(
-        operation=Operation.PUDDLING if wings else Operation.TILLAGE, pattern="C",
-        implement_width_m=config.implement.width_m,
+        operation=Operation.TILLAGE if wings is None else Operation.PUDDLING, pattern="C",
+        implement_width_m=ROTARY_CULTIVATOR.width_m,
+        **({} if wings is None else {"wings_width_m": wings}),
         min_turn_radius_m=config.tractor.min_turn_radius_m,
         work_speed_mps=(4.0 if work_kmh is None else work_kmh) * KMH,
         turn_speed_mps=turn_kmh * KMH,
     )
-    return field, plan(field, request)
+    return field, towed_route(plan(field, request), config.implement)
+
+
+def towed_route(route: Route, implement: Implement) -> Route:
+    """A route of the rotary cultivator's centre as the route of `implement`'s centre on the
+    same hitch: the same drive (rear-axle poses unchanged), every waypoint moved
+    `implement.offset_m - ROTARY_CULTIVATOR.offset_m` back along the body axis (map frame)."""
+    back = implement.offset_m - ROTARY_CULTIVATOR.offset_m
+    if back == 0.0:
+        return route
+    return Route(tuple(
+        dataclasses.replace(
+            w, x=w.x - back * math.cos(w.heading), y=w.y - back * math.sin(w.heading)
+        )
+        for w in route.waypoints
+    ), dict(route.info))
 
 
 def with_work_speed(route: Route, speed_mps: float) -> Route:

@@ -2,8 +2,9 @@
 
 The dissertation checks (1) that every waypoint lies inside the boundary moved inward by
 0.5 w and (2) that no three consecutive route vectors turn sharper than the tractor can
-drive. We add (3): the tractor body (`Tractor.outline`) and the implement
-(`Implement.outline`) stay inside the levee at every pose, waypoints and densified steps.
+drive. We add (3): the tractor body (`Tractor.outline`) and every implement on the hitch
+(`Implement.outline`, wings as the route sets them) stay inside the levee at every pose,
+waypoints and densified steps.
 
 Frames: `map` (ENU, metres). A route's x/y is the implement centre; the tractor reference
 point (rear-axle centre) is `Implement.rear_axle_from_centre(x, y, heading)`, the point whose
@@ -143,19 +144,30 @@ def densified_poses(
 
 
 def check_route(
-    field: Field, route: Route, tractor: Tractor, implement: Implement, *, max_gap_m: float = 20.0
+    field: Field,
+    route: Route,
+    tractor: Tractor,
+    implement: Implement,
+    *,
+    towed: Implement | None = None,
+    max_gap_m: float = 20.0,
 ) -> list[Problem]:
     """All diagnostic failures of a route (empty when it passes), never raising.
 
-    Checks: implement centres inside the levee moved in by 0.5 w (w of each waypoint's wings
-    setting); rear-axle path no sharper than R; tractor and implement outlines (wings as
-    set) inside the levee at every waypoint and every densified step; consecutive
-    waypoints no farther apart than `max_gap_m` (continuity).
+    `implement` is the one whose centre the route's x/y is; `towed` a second implement on
+    the hitch behind it (the paddy drive harrow behind the rotary, chapter 4), its centre
+    `towed.offset_m` behind the rear axle. Checks: waypoints inside the levee moved in by
+    0.5 w (w: the implement's, or where the wings are out the widest unfolded span on the
+    hitch); rear-axle path no sharper than R; the outlines of the tractor and of every
+    implement on the hitch (wings as set) inside the levee at every waypoint and every
+    densified step; consecutive waypoints no farther apart than `max_gap_m` (continuity).
     """
     problems: list[Problem] = []
-    width = np.array([implement.working_width(w.wings) for w in route.waypoints])
+    rig = (implement,) if towed is None else (implement, towed)
+    span = max(part.working_width(True) for part in rig)
+    width = np.array([span if w.wings else implement.width_m for w in route.waypoints])
     xy = route.xy
-    gate = entrance_zone(field, route, tractor, implement)
+    gate = entrance_zone(field, route, tractor, rig[-1])
     for half in np.unique(0.5 * width):
         limit = field.boundary.buffer(-half + INSIDE_TOL_M, join_style="mitre", mitre_limit=50.0)
         rows = np.flatnonzero(np.isclose(0.5 * width, half) & ~gate)
@@ -201,13 +213,19 @@ def check_route(
     shapely.prepare(levee)
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
     axle_x, axle_y = poses[:, 0] + implement.offset_m * c, poses[:, 1] + implement.offset_m * s
+
+    def placed(part: Implement) -> np.ndarray:
+        behind = part.offset_m - implement.offset_m
+        x, y = poses[:, 0] - behind * c, poses[:, 1] - behind * s
+        return np.where(
+            wings[:, None, None],
+            _place(part.outline(0.0, 0.0, 0.0, wings=True), x, y, c, s),
+            _place(part.outline(0.0, 0.0, 0.0), x, y, c, s),
+        )
+
     outlines = {
         "tractor_outline": _place(tractor.outline(0.0, 0.0, 0.0), axle_x, axle_y, c, s),
-        "implement_outline": np.where(
-            wings[:, None, None],
-            _place(implement.outline(0.0, 0.0, 0.0, wings=True), poses[:, 0], poses[:, 1], c, s),
-            _place(implement.outline(0.0, 0.0, 0.0), poses[:, 0], poses[:, 1], c, s),
-        ),
+        "implement_outline": np.concatenate([placed(part) for part in rig], axis=1),
     }
     for name, corners in outlines.items():
         inside = shapely.contains_xy(levee, corners[..., 0].ravel(), corners[..., 1].ravel())

@@ -19,8 +19,22 @@ in four stages:
 
 In stages 3 and 4 the wings are out where the harrow works and folded in the hitch-up
 manoeuvres between passes, and they never open within half their span (2.82 m) of the
-levee, where they would reach over it; `winged_rotary` gives the implement the diagnostics
-judge that with.
+levee, where they would reach over it.
+
+Which implement sets what (our reading of sec. 4.1.2, which plans with "the working swath"
+2.2 m, and of Fig. 38 b, the harrow attached behind the rotary): the rotary's swath w sets
+the track spacing w - w_o and the headland offsets (eq. 3.4), since puddling is the work
+that must cover the field and the harrow, wider even folded, levels whatever the rotary
+worked; the levee clearance of those offsets keeps the folded harrow, 0.1 m wider each
+side, inside on the outermost round (`harrow_clearance_m`). The route's x/y is the
+rotary's centre, and the LBO (0.1 m) is the tracker's switching distance for that point,
+the same for every implement. Every manoeuvre (corner turns, C turns, both connection
+paths) keeps the whole rig on the hitch inside the levee by `levee_margin_m`: tractor,
+rotary and the harrow behind it (`rig_limits`), folded up to stage 3, unfolded from there;
+its waypoints keep the rotary's 0.5 w from the levee, or half the harrow's span where the
+wings are out (diagnostic 1; the folded harrow's 0.1 m more each side is the outline's to
+keep), and the route is judged with the harrow's outline as the `wings` column sets it
+(`check_route(towed=...)`).
 
 Consecutive tracks are never adjacent, so every headland turn is a C turn (`CTurn`); the
 track order comes from `paddy.planning.sequence` (GA, gathering or exact), costed with the
@@ -201,7 +215,9 @@ def plan_puddling(field: Field, config: PuddlingConfig) -> Route:
         except PlanningError as exc:
             failure = exc
             continue
-        problems = check_route(field, route, geometry.tractor, winged_rotary(config))
+        problems = check_route(
+            field, route, geometry.tractor, geometry.implement, towed=config.harrow
+        )
         if problems:
             failure = PlanningError(f"n_h = {n_h}: {problems[0].message}")
             continue
@@ -216,12 +232,6 @@ def harrow_clearance_m(config: PuddlingConfig) -> float:
     geometry = config.geometry
     spill = 0.5 * (config.harrow.width_m - geometry.implement.width_m)
     return max(geometry.levee_clearance_m, spill + geometry.levee_margin_m)
-
-
-def unfolded_harrow(config: PuddlingConfig) -> Implement:
-    """The harrow with its wings unfolded, as an implement of that width (for outlines)."""
-    harrow = config.harrow
-    return replace(harrow, width_m=harrow.working_width(True), wings_width_m=None)
 
 
 def _geometry(config: PuddlingConfig) -> TillageConfig:
@@ -254,29 +264,31 @@ def sequence_problem(field: Field, config: PuddlingConfig, n_h: int) -> Sequence
             tuple(field.vertices[start_edges(field, None)[0]])
         )
     return inner_track_problem(
-        layout, ConvexField(field.vertices), limits=geometry.limits(), implement_width_m=w,
-        odd_then_even=True, entrance_xy=entrance, start_weight=config.start_weight,
-        end_weight=config.end_weight, exit_limits=_unfolded_limits(config),
+        layout, ConvexField(field.vertices), limits=rig_limits(config, wings=False),
+        implement_width_m=w, odd_then_even=True, entrance_xy=entrance,
+        start_weight=config.start_weight, end_weight=config.end_weight,
+        exit_limits=rig_limits(config, wings=True),
     )
 
 
-def winged_rotary(config: PuddlingConfig) -> Implement:
-    """The implement whose centre the route follows (the rotary), with the harrow's unfolded
-    span as its wings: what `check_route` judges a puddling route with."""
+def rig_limits(config: PuddlingConfig, *, wings: bool) -> ManoeuvreLimits:
+    """Manoeuvre limits of the whole rig on the hitch: the outline of tractor and rotary
+    (`body_points`) and the harrow's behind them, its wings unfolded or folded (rear-axle
+    body frame); the rotary's centre, which the route follows, keeps 0.5 w from the levee
+    (diagnostic 1)."""
     geometry = _geometry(config)
-    return replace(geometry.implement, wings_width_m=config.harrow.working_width(True))
-
-
-def _unfolded_limits(config: PuddlingConfig) -> ManoeuvreLimits:
-    """Manoeuvre limits with the unfolded wings, which stick out of the rotary's outline."""
-    geometry = _geometry(config)
-    return replace(geometry.limits(), body=body_points(geometry.tractor, unfolded_harrow(config)))
+    harrow = config.harrow
+    body = np.vstack([
+        body_points(geometry.tractor, geometry.implement),
+        harrow.outline(-harrow.offset_m, 0.0, 0.0, wings=wings),
+    ])
+    return replace(geometry.limits(), body=body)
 
 
 def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     geometry = _geometry(config)
     w, wo = geometry.implement.width_m, geometry.overlap_init_m
-    limits = geometry.limits()
+    limits = rig_limits(config, wings=False)
     cf = ConvexField(field.vertices)
     d_hl = inner_border_distance_m(n_h, w, wo, geometry.levee_clearance_m)
     layout = _inner_tracks(field, config, n_h)
@@ -303,7 +315,7 @@ def _plan_with(field: Field, config: PuddlingConfig, n_h: int) -> _Stages:
     odd_tracks = len(order.tracks) - len(order.tracks) // 2
     split = _leg_index_of_track(inner, odd_tracks) + 1
     # stage 4: connection path 2 (Fig. 14) and the remaining rounds
-    unfolded = _unfolded_limits(config)
+    unfolded = rig_limits(config, wings=True)
     first_edge, turn_out, approach = connection_start(cf, inner[-1].end, unfolded)
     remaining = headland_passes(cf, offsets[1:], first_edge, unfolded)
     stage4 = headland_legs(cf, remaining, unfolded, cover_band_m=d_hl, approach=approach)
@@ -376,7 +388,7 @@ def _cleaned(field: Field, stages: _Stages, config: PuddlingConfig) -> _Stages:
     target = config.leveling_target_pct
     if target is None:
         return stages
-    limits = _geometry(config).limits()
+    limits = rig_limits(config, wings=False)
     cf = ConvexField(field.vertices)
     base = sum(leg.length_m for leg in stages.outermost)
     options: list[tuple[float, int]] = []  # (extra m, edge)
