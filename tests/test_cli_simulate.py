@@ -1,6 +1,7 @@
 """`paddy simulate`: bad routes refused in one line (exit 2), failed runs exit 3 after
 writing their files, and the output folder never mixes two runs."""
 
+import csv
 import dataclasses
 import json
 
@@ -152,3 +153,33 @@ def test_a_failed_run_leaves_none_of_the_previous_runs_files_but_keeps_its_input
     simulate(paddy, source, out).assert_refused("simulate", "hitch '2' must be 0 or 1")
     assert [p.name for p in out.iterdir()] == ["route.csv"]
     assert "hitch" in source.read_text()  # the input, untouched
+
+
+# --- the harrow behind the rotary ----------------------------------------------------------------
+
+
+def test_the_harrow_is_simulated_behind_the_rotary_with_its_own_outline(
+    tmp_path, paddy, field_file
+):
+    # the rotary's line 1.17 m from the south levee: its edge 0.07 m inside, the folded
+    # harrow's (2.4 m) 0.03 m over the levee
+    along = Route(tuple(dataclasses.replace(w, x=w.x + 5.0, y=1.17)
+                        for w in straight_route(25.0, speed_kmh=4.0).waypoints))
+    source = write_route(tmp_path / "along.csv", along, field_file)
+    rotary = simulate(paddy, source, tmp_path / "rotary", "--field", field_file)
+    harrow = simulate(paddy, source, tmp_path / "harrow", "--field", field_file,
+                      "--implement", "harrow")
+    assert rotary.code == 0, rotary.err
+    assert harrow.code == EXIT_RUN_FAILED and "boundary violations" in harrow.err
+    metrics = {run: json.loads((tmp_path / run / "metrics.json").read_text())
+               for run in ("rotary", "harrow")}
+    assert metrics["rotary"]["boundary_violations"] == 0 < metrics["harrow"]["boundary_violations"]
+    # the harrow sweeps its own, wider swath
+    assert metrics["harrow"]["covered_pct"] > metrics["rotary"]["covered_pct"]
+    # the route followed is the harrow's centre, 0.1 m behind the rotary's on the same
+    # rear-axle poses
+    rows = {run: list(csv.DictReader((tmp_path / run / "route.csv").open()))[:-1]
+            for run in ("rotary", "harrow")}
+    for r, h in zip(rows["rotary"], rows["harrow"], strict=True):
+        assert float(r["x"]) - float(h["x"]) == pytest.approx(0.1)
+        assert (h["tractor_x"], h["tractor_y"]) == (r["tractor_x"], r["tractor_y"])

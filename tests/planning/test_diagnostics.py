@@ -61,6 +61,24 @@ def test_unfolded_wings_are_checked_with_their_width():
     assert {"inside_operating_limit", "implement_outline"} <= checks
 
 
+def test_a_towed_implement_is_checked_with_its_own_outline_and_wings():
+    rotary = Implement(width_m=2.2, offset_m=1.6)
+    harrow = Implement(width_m=2.4, wings_width_m=5.64, offset_m=1.7)
+    # the rotary 0.05 m from the levee at y = 0; the folded harrow, 0.1 m wider each side,
+    # reaches over it
+    along = _route([(10.0, 1.15), (20.0, 1.15)])
+    assert check_route(FIELD, along, TRACTOR, rotary) == []
+    problems = check_route(FIELD, along, TRACTOR, rotary, towed=harrow)
+    assert {p.check for p in problems} == {"implement_outline"}
+    # with the wings out the waypoints keep half the harrow's span (diagnostic 1)
+    unfolded = _route([(10.0, 2.9), (20.0, 2.9)], wings=True)
+    assert check_route(FIELD, unfolded, TRACTOR, rotary, towed=harrow) == []
+    unfolded = _route([(10.0, 2.8), (20.0, 2.8)], wings=True)
+    assert "inside_operating_limit" in {
+        p.check for p in check_route(FIELD, unfolded, TRACTOR, rotary, towed=harrow)
+    }
+
+
 def test_sharp_turn_is_flagged_and_an_arc_of_r_is_not():
     radius = 4.0
     h = np.linspace(0.0, math.pi / 2, 16)
