@@ -21,8 +21,9 @@ In stages 3 and 4 the wings are out where the harrow works and folded in the hit
 manoeuvres between passes, and they never open within half their span (2.82 m) of the
 levee, where they would reach over it.
 
-Which implement sets what (our reading of sec. 4.1.2, which plans with "the working swath"
-2.2 m, and of Fig. 38 b, the harrow attached behind the rotary): the rotary's swath w sets
+Which implement sets what (our reading of ch. 4, whose simulations plan with "the working
+swath" 2.2 m, dissertation line 1221, on a rig with "a paddy drive harrow with foldable
+wings attached to a rotary cultivator", line 1382, Fig. 38 b): the rotary's swath w sets
 the track spacing w - w_o and the headland offsets (eq. 3.4), since puddling is the work
 that must cover the field and the harrow, wider even folded, levels whatever the rotary
 worked; the levee clearance of those offsets keeps the folded harrow, 0.1 m wider each
