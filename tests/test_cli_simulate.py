@@ -192,3 +192,30 @@ def test_a_route_csv_without_its_field_is_simulated_in_its_own_local_frame(
     assert math.hypot(float(trajectory[0]["impl_x"]), float(trajectory[0]["impl_y"])) < 0.1
     frame = json.loads((out / "metrics.json").read_text())["frame"]
     assert frame["coordinates"] == "local" and frame["local_origin_e"] is None
+# --- the harrow behind the rotary ----------------------------------------------------------------
+
+
+def test_the_harrow_is_simulated_behind_the_rotary_with_its_own_outline(
+    tmp_path, paddy, field_file
+):
+    # the rotary's line 1.17 m from the south levee: its edge 0.07 m inside, the folded
+    # harrow's (2.4 m) 0.03 m over the levee
+    along = moved(straight_route(25.0, speed_kmh=4.0), dx=5.0, dy=1.17)
+    source = write_route(tmp_path / "along.csv", along, field_file)
+    rotary = simulate(paddy, source, tmp_path / "rotary", "--field", field_file)
+    harrow = simulate(paddy, source, tmp_path / "harrow", "--field", field_file,
+                      "--implement", "harrow")
+    assert rotary.code == 0, rotary.err
+    assert harrow.code == EXIT_RUN_FAILED and "boundary violations" in harrow.err
+    metrics = {run: json.loads((tmp_path / run / "metrics.json").read_text())
+               for run in ("rotary", "harrow")}
+    assert metrics["rotary"]["boundary_violations"] == 0 < metrics["harrow"]["boundary_violations"]
+    # the harrow sweeps its own, wider swath
+    assert metrics["harrow"]["covered_pct"] > metrics["rotary"]["covered_pct"]
+    # the route followed is the harrow's centre, 0.1 m behind the rotary's on the same
+    # rear-axle poses
+    rows = {run: list(csv.DictReader((tmp_path / run / "route.csv").open()))[:-1]
+            for run in ("rotary", "harrow")}
+    for r, h in zip(rows["rotary"], rows["harrow"], strict=True):
+        assert float(r["x"]) - float(h["x"]) == pytest.approx(0.1)
+        assert (h["tractor_x"], h["tractor_y"]) == (r["tractor_x"], r["tractor_y"])

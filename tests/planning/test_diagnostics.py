@@ -45,6 +45,21 @@ def test_unfolded_wings_are_checked_with_their_width():
     assert {"inside_operating_limit", "implement_outline"} <= checks
 
 
+def test_a_towed_implement_is_checked_with_its_own_outline_and_wings():
+    rotary, harrow = IMPLEMENT, default_machine().implement(HARROW)
+    # the rotary 0.05 m from the levee at y = 0; the folded harrow, 0.1 m wider each side,
+    # reaches over it
+    along = route_through([(10.0, 1.15), (20.0, 1.15)], hitch=True)
+    assert check_route(FIELD, along, TRACTOR, rotary) == []
+    problems = check_route(FIELD, along, TRACTOR, rotary, towed=harrow)
+    assert {p.check for p in problems} == {"implement_outline"}
+    # with the wings out the waypoints keep half the harrow's span (diagnostic 1)
+    unfolded = route_through([(10.0, 2.9), (20.0, 2.9)], hitch=True, wings=True)
+    assert check_route(FIELD, unfolded, TRACTOR, rotary, towed=harrow) == []
+    unfolded = route_through([(10.0, 2.8), (20.0, 2.8)], hitch=True, wings=True)
+    assert "inside_operating_limit" in {
+        p.check for p in check_route(FIELD, unfolded, TRACTOR, rotary, towed=harrow)
+    }
 def test_outlines_are_checked_between_waypoints_only_where_the_heading_turns():
     # a 20 m straight and a quarter turn sampled at 3 waypoints
     straight = [Waypoint(x=10.0 + 10.0 * k, y=20.0, heading=0.0, kind=SegmentKind.INNER_TRACK)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -11,12 +12,12 @@ import numpy as np
 import pytest
 import shapely
 from builders import notched, rectangle
-from checkers import assert_route_drivable
 
 from paddy.cli import main
 from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
 from paddy.machine import ROTARY, default_machine
+from paddy.planning.diagnostics import check_route, entrance_zone
 from paddy.planning.puddling import (
     PuddlingConfig,
     harrow_clearance_m,
@@ -24,11 +25,12 @@ from paddy.planning.puddling import (
     route_traffic,
     sequence_problem,
     traffic_rasters,
-    winged_rotary,
 )
+from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.sequence.patterns import Gathering, gathering_tracks
 from paddy.planning.tillage import TillageConfig, TurnPattern
-from paddy.route import SegmentKind
+from paddy.rig import densified_poses
+from paddy.route import Route, SegmentKind
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +39,8 @@ def field_test() -> Field:
 
 
 @pytest.fixture(scope="module")
-def route(field_test):
-    return plan_puddling(field_test, PuddlingConfig())
+def route():
+    return planned("field_test", "planner")[0]
 
 
 def runs(route) -> list[tuple[SegmentKind, bool]]:
@@ -105,8 +107,9 @@ def test_every_headland_turn_is_a_forward_c_turn_between_distant_tracks(route):
 
 def test_route_passes_the_tillage_diagnostics(field_test, route):
     config = PuddlingConfig()
-    # judged with the wings' span wherever the route has them out
-    assert_route_drivable(field_test, route, config.geometry.tractor, winged_rotary(config))
+    # the harrow behind the rotary judged with its wings as the route sets them
+    assert check_route(field_test, route, config.geometry.tractor, config.geometry.implement,
+                       towed=config.harrow) == []
 
 
 def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route):
@@ -125,17 +128,74 @@ def test_ideal_following_covers_the_field_and_nothing_outside(field_test, route)
     assert traffic["puddling"].max_intensity >= 1
 
 
-# field_test: the module's `route` (tests above)
-@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle"])
-def test_every_reference_field_is_puddled_and_leveled_to_target_inside_the_levee(name):
+PUDDLED_FIELDS = ("triangle", "quadrilateral", "pentagon", "rectangle", "field_test")
+"""The reference fields puddling plans on (the trapezoid leaves no inner track)."""
+
+
+@functools.cache
+def planned(name: str, source: str) -> tuple[Route, PuddlingConfig]:
+    """The puddling route of a reference field and the config it was planned with: the
+    planner's defaults ("planner") or `paddy plan`'s, entry and exit included ("cli")."""
     field = reference_field(name)
-    config = PuddlingConfig()
-    routed = plan_puddling(field, config)
+    if source == "planner":
+        return plan_puddling(field, PuddlingConfig()), PuddlingConfig()
+    request = PlanRequest(operation=Operation.PUDDLING, entry_exit=True)
+    return plan(field, request), request.puddling_config(default_machine())
+
+
+def rig_crossings(field: Field, route: Route, config: PuddlingConfig) -> list[tuple[int, float]]:
+    """(waypoint, depth m) of every pose, the waypoints and steps of at most 0.1 m between
+    them, at which a corner of the rig on the hitch is beyond the levee: the tractor body,
+    the rotary (whose centre the route's x/y is) and the harrow behind it with its wings as
+    the route's `wings` column sets them for the step. The entry and exit paths' poses in
+    the gap of the entrance do not count."""
+    tractor, rotary, harrow = config.geometry.tractor, config.geometry.implement, config.harrow
+    poses, owner = densified_poses(route)
+    wings = route.column("wings").astype(bool)[owner]
+    local = np.concatenate([
+        np.broadcast_to(tractor.outline(0.0, 0.0, 0.0), (len(poses), 4, 2)),
+        np.broadcast_to(rotary.outline(-rotary.offset_m, 0.0, 0.0), (len(poses), 4, 2)),
+        np.where(wings[:, None, None], harrow.outline(-harrow.offset_m, 0.0, 0.0, wings=True),
+                 harrow.outline(-harrow.offset_m, 0.0, 0.0)),
+    ], axis=1)
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    axle_x, axle_y = poses[:, :1] + rotary.offset_m * c, poses[:, 1:2] + rotary.offset_m * s
+    xs = axle_x + c * local[..., 0] - s * local[..., 1]
+    ys = axle_y + s * local[..., 0] + c * local[..., 1]
+    outside = ~shapely.contains_xy(field.boundary, xs, ys)
+    depth = np.zeros(xs.shape)
+    depth[outside] = shapely.distance(
+        field.boundary.exterior, shapely.points(xs[outside], ys[outside])
+    )
+    in_gap = entrance_zone(field, route, tractor, harrow)
+    worst = np.where(in_gap[owner] | in_gap[np.maximum(owner - 1, 0)], 0.0, depth.max(axis=1))
+    return [(int(owner[p]), float(worst[p])) for p in np.flatnonzero(worst > 0.0)]
+
+
+@pytest.mark.parametrize("source", ["planner", "cli"])
+@pytest.mark.parametrize("name", PUDDLED_FIELDS)
+def test_the_whole_rig_on_the_hitch_stays_inside_the_levee(name, source):
+    field = reference_field(name)
+    routed, config = planned(name, source)
+    crossings = rig_crossings(field, routed, config)
+    assert not crossings, (
+        f"{len(crossings)} poses cross the levee, by up to "
+        f"{1000 * max(d for _, d in crossings):.1f} mm (waypoints {crossings[:5]} ...)"
+    )
+    assert check_route(field, routed, config.geometry.tractor, config.geometry.implement,
+                       towed=config.harrow) == []
+
+
+# field_test: the module's `route` (tests above); the triangle's acute corners keep the
+# harrow farther out than the clean-ups make up for (99.4 % leveled)
+@pytest.mark.parametrize("name", ["pentagon", "quadrilateral", "rectangle"])
+def test_every_reference_field_is_puddled_and_leveled_to_target(name):
+    field = reference_field(name)
+    routed, config = planned(name, "planner")
     traffic = {k: r.report() for k, r in route_traffic(field, routed, config).items()}
     assert traffic["leveling"].covered_pct >= config.leveling_target_pct == 99.5
     assert traffic["puddling"].covered_pct >= 98.5
     assert traffic["leveling"].outside_m2 == traffic["puddling"].outside_m2 == 0.0
-    assert_route_drivable(field, routed, config.geometry.tractor, winged_rotary(config))
     assert routed.info["infeasible_transitions"] == 0
 
 
@@ -159,27 +219,31 @@ def test_corner_cleanup_reverses_into_the_corner_and_works_back_over_the_notch(
     def xy(k: int) -> np.ndarray:
         return np.array([points[k].x, points[k].y])
 
-    # a clean-up pass runs back along the pass before it
+    # a clean-up pass runs back along the pass before it (the field is counter-clockwise:
+    # the left normal points into it)
     pairs = [
         (done, cleanup) for done, cleanup in itertools.pairwise(outermost_pass_runs(route))
         if math.cos(points[cleanup[0]].heading - points[done[0]].heading) < -0.99
     ]
-    assert len(pairs) == route.info["corner_cleanups"] == 1
-    (first, last), (start, end) = pairs[0]
-    heading = points[first].heading
-    u, normal = np.array([math.cos(heading), math.sin(heading)]), np.array(
-        [-math.sin(heading), math.cos(heading)])
-    assert abs((xy(start) - xy(first)) @ normal) < 1e-6
-    # it reverses into the corner (waypoint start - 1), its implement centre to 0.5 w of
-    # the levee ahead ...
-    assert points[start - 1].reverse and not points[start].reverse
-    gap = shapely.distance(shapely.Point(*xy(start - 1)), field_test.boundary.exterior)
+    # the default target cleans every corner the outermost round passes here (three: the
+    # fourth is where connection path 1 leaves it)
+    assert len(pairs) == route.info["corner_cleanups"] == 3
     half = 0.5 * config.geometry.implement.width_m
-    assert half - 1e-6 <= gap < half + 0.05
-    # ... and works back out of it past where that pass stopped: the harrow, 0.1 m behind
-    # the rotary, ends its clean-up swath on the pass's swath
     behind = config.harrow.offset_m - config.geometry.implement.offset_m
-    assert (xy(last) - xy(end)) @ u >= 2.0 * behind - 1e-6
+    for (first, last), (start, end) in pairs:
+        heading = points[first].heading
+        u, normal = np.array([math.cos(heading), math.sin(heading)]), np.array(
+            [-math.sin(heading), math.cos(heading)])
+        # on the pass's line, or moved in a little where the rig's turn needs it
+        assert -1e-6 < (xy(start) - xy(first)) @ normal < 0.1
+        # it reverses into the corner (waypoint start - 1), its implement centre to 0.5 w
+        # of the levee ahead ...
+        assert points[start - 1].reverse and not points[start].reverse
+        gap = shapely.distance(shapely.Point(*xy(start - 1)), field_test.boundary.exterior)
+        assert half - 1e-6 <= gap < half + 0.05
+        # ... and works back out of it past where that pass stopped: the harrow, 0.1 m
+        # behind the rotary, ends its clean-up swath on the pass's swath
+        assert (xy(last) - xy(end)) @ u >= 2.0 * behind - 1e-6
 
 
 def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target(
@@ -187,7 +251,7 @@ def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target
 ):
     plans = {
         target: plan_puddling(field_test, PuddlingConfig(leveling_target_pct=target))
-        for target in (None, 100.0)
+        for target in (None, 99.4)
     }
     plans[99.5] = route  # the default target
     leveling = {
@@ -195,15 +259,15 @@ def test_the_planner_cleans_up_the_fewest_corners_that_reach_the_leveling_target
         for target, routed in plans.items()
     }
     cleanups = {target: routed.info["corner_cleanups"] for target, routed in plans.items()}
-    # without clean-ups the four corner notches leave it short of 99.5 %
-    assert cleanups[None] == 0 and leveling[None].covered_pct < 99.5
-    # one clean-up is enough here; an unreachable target cleans every corner the outermost
-    # round passes (three: the fourth is where connection path 1 leaves it)
-    assert cleanups[99.5] == 1 and leveling[99.5].covered_pct >= 99.5
-    assert cleanups[100.0] == 3 and leveling[100.0].covered_pct > leveling[99.5].covered_pct
+    # without clean-ups the corner notches leave it short of 99.4 %
+    assert cleanups[None] == 0 and leveling[None].covered_pct < 99.4
+    # two clean-ups reach 99.4 % (one does not); 99.5 % takes every corner the outermost
+    # round passes (three)
+    assert cleanups[99.4] == 2 and leveling[99.4].covered_pct >= 99.4
+    assert cleanups[99.5] == 3 and leveling[99.5].covered_pct >= 99.5
     # every clean-up costs travel
     travel = {t: r.info["predicted_distance_m"]["total"] for t, r in plans.items()}
-    assert travel[None] < travel[99.5] < travel[100.0]
+    assert travel[None] < travel[99.4] < travel[99.5]
 
 
 def test_outermost_offset_keeps_the_wider_folded_harrow_inside():

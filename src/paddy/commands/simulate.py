@@ -9,7 +9,12 @@ field is known (a field planned here, or --field), else the route's local frame
 (`paddy.sim.plots.write_run`). ROUTE_OR_FIELD is a route.csv
 (`paddy plan` output; x/y as written there) or a field file / `default`, planned here as
 tillage with the C pattern, or puddling with `--implement harrow`
-(`paddy.planning.request.plan`), which also gives coverage and boundary figures.
+(`paddy.planning.request.plan`), which also gives coverage and boundary figures. With
+`--implement harrow` the run is the paddy drive harrow's, towed behind the rotary whose
+centre a puddling route's x/y is: the route is taken at the harrow's centre (the same
+rear-axle poses, `towed_route`), which the tracker keeps on it, the outline checks and
+the coverage (leveling) sweep with the wings as the route sets them; the rotary's outline
+lies within the hull of the tractor's and the harrow's.
 
 Each file appears whole or not at all, and a failed run leaves none of them in DIR
 (`paddy.outputs.OutputFolder`). A route.csv is refused (exit 2) when `paddy.route.read_csv`
@@ -23,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -30,9 +36,8 @@ import numpy as np
 
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
-from paddy.machine import ROTARY, Implement, Machine, load_machine
+from paddy.machine import HARROW, ROTARY, Machine, load_machine
 from paddy.outputs import OutputFolder
-from paddy.planning.puddling import winged_rotary
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.turns import STRAIGHT_STEP_M
 from paddy.route import KMH, MAX_STEP_M, Route, read_csv
@@ -45,10 +50,10 @@ EXIT_RUN_FAILED = 3
 """Exit status of a run that did not finish the route or crossed the levee."""
 OUTPUTS = ("route.csv", "trajectory.csv", "metrics.json", "report.png")
 """Every file `paddy simulate` writes into --out (`paddy.sim.plots.write_run`)."""
-OPERATIONS = {"rotary": Operation.TILLAGE, "harrow": Operation.PUDDLING}
+OPERATIONS = {ROTARY: Operation.TILLAGE, HARROW: Operation.PUDDLING}
 """--implement choices -> the operation a field is planned for: tillage with the rotary
-cultivator; puddling, whose route follows the rotary's centre with the harrow's unfolded wings
-as its span (`sim_implement`)."""
+cultivator, or puddling and leveling with the paddy drive harrow behind it (wings as the
+route sets them)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -85,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     with OutputFolder(args.out, OUTPUTS, inputs=inputs) as out:
         if args.seed < 0:
             raise ConfigError(f"--seed must be >= 0, got {args.seed}")
-        tracker_config = TrackerConfig(lookahead_m=args.lookahead)
+        tracker_config = TrackerConfig(lookahead_m=args.lookahead, implement=args.implement)
         machine = load_machine(args.machine)
         operation = OPERATIONS[args.implement]
         route_field = None
@@ -93,12 +98,12 @@ def run(args: argparse.Namespace) -> int:
             route_field = load_field(args.field)
         field, route = load_route(args.source, work_kmh=args.speed_kmh,
                                   turn_kmh=args.turn_speed_kmh, operation=operation,
-                                  machine=machine, field=route_field)
+                                  machine=machine, implement=args.implement, field=route_field)
         refuse_jumps(route, args.source)
         sensors = GnssInsConfig()
         sim_config = SimConfig(
             vehicle=VehicleConfig(soil=SOILS[Soil(args.soil)], machine=machine,
-                                  implement=sim_implement(machine, operation)),
+                                  implement=machine.implement(args.implement)),
             sensors=sensors.noiseless() if args.noiseless else sensors,
         )
         result = simulate(route, tracker_config=tracker_config, sim_config=sim_config,
@@ -161,33 +166,43 @@ def load_route(
     turn_kmh: float,
     operation: Operation,
     machine: Machine,
+    implement: str = ROTARY,
     field: Field | None = None,
 ) -> tuple[Field | None, Route]:
     """(field or None, route) for a route.csv, or a field planned on `machine` for
-    `operation` (tillage with the C pattern, or puddling).
+    `operation` (tillage with the C pattern, or puddling), taken at `implement`'s centre
+    (`towed_route`).
 
     A route.csv's x/y are taken in `field`'s projected frame when a field is given (as
     `paddy plan` writes them), else as the local frame.
     """
     if source.endswith(".csv"):
         route = read_csv(Path(source), georef=None if field is None else field.georef)
-        return field, route if work_kmh is None else with_work_speed(route, work_kmh * KMH)
+        if work_kmh is not None:
+            route = with_work_speed(route, work_kmh * KMH)
+        return field, towed_route(route, machine, implement)
     field = load_field(source)
     request = PlanRequest(
         operation=operation, pattern="C",
         work_speed_mps=(4.0 if work_kmh is None else work_kmh) * KMH,
         turn_speed_mps=turn_kmh * KMH,
     )
-    return field, plan(field, request, machine=machine)
+    return field, towed_route(plan(field, request, machine=machine), machine, implement)
 
 
-def sim_implement(machine: Machine, operation: Operation) -> Implement:
-    """The implement the simulation records the centre and span of: the rotary cultivator
-    for tillage; for puddling the rotary's centre with the harrow's unfolded wings
-    (`winged_rotary`)."""
-    if operation is Operation.PUDDLING:
-        return winged_rotary(PlanRequest(operation=operation).puddling_config(machine))
-    return machine.implement(ROTARY)
+def towed_route(route: Route, machine: Machine, implement: str) -> Route:
+    """A route of the rotary cultivator's centre (as `paddy plan` writes it) as the route of
+    `implement`'s centre on the same hitch: the same drive (rear-axle poses unchanged), every
+    waypoint moved back along the body axis by the difference of the offsets (map frame)."""
+    back = machine.implement(implement).offset_m - machine.implement(ROTARY).offset_m
+    if back == 0.0:
+        return route
+    return Route(tuple(
+        dataclasses.replace(
+            w, x=w.x - back * math.cos(w.heading), y=w.y - back * math.sin(w.heading)
+        )
+        for w in route.waypoints
+    ), dict(route.info))
 
 
 def with_work_speed(route: Route, speed_mps: float) -> Route:
