@@ -6,6 +6,9 @@ import dataclasses
 from collections.abc import Iterable
 
 from paddy.field import Field
+from paddy.machine import ROTARY, default_machine
+from paddy.planning.sequence.ends import TrackEnds
+from paddy.planning.sequence.problem import SequenceProblem
 from paddy.route import Route, SegmentKind, Waypoint
 
 
@@ -35,3 +38,12 @@ def moved(route: Route, *, dx: float = 0.0, dy: float = 0.0, **changes) -> Route
 def notched(**options) -> Field:
     """A concave paddy: 60 x 50 m with a V notch from its north edge down to (30, 20)."""
     return Field.from_vertices([(0, 0), (60, 0), (60, 50), (30, 20), (0, 50)], **options)
+
+
+def sequence_problem(layout: TrackEnds, **options) -> SequenceProblem:
+    """`SequenceProblem.build` for `layout` with the default machine's R and rotary width w
+    unless `options` (any of `build`'s keywords) say otherwise."""
+    machine = default_machine()
+    sizes = {"implement_width_m": machine.implement(ROTARY).width_m,
+             "turn_radius_m": machine.tractor.min_turn_radius_m}
+    return SequenceProblem.build(layout, **{**sizes, **options})

@@ -7,6 +7,7 @@ import pickle
 
 import numpy as np
 import pytest
+from builders import sequence_problem
 
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import reference_field
@@ -16,7 +17,6 @@ from paddy.planning.entry_exit.grid import astar
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.sequence.ends import TrackEnds
 from paddy.planning.sequence.exact import EXACT_MAX_SEARCH_BLOCK, ExactOrder
-from paddy.planning.sequence.problem import SequenceProblem
 
 
 class FakeClock:
@@ -172,7 +172,7 @@ class ExpiringClock(FakeClock):
 def test_the_best_known_order_search_stops_at_its_first_check_past_the_budget():
     # 24 tracks in one block: past Held-Karp, the local search runs ~20 s here
     layout = TrackEnds.parallel(np.arange(24) * 2.1, end_along_m=60.0)
-    problem = SequenceProblem.build(layout, odd_then_even=False, entrance_xy=(0.0, 0.0))
+    problem = sequence_problem(layout, odd_then_even=False, entrance_xy=(0.0, 0.0))
     clock = ExpiringClock(reads=50)
     with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.3 s"), \
             PlanBudget(0.3, clock=clock):
@@ -182,7 +182,7 @@ def test_the_best_known_order_search_stops_at_its_first_check_past_the_budget():
 
 def test_the_exact_order_refuses_a_block_its_search_cannot_finish():
     layout = TrackEnds.parallel(np.arange(EXACT_MAX_SEARCH_BLOCK + 1) * 2.1)
-    problem = SequenceProblem.build(layout, odd_then_even=False)
+    problem = sequence_problem(layout, odd_then_even=False)
     with pytest.raises(PlanningError, match=f"at most {EXACT_MAX_SEARCH_BLOCK} tracks.*ga"):
         ExactOrder().order(problem)
 

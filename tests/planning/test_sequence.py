@@ -7,8 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from builders import sequence_problem
 
 from paddy.errors import ConfigError, PlanningError
+from paddy.machine import ROTARY, default_machine
 from paddy.planning.sequence.built_turns import inner_track_problem
 from paddy.planning.sequence.costs import PENALTY_FACTOR, AnalyticCTurn, tabulate_turn_lengths
 from paddy.planning.sequence.ends import TrackEnds
@@ -18,8 +20,8 @@ from paddy.planning.sequence.orderers import order_tracks, orderer_named, solve
 from paddy.planning.sequence.patterns import Gathering, OneWay, gathering_tracks
 from paddy.planning.sequence.problem import SequenceProblem
 
-R = 4.0
-W = 2.2
+R = default_machine().tractor.min_turn_radius_m
+W = default_machine().implement(ROTARY).width_m
 SPACING = 2.1  # w - w_o-init
 
 
@@ -87,13 +89,13 @@ def test_penalty_applies_when_w_times_index_gap_is_at_most_2r(gap, infeasible):
 
 def test_penalty_counts_a_separation_of_exactly_2r_as_infeasible():
     layout = TrackEnds.parallel([0.0, 8.0, 16.0])
-    problem = SequenceProblem.build(layout, turn_radius_m=R, odd_then_even=False)
+    problem = sequence_problem(layout, turn_radius_m=R, odd_then_even=False)
     assert problem.infeasible[:, 0, 1].all() and not problem.infeasible[:, 0, 2].any()
 
 
 def test_entrance_distances_follow_the_first_and_last_direction():
     layout = TrackEnds.parallel([0.0, 10.0], end_along_m=40.0)
-    problem = SequenceProblem.build(layout, entrance_xy=(0.0, -5.0), start_weight=2.0,
+    problem = sequence_problem(layout, entrance_xy=(0.0, -5.0), start_weight=2.0,
                                     end_weight=0.5, odd_then_even=False)
     forward = problem.evaluate([0, 1], first_forward=True)
     # forward: enter track 1 at (0, 0), 5 m; leave track 2 backward at (0, 10), 15 m
@@ -109,7 +111,7 @@ def test_blocked_turns_are_penalised_and_avoided_like_close_ones():
     layout = layout_of(11)
     blocked = np.zeros((2, 11, 11), dtype=bool)
     blocked[1, 0, 4] = blocked[1, 4, 0] = True  # the 1 <-> 5 turn at the end ends leaves the levee
-    problem = SequenceProblem.build(layout, blocked=blocked)
+    problem = sequence_problem(layout, blocked=blocked)
     assert problem.turn[1, 0, 4] == pytest.approx(PENALTY_FACTOR * problem.turn_m[1, 0, 4])
     assert problem.turn[0, 0, 4] == pytest.approx(problem.turn_m[0, 0, 4])
     order = ExactOrder().order(problem)
@@ -154,13 +156,13 @@ def test_gathering_pairs_each_track_with_the_one_half_a_block_further(block, exp
 
 
 def test_gathering_order_visits_odd_numbered_tracks_first():
-    problem = SequenceProblem.build(layout_of(10))
+    problem = sequence_problem(layout_of(10))
     order = Gathering().order(problem)
     assert [t + 1 for t in order.tracks] == [1, 7, 3, 9, 5, 2, 8, 4, 10, 6]
 
 
 def test_one_way_order_is_adjacent_and_infeasible_for_c_turns():
-    order = OneWay().order(SequenceProblem.build(layout_of(9)))
+    order = OneWay().order(sequence_problem(layout_of(9)))
     assert [t + 1 for t in order.tracks] == [1, 3, 5, 7, 9, 2, 4, 6, 8]
     # odd tracks 4.2 m apart and 9 -> 2 at 14.7 m: seven of eight turns too tight
     assert order.infeasible_transitions == 7
@@ -181,7 +183,7 @@ SMALL_CASES = [
 
 @pytest.mark.parametrize(("n", "odd_then_even", "options"), SMALL_CASES)
 def test_held_karp_equals_brute_force(n, odd_then_even, options):
-    problem = SequenceProblem.build(layout_of(n, **options), entrance_xy=(-3.0, -2.0),
+    problem = sequence_problem(layout_of(n, **options), entrance_xy=(-3.0, -2.0),
                                     start_weight=1.0, end_weight=0.7, odd_then_even=odd_then_even)
     tracks, first_forward = held_karp(problem)
     problem.check(np.array(tracks))
@@ -199,7 +201,7 @@ REFERENCE_CASES = {
 
 @pytest.fixture(scope="module", params=sorted(REFERENCE_CASES))
 def reference_problem(request):
-    return SequenceProblem.build(REFERENCE_CASES[request.param], entrance_xy=(0.0, -4.0))
+    return sequence_problem(REFERENCE_CASES[request.param], entrance_xy=(0.0, -4.0))
 
 
 def test_ga_is_within_one_percent_of_exact_on_the_reference_cases(reference_problem):
@@ -218,7 +220,7 @@ def test_ga_beats_the_best_of_many_random_orders(reference_problem):
 
 
 def test_ga_is_deterministic_for_a_seed():
-    problem = SequenceProblem.build(REFERENCE_CASES["trapezoid"])
+    problem = sequence_problem(REFERENCE_CASES["trapezoid"])
     first = GeneticOrder(seed=5, generations=20).order(problem)
     again = GeneticOrder(seed=5, generations=20).order(problem)
     assert (first.tracks, first.first_forward, first.cost) == (again.tracks, again.first_forward,
@@ -226,7 +228,7 @@ def test_ga_is_deterministic_for_a_seed():
 
 
 def test_local_search_reference_matches_held_karp():
-    problem = SequenceProblem.build(REFERENCE_CASES["rectangle"], entrance_xy=(0.0, -4.0))
+    problem = sequence_problem(REFERENCE_CASES["rectangle"], entrance_xy=(0.0, -4.0))
     exact = ExactOrder().order(problem)
     searched = ExactOrder(max_block=0, restarts=2, kicks=10).order(problem)
     assert searched.info["method"] == "local_search"
@@ -247,13 +249,13 @@ def test_optimised_orders_have_no_infeasible_transition(n, name):
 def test_ga_reports_the_least_possible_infeasible_turns_when_none_is_avoidable():
     # 8 tracks 2.1 m apart: each block of 4 needs block gaps >= 2 (2 0 3 1 or 1 3 0 2), and
     # then the odd -> even turn is at most 6.3 m wide, so one turn must be infeasible
-    problem = SequenceProblem.build(layout_of(8))
+    problem = sequence_problem(layout_of(8))
     assert ExactOrder().order(problem).infeasible_transitions == 1
     assert GeneticOrder(seed=0).order(problem).infeasible_transitions == 1
 
 
 def test_order_directions_alternate_from_the_first():
-    order = ExactOrder().order(SequenceProblem.build(layout_of(7)))
+    order = ExactOrder().order(sequence_problem(layout_of(7)))
     assert order.forward == tuple((p % 2 == 0) == order.first_forward for p in range(7))
 
 
@@ -286,7 +288,7 @@ def test_tracks_not_numbered_across_the_field_are_refused():
 
 
 def test_an_order_that_mixes_the_blocks_is_refused():
-    problem = SequenceProblem.build(layout_of(4))
+    problem = sequence_problem(layout_of(4))
     with pytest.raises(PlanningError, match=r"\[1, 0, 2, 3\]"):
         problem.evaluate([1, 0, 2, 3])
 

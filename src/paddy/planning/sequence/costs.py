@@ -44,8 +44,10 @@ class AnalyticCTurn:
     only has to be positive for the penalty of eq. 4.5.
     """
 
-    turn_radius_m: float = 4.0
-    implement_width_m: float = 2.2
+    turn_radius_m: float
+    """R of the tractor, m."""
+    implement_width_m: float
+    """Working width w of the implement, m."""
 
     def __post_init__(self) -> None:
         if not (self.turn_radius_m > 0.0 and self.implement_width_m > 0.0):
