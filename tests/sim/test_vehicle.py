@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from paddy.errors import ConfigError
+from paddy.signals import FORWARD, REVERSE, VehicleCommand
 from paddy.sim.vehicle import (
     SOILS,
     Soil,
@@ -18,7 +19,6 @@ from paddy.sim.vehicle import (
     VehicleState,
     steady_sideslip,
 )
-from paddy.tracking.records import FORWARD, REVERSE, VehicleCommand
 
 
 def drive(command: VehicleCommand, seconds: float, *, soil: Soil = Soil.DRY, **config) -> Vehicle:

@@ -7,8 +7,9 @@ from dataclasses import replace
 import pytest
 
 from paddy.errors import ConfigError
+from paddy.signals import FORWARD, NEUTRAL, PoseSample, VehicleCommand
 from paddy.sim.scenario import straight_route
-from paddy.tracking.records import FORWARD, NEUTRAL, PoseSample, TrackerState, VehicleCommand
+from paddy.tracking.records import TrackerState
 from paddy.tracking.safety import SafeHitch, safe_command, stop_reason
 from paddy.tracking.tracker import Tracker, TrackerConfig
 

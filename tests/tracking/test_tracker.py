@@ -10,10 +10,11 @@ import pytest
 
 from paddy.errors import ConfigError
 from paddy.route import KMH, Route, SegmentKind, Waypoint
+from paddy.signals import PoseSample
 from paddy.sim.scenario import SimConfig, c_turn_route, simulate, straight_route
 from paddy.sim.sensors import GnssInsConfig
 from paddy.tracking.lookahead import FixedLookahead
-from paddy.tracking.records import PoseSample, TrackerState
+from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
 NOISELESS = GnssInsConfig().noiseless()

@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 import math
 import time
-from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,10 +24,12 @@ from paddy.field import Field
 from paddy.outputs import atomic_open
 from paddy.planning.diagnostics import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
-from paddy.sim.sensors import GnssIns, GnssInsConfig
-from paddy.sim.vehicle import Vehicle, VehicleConfig, VehicleState
+from paddy.signals import PoseSample
+from paddy.sim.plant import Plant, period_steps
+from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import VehicleConfig, VehicleState
 from paddy.tracking.geometry import RouteGeometry, segment_errors, travel_yaw
-from paddy.tracking.records import PoseSample, TrackerState, VehicleCommand
+from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
 WORK_KINDS = (SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_PASS)
@@ -78,17 +79,7 @@ class SimConfig:
     """Keep simulating this long after a safe stop, then end the run."""
 
     def __post_init__(self) -> None:
-        ratio = self.sensors.period_s / self.vehicle.step_s
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
-            raise ConfigError(
-                f"sensor period {self.sensors.period_s} s must be a whole number of "
-                f"integration steps ({self.vehicle.step_s} s)"
-            )
-        if self.sensors.latency_s >= self.sensors.period_s:
-            raise ConfigError(
-                f"sensor latency {self.sensors.latency_s} s must be below its period "
-                f"{self.sensors.period_s} s"
-            )
+        period_steps(self.vehicle, self.sensors)
         if self.max_time_s is not None and not self.max_time_s > 0.0:
             raise ConfigError(f"max_time_s must be positive, got {self.max_time_s!r}")
 
@@ -270,6 +261,18 @@ def start_state(route: Route, config: SimConfig) -> VehicleState:
     return VehicleState(x=x, y=y, heading=yaw, hitch=False)
 
 
+def trajectory_row(plant: Plant, truth: VehicleState, status: TrackerStatus) -> tuple[float, ...]:
+    """One `TRAJECTORY_COLUMNS` row: the true state at the measurement, what the tracker
+    answered to it."""
+    ix, iy = plant.implement_centre(truth)
+    return (
+        truth.t, truth.x, truth.y, truth.heading, ix, iy, float(truth.hitch),
+        float(truth.wings), truth.speed, truth.steer, truth.sideslip_front, truth.sideslip_rear,
+        status.sideslip_front_rad, status.sideslip_rear_rad, status.waypoint_index,
+        int(status.state), status.lateral_error_m, status.lookahead_m,
+    )
+
+
 def simulate(
     route: Route,
     *,
@@ -285,73 +288,37 @@ def simulate(
     """
     sim_config = sim_config or SimConfig()
     tracker = tracker or Tracker(tracker_config or TrackerConfig())
-    rng = np.random.default_rng(seed)
-    vehicle = Vehicle(sim_config.vehicle, start_state(route, sim_config), rng=rng)
-    sensor = GnssIns(sim_config.sensors, rng=rng)
-    step = sim_config.vehicle.step_s
-    per_tick = round(sim_config.sensors.period_s / step)
-    latency = min(round(sim_config.sensors.latency_s / step), per_tick - 1)
+    plant = Plant(sim_config.vehicle, sim_config.sensors, start_state(route, sim_config),
+                  seed=seed)
     limit = sim_config.max_time_s or 2.0 * route.predicted()["time_s"]["total"] + 120.0
     tracker.load(route)
     tracker.start()
-    pending: deque[PoseSample] = deque()
     pose: PoseSample | None = None
-    command = VehicleCommand()
     rows: list[tuple[float, ...]] = []
     timings: list[int] = []
     cpu_timings: list[int] = []
     stopped_at: float | None = None
     wall = time.perf_counter()
-    s = vehicle.state
-    while s.t < limit:
-        ix, iy = vehicle.implement_centre()
-        truth = (
-            s.t,
-            s.x,
-            s.y,
-            s.heading,
-            ix,
-            iy,
-            float(s.hitch),
-            float(s.wings),
-            s.speed,
-            s.steer,
-            s.sideslip_front,
-            s.sideslip_rear,
-        )
-        sample = sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
-        if sample is not None:
-            pending.append(sample)
-        if latency:
-            vehicle.advance(latency)
-        while pending:
-            pose = pending.popleft()
+    while plant.now_s < limit:
+        truth, sample = plant.sense()
+        pose = sample or pose
+        command = None
         if pose is not None:
+            now = plant.now_s
             began, began_cpu = time.perf_counter_ns(), time.thread_time_ns()
-            command, status = tracker.step(pose, s.t)
+            command, status = tracker.step(pose, now)
             timings.append(time.perf_counter_ns() - began)
             cpu_timings.append(time.thread_time_ns() - began_cpu)
-            vehicle.apply(command)
-            rows.append(
-                (
-                    *truth,
-                    status.sideslip_front_rad,
-                    status.sideslip_rear_rad,
-                    status.waypoint_index,
-                    int(status.state),
-                    status.lateral_error_m,
-                    status.lookahead_m,
-                )
-            )
+            rows.append(trajectory_row(plant, truth, status))
             if status.state == TrackerState.FINISHED:
                 break
             if status.state == TrackerState.SAFE_STOP:
-                stopped_at = s.t if stopped_at is None else stopped_at
-                if s.t - stopped_at >= sim_config.settle_after_stop_s:
+                stopped_at = now if stopped_at is None else stopped_at
+                if now - stopped_at >= sim_config.settle_after_stop_s:
                     break
             else:
                 stopped_at = None
-        vehicle.advance(per_tick - latency)
+        plant.act(command)
     wall = time.perf_counter() - wall
     data = np.array(rows, dtype=float).reshape(-1, len(TRAJECTORY_COLUMNS))
     return SimResult(

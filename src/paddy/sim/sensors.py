@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
-from paddy.tracking.records import PoseSample
+from paddy.signals import PoseSample
 
 Interval = tuple[float, float]
 """[start, end) in seconds of simulated time."""

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
-from paddy.tracking.records import VehicleCommand
+from paddy.signals import VehicleCommand
 from paddy.vehicle import ROTARY_CULTIVATOR, Implement, Tractor
 
 

@@ -1,8 +1,8 @@
-"""The records the tracker reads and writes; they map 1:1 onto `paddy_msgs`.
+"""What the tracker reports about itself; it maps 1:1 onto `paddy_msgs`.
 
-`PoseSample` is what the GNSS/INS gives (the ROS node fills it from the driver's odometry),
-`VehicleCommand` mirrors `paddy_msgs/VehicleCommand.msg` and `TrackerStatus` mirrors
-`paddy_msgs/TrackingStatus.msg` (field for field, SI units, map frame, REP 103).
+`TrackerStatus` mirrors `paddy_msgs/TrackingStatus.msg` (field for field, SI units, map
+frame, REP 103) and `TrackerState` its state constants. The pose it reads and the command it
+writes are shared with the plant: `paddy.signals`.
 """
 
 from __future__ import annotations
@@ -25,48 +25,6 @@ class TrackerState(enum.IntEnum):
     """Stopped for a safety reason (see `reason`); only `resume()` leaves it."""
     FINISHED = 4
     """End of route reached."""
-
-
-FORWARD, NEUTRAL, REVERSE = 1, 0, -1
-"""`VehicleCommand.direction` values."""
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class PoseSample:
-    """Pose of the tractor reference point (rear-axle centre) from the GNSS/INS, map frame."""
-
-    x: float
-    """m east."""
-    y: float
-    """m north."""
-    yaw: float
-    """Body yaw, rad, ENU (0 = east, CCW positive)."""
-    speed: float
-    """Signed speed along the body axis, m/s (negative when reversing)."""
-    stamp_s: float
-    """Time of measurement, s (same clock as the `now_s` given to `Tracker.step`)."""
-    rtk_fixed: bool = True
-    """RTK fixed solution; a float or single-point solution is not good enough to work."""
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class VehicleCommand:
-    """What the tracker asks of the tractor (`paddy_msgs/VehicleCommand`)."""
-
-    steering_rad: float = 0.0
-    """Front-wheel angle, rad, positive left (`steering_angle`)."""
-    speed_mps: float = 0.0
-    """Target speed magnitude, m/s; 0 = stop (`speed`)."""
-    throttle: float = 0.0
-    """Hand-throttle position 0..1 for the throttle servo (`throttle`)."""
-    direction: int = NEUTRAL
-    """FORWARD (1), NEUTRAL (0) or REVERSE (-1) (`direction`)."""
-    hitch: bool = False
-    """Lower (True) or raise (False) the implement (`hitch_down`)."""
-    wings: bool = False
-    """Unfold (True) or fold (False) the harrow wings (`wings_unfolded`)."""
-    safe_stop: bool = True
-    """The tracker is in its safe state: stop and hold steering (`safe_stop`)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

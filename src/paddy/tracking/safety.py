@@ -10,7 +10,7 @@ from __future__ import annotations
 import enum
 from dataclasses import replace
 
-from paddy.tracking.records import NEUTRAL, VehicleCommand
+from paddy.signals import NEUTRAL, VehicleCommand
 
 
 class SafeHitch(enum.Enum):

@@ -46,17 +46,11 @@ import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
 from paddy.route import KMH, Route
+from paddy.signals import FORWARD, REVERSE, PoseSample, VehicleCommand
 from paddy.tracking import safety
 from paddy.tracking.geometry import RouteGeometry, point_ahead, segment_errors, wrap_angle
 from paddy.tracking.lookahead import FixedLookahead, LookaheadInput, LookaheadPolicy
-from paddy.tracking.records import (
-    FORWARD,
-    REVERSE,
-    PoseSample,
-    TrackerState,
-    TrackerStatus,
-    VehicleCommand,
-)
+from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.safety import SafeHitch
 from paddy.tracking.sideslip import SideslipObserver
 from paddy.tracking.steering import steering_angle
