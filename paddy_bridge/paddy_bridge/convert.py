@@ -20,7 +20,8 @@ from paddy import route as core_route
 from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
-from paddy.tracking.records import PoseSample, TrackerStatus, VehicleCommand
+from paddy.signals import PoseSample, VehicleCommand
+from paddy.tracking.records import TrackerStatus
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:

@@ -32,8 +32,9 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.context import Context
 from rclpy.exceptions import InvalidParameterValueException
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -239,6 +240,8 @@ class ConfigParameters:
         return SetParametersResult(successful=True)
 
 
+SPIN_CHECK_S = 0.2
+"""At most this long between two checks whether the context was shut down (SIGINT, SIGTERM)."""
 SHUTDOWN_WAIT_S = 0.5
 """How long `run` waits for the callbacks of a multi-threaded executor to end at shutdown."""
 SHUTDOWN_EXIT_S = 0.9
@@ -247,24 +250,34 @@ callback thread still blocks (the interpreter would otherwise wait for it at exi
 asked to stop never keeps running."""
 
 
+def executor_for(context: Context | None = None) -> Executor:
+    """The executor a node spins by default: rclpy's events executor, single-threaded like
+    `SingleThreadedExecutor` but dispatching each callback from a queue of events instead of
+    rebuilding a wait set per callback (the lockstep graph's per-message cost); that one
+    where the installed rclpy lacks it."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor(context=context)
+    return EventsExecutor(context=context)
+
+
 def run(
     node_class: Callable[[], Node], args: list[str] | None = None, *,
     executor: Callable[[Node], Executor] | None = None,
 ) -> int:
     """The standard rclpy main(): spin until SIGINT/SIGTERM or shutdown, then clean up; exit 0.
-    `executor(node)` gives the executor to spin (default: rclpy's single-threaded one); its
-    callbacks still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed."""
+    `executor(node)` gives the executor to spin (default: `executor_for`); the callbacks of
+    one given here still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed."""
     rclpy.init(args=args)
     node = None
     spinner: Executor | None = None
     try:
         node = node_class()
-        if executor is None:
-            rclpy.spin(node)
-        else:
-            spinner = executor(node)
-            spinner.add_node(node)
-            spinner.spin()
+        spinner = executor_for(node.context) if executor is None else executor(node)
+        spinner.add_node(node)
+        while rclpy.ok(context=node.context):  # the events executor's spin() misses a SIGINT
+            spinner.spin_once(timeout_sec=SPIN_CHECK_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
@@ -273,7 +286,7 @@ def run(
         if rclpy.ok():
             raise
     finally:
-        if spinner is not None:
+        if executor is not None:
             _exit_after(SHUTDOWN_EXIT_S)
         if node is not None:
             node.get_logger().info("shutting down")

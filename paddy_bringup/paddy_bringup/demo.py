@@ -17,21 +17,24 @@ import dataclasses
 import math
 import os
 import random
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import rclpy
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
+from paddy_bridge.node import executor_for
 from paddy_bringup.launcher import Graph, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -44,7 +47,7 @@ from paddy.sim.scenario import (
     SimResult,
     simulate,
 )
-from paddy.sim.vehicle import SOILS, Soil
+from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
 from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
 
@@ -67,18 +70,22 @@ class DemoClient(Node):
     def __init__(self) -> None:
         super().__init__("paddy_demo")
         self.seen = dict.fromkeys(TOPICS, 0)
-        self.joints: JointState | None = None
         self.status: TrackingStatus | None = None
         self.recording = False
-        self.rows: list[tuple[float, ...]] = []
-        self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
-                                 qos_profile_sensor_data)
+        self.truth: list[tuple[float, ...]] = []
+        """(t, x, y, heading, speed) of each ground-truth sample while recording."""
+        self.joints: dict[int, tuple[float, ...]] = {}
+        """Stamp (ns) -> (steer, hitch, wings) of each joint state while recording."""
+        self.answers: list[tuple[float, ...]] = []
+        """(stamp, then the tracker's columns of TRAJECTORY_COLUMNS) of each status."""
+        self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
+                                                  qos_profile_sensor_data)
         self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100)
         self.create_subscription(JointState, "joint_states", self._on_joints, 100)
         self.create_subscription(TrackingStatus, "tracking_status", self._on_status, 100)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
-        self._executor = SingleThreadedExecutor()
+        self._executor = executor_for(self.context)
         self._executor.add_node(self)
 
     # --- subscriptions -------------------------------------------------------------------
@@ -88,24 +95,62 @@ class DemoClient(Node):
 
     def _on_joints(self, msg: JointState) -> None:
         self.seen["joint_states"] += 1
-        self.joints = msg
+        if self.recording:
+            stamp = msg.header.stamp
+            self.joints[stamp.sec * 1_000_000_000 + stamp.nanosec] = tuple(msg.position)
 
     def _on_status(self, msg: TrackingStatus) -> None:
         self.seen["tracking_status"] += 1
         self.status = msg
+        if self.recording:
+            self.answers.append((
+                stamp_to_s(msg.header.stamp), msg.sideslip_front, msg.sideslip_rear,
+                msg.waypoint_index, msg.state, msg.lateral_error, msg.lookahead,
+            ))
 
     def _on_truth(self, msg: Odometry) -> None:
-        """One trajectory row (TRAJECTORY_COLUMNS) per ground-truth sample while recording."""
-        if not self.recording or self.joints is None or self.status is None:
-            return
-        steer, hitch, wings = self.joints.position
-        pose, s = msg.pose.pose, self.status
-        self.rows.append((
-            stamp_to_s(msg.header.stamp), pose.position.x, pose.position.y,
-            quaternion_to_yaw(pose.orientation), math.nan, math.nan, hitch, wings,
-            msg.twist.twist.linear.x, steer, math.nan, math.nan, s.sideslip_front,
-            s.sideslip_rear, s.waypoint_index, s.state, s.lateral_error, s.lookahead,
-        ))
+        if self.recording:
+            pose, stamp = msg.pose.pose, msg.header.stamp
+            self.truth.append((
+                stamp.sec * 1_000_000_000 + stamp.nanosec, pose.position.x, pose.position.y,
+                quaternion_to_yaw(pose.orientation), msg.twist.twist.linear.x,
+            ))
+
+    def trajectory(
+        self, vehicle: VehicleConfig, max_time_s: float | None = None
+    ) -> dict[str, np.ndarray]:
+        """The recording as `TRAJECTORY_COLUMNS`, one row per ground-truth sample as
+        `simulate` writes them: the truth at t with the status that answered the sample of
+        t (the first stamped at or after t), from the tracker's first FOLLOWING answer to
+        its FINISHED one or `max_time_s` after the first."""
+        rows = [(t, *pose, *self.joints[t]) for t, *pose in self.truth if t in self.joints]
+        truth = np.array(rows, dtype=float).reshape(-1, 9)
+        answers = np.array(self.answers, dtype=float).reshape(-1, 7)
+        t = truth[:, 0] * 1e-9
+        k = np.searchsorted(answers[:, 0], t - 1e-6)
+        keep = k < len(answers)
+        t, truth, answer = t[keep], truth[keep], answers[k[keep]]
+        state = answer[:, 4]
+        following = np.flatnonzero(state == TrackerState.FOLLOWING)
+        finished = np.flatnonzero(state == TrackerState.FINISHED)
+        first = following[0] if following.size else len(t)
+        last = finished[0] + 1 if finished.size else len(t)
+        nan = np.full(len(t), math.nan)
+        offset = vehicle.implement.offset_m  # the implement is a rigid point behind the axle
+        heading = truth[:, 3]
+        columns = {
+            "t": t, "x": truth[:, 1], "y": truth[:, 2], "heading": heading,
+            "impl_x": truth[:, 1] - offset * np.cos(heading),
+            "impl_y": truth[:, 2] - offset * np.sin(heading),
+            "hitch": truth[:, 7], "wings": truth[:, 8], "speed": truth[:, 4],
+            "steer": truth[:, 5], "sideslip_front": nan, "sideslip_rear": nan,
+            "est_sideslip_front": answer[:, 1], "est_sideslip_rear": answer[:, 2],
+            "waypoint": answer[:, 3], "state": state, "lateral_error": answer[:, 5],
+            "lookahead": answer[:, 6],
+        }
+        if max_time_s is not None:
+            last = min(last, first + int(np.count_nonzero(t[first:] - t[first] < max_time_s)))
+        return {name: columns[name][first:last] for name in TRAJECTORY_COLUMNS}
 
     # --- waiting -------------------------------------------------------------------------
 
@@ -132,6 +177,10 @@ class DemoClient(Node):
     def in_state(self, *states: TrackerState) -> bool:
         return self.status is not None and self.status.state in states
 
+    def sim_time_s(self) -> float:
+        """The latest ground-truth stamp recorded, s (-inf before the first)."""
+        return self.truth[-1][0] * 1e-9 if self.truth else -math.inf
+
     # --- the run -------------------------------------------------------------------------
 
     def wait_for_graph(self) -> None:
@@ -145,6 +194,7 @@ class DemoClient(Node):
         if not talking or not self.planner.wait_for_service(timeout_sec=30.0):
             raise PaddyError(f"the graph is not talking: messages seen {self.seen}")
         say(f"graph talking: messages seen {self.seen}")
+        self.destroy_subscription(self._odometry)  # seen: the drive needs only the truth
 
     def plan(self, request: PlanCoverage.Request) -> Route:
         response = self.call(self.planner, request)
@@ -159,29 +209,32 @@ class DemoClient(Node):
             raise PaddyError("the tracker did not take the route")
         return route
 
-    def drive(self, route: Route, stall_s: float, timeout_s: float | None) -> float:
+    def drive(self, route: Route, drive: Drive) -> float:
         """Start the tracker and record until the route ends; returns the wall time, s.
 
         The drive is given up when the tracker's waypoint has not moved on for `stall_s` of
         wall time, or after `timeout_s` (None: no limit): the graph runs in lockstep, so a
-        slower machine takes longer but keeps progressing.
+        slower machine takes longer but keeps progressing. With `max_time_s` it ends after
+        that much simulated time.
         """
-        self.spin_until(lambda: False, 0.5)  # the simulator places the tractor meanwhile
         self.recording = True
         started = self.call(self.start, Trigger.Request())
         if not started.success:
             raise PaddyError(f"the tracker did not start: {started.message}")
-        began, reported = time.monotonic(), -1.0
+        began, reported, t0 = time.monotonic(), -1.0, self.sim_time_s()
         moved, last_index = began, self.status.waypoint_index
+        limit = math.inf if drive.max_time_s is None else drive.max_time_s
 
         def ended() -> bool:
-            return self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)
+            return (self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)
+                    or self.sim_time_s() - t0 > limit)
 
         while not ended():
             now = time.monotonic()
             if self.status.waypoint_index != last_index:
                 moved, last_index = now, self.status.waypoint_index
-            if now - moved > stall_s or (timeout_s is not None and now - began > timeout_s):
+            if now - moved > drive.stall_s or (drive.timeout_s is not None
+                                               and now - began > drive.timeout_s):
                 say(f"  giving up: waypoint {last_index} for {now - moved:.0f} s of wall time")
                 break
             self.spin_until(ended, 2.0)
@@ -190,55 +243,86 @@ class DemoClient(Node):
                 say(f"  waypoint {self.status.waypoint_index:5d}/{len(route)} "
                     f"({100 * progress:3.0f} %), lateral error {self.status.lateral_error:+.3f} m")
                 reported = progress
+        self.spin_until(lambda: False, 0.2)  # the last samples in flight
         self.recording = False
         return time.monotonic() - began
 
 
-def graph_run(args: argparse.Namespace, field: Field, soil: Soil) -> SimResult:
+@dataclass(frozen=True, kw_only=True)
+class Drive:
+    """One field driven in the graph and, for comparison, in process."""
+
+    field: Field
+    logs: Path
+    """Where the nodes' logs go."""
+    operation: str = "tillage"
+    pattern: str = "C"
+    entry_exit: bool = True
+    """Plan the entry and exit paths (where the field has an entrance)."""
+    rate_factor: float = 50.0
+    """Most simulated seconds per wall-clock second."""
+    soil: Soil = Soil.WET
+    seed: int = 0
+    stall_s: float = 120.0
+    """Give up after this many wall-clock seconds without progress."""
+    timeout_s: float | None = None
+    """Wall-clock limit of the graph's drive (None: none)."""
+    max_time_s: float | None = None
+    """End both runs after this much simulated time (None: at the end of the route)."""
+
+    @property
+    def vehicle(self) -> VehicleConfig:
+        return dataclasses.replace(SimConfig().vehicle, soil=SOILS[self.soil])
+
+
+def graph_run(drive: Drive) -> SimResult:
     """Steps 1-5 in the node graph; the recorded run as a `SimResult`."""
     description = load(resolve("paddy_bringup", "sim.launch.yaml"), {
-        "rate_factor": f"{args.rate_factor:g}", "soil": soil.value, "seed": str(args.seed),
+        "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
+        "seed": str(drive.seed),
     })
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
-    logs = args.out / "logs"
-    logs.mkdir(parents=True, exist_ok=True)
-    say(f"starting {', '.join(NODES)} (ROS_DOMAIN_ID {domain}, {args.rate_factor:g}x real time)")
-    graph = Graph(description, env={"ROS_DOMAIN_ID": str(domain)}, log_dir=logs)
-    rclpy.init(domain_id=domain)
-    client = DemoClient()
+    drive.logs.mkdir(parents=True, exist_ok=True)
+    say(f"starting {', '.join(NODES)} (ROS_DOMAIN_ID {domain}, "
+        f"{drive.rate_factor:g}x real time)")
+    graph = Graph(description, env={"ROS_DOMAIN_ID": str(domain)}, log_dir=drive.logs)
+    codes: dict[str, int] = {}
+    client: DemoClient | None = None
     try:
+        rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+        client = DemoClient()
         client.wait_for_graph()
         route = client.plan(PlanCoverage.Request(
-            field=field_to_msg(field), operation=args.operation, pattern=args.pattern,
-            plan_entry_exit=entry_exit(args, field), seed=args.seed,
+            field=field_to_msg(drive.field), operation=drive.operation, pattern=drive.pattern,
+            plan_entry_exit=drive.entry_exit and drive.field.entrance is not None,
+            seed=drive.seed,
         ))
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time")
-        wall = client.drive(route, args.stall_s, args.timeout_s)
+        wall = client.drive(route, drive)
         final = TrackerState(client.status.state)
         say(f"tracker {final.name} ({client.status.reason or 'ok'}) after {wall:.0f} s wall time")
     finally:
-        client.destroy_node()
+        if client is not None:
+            client.destroy_node()
         rclpy.try_shutdown()
         codes = graph.stop()
         say(f"graph stopped; exit codes {codes}")
     if any(codes.values()):
-        raise PaddyError(f"nodes exited with errors: {codes} (see {logs})")
-    vehicle = dataclasses.replace(SimConfig().vehicle, soil=SOILS[soil])
-    data = np.array(client.rows, dtype=float).reshape(-1, len(TRAJECTORY_COLUMNS))
-    columns = {name: data[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)}
-    offset = vehicle.implement.offset_m  # the implement is a rigid point behind the rear axle
-    columns["impl_x"] = columns["x"] - offset * np.cos(columns["heading"])
-    columns["impl_y"] = columns["y"] - offset * np.sin(columns["heading"])
+        raise PaddyError(f"nodes exited with errors: {codes} (see {drive.logs})")
     return SimResult(
-        route=route, columns=columns, step_s=np.zeros(0), step_cpu_s=np.zeros(0), wall_s=wall,
-        final_state=final,
-        reason=client.status.reason, vehicle_config=vehicle, field=field,
+        route=route, columns=client.trajectory(drive.vehicle, drive.max_time_s), step_s=np.zeros(0),
+        step_cpu_s=np.zeros(0), wall_s=wall, final_state=final,
+        reason=client.status.reason, vehicle_config=drive.vehicle, field=drive.field,
     )
 
 
-def entry_exit(args: argparse.Namespace, field: Field) -> bool:
-    return field.entrance is not None and not args.no_entry_exit
+def in_process_run(drive: Drive, route: Route) -> SimResult:
+    """The same route with the same seed and soil, driven by `paddy.sim.scenario.simulate`."""
+    sim_config = dataclasses.replace(SimConfig(), vehicle=drive.vehicle,
+                                     max_time_s=drive.max_time_s)
+    return simulate(route, tracker_config=TrackerConfig(), seed=drive.seed, field=drive.field,
+                    sim_config=sim_config)
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -265,26 +349,36 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    soil = Soil(args.soil)
+    signal.signal(signal.SIGTERM, _interrupt)  # as Ctrl-C: stop the graph, then leave
     try:
-        field = load_field(args.field)
-        graph = graph_run(args, field, soil)
-        say("driving the same route in process, same seed, for comparison")
-        in_process = simulate(
-            graph.route, tracker_config=TrackerConfig(), seed=args.seed, field=field,
-            sim_config=dataclasses.replace(SimConfig(), vehicle=graph.vehicle_config),
+        drive = Drive(
+            field=load_field(args.field), logs=args.out / "logs", operation=args.operation,
+            pattern=args.pattern, entry_exit=not args.no_entry_exit,
+            rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
+            stall_s=args.stall_s, timeout_s=args.timeout_s,
         )
+        graph = graph_run(drive)
+        say("driving the same route in process, same seed, for comparison")
+        in_process = in_process_run(drive, graph.route)
     except (PaddyError, LaunchError) as exc:
         say(f"error: {exc}")
         return 1
+    except KeyboardInterrupt:
+        say("interrupted; the graph is stopped")
+        return 130
     metrics = {"graph": graph.metrics(), "in_process": in_process.metrics()}
-    write_outputs(args.out, graph, metrics, title=f"{field.name}: graph run, {soil.value} soil")
+    title = f"{drive.field.name}: graph run, {drive.soil.value} soil"
+    write_outputs(args.out, graph, metrics, title=title)
     for key in COMPARED:
         g, p = metrics["graph"][key], metrics["in_process"][key]
         say(f"  {key:20s} graph {g:10.4g}   in process {p:10.4g}")
     finished = metrics["graph"]["finished"]
     say(f"outputs in {args.out}/ ({'finished' if finished else 'NOT finished'})")
     return 0 if finished else 1
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def write_outputs(out: Path, result: SimResult, metrics: dict, *, title: str) -> None:

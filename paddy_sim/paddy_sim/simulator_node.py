@@ -45,10 +45,11 @@ from std_srvs.srv import SetBool
 
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
+from paddy.signals import PoseSample
+from paddy.sim.plant import Plant
 from paddy.sim.scenario import SimConfig, start_state
-from paddy.sim.sensors import GnssIns, GnssInsConfig
-from paddy.sim.vehicle import SOILS, Soil, Vehicle, VehicleState
-from paddy.tracking.records import PoseSample
+from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import SOILS, Soil, VehicleState
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 @dataclass(frozen=True, kw_only=True)
@@ -86,35 +87,27 @@ class SimulatorNodeConfig:
 
 
 class SimulatorNode(Node):
+    """Steps a `paddy.sim.plant.Plant` once per sensor period and publishes what it gives."""
+
     def __init__(self) -> None:
         super().__init__("simulator")
         p = ConfigParameters(self, SimulatorNodeConfig).config
-        self._sensor_params = ConfigParameters(self, GnssInsConfig, prefix="gnss.")
-        soil = SOILS[p.soil]
+        sensors = ConfigParameters(self, GnssInsConfig, prefix="gnss.").config
         base = SimConfig()
         self._config = dataclasses.replace(
-            base, vehicle=dataclasses.replace(base.vehicle, soil=soil),
-            sensors=self._sensor_params.config,
+            base, vehicle=dataclasses.replace(base.vehicle, soil=SOILS[p.soil]), sensors=sensors,
         )
         self._frame = p.frame_id
         self._publish_clock = p.publish_clock
         self._start_at_route = p.start_at_route
-        rng = np.random.default_rng(p.seed)
-        state = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
-        self._vehicle = Vehicle(self._config.vehicle, state, rng=rng)
-        self._sensor = GnssIns(self._config.sensors, rng=rng)
+        start = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
+        self._plant = Plant(self._config.vehicle, sensors, start, seed=p.seed)
         self._georef: Georeference | None = None
         self._covariance = {fixed: self._covariances(fixed) for fixed in (True, False)}
-        self._steps_per_tick = round(self._config.sensors.period_s / self._config.vehicle.step_s)
-        self._latency_steps = min(
-            round(self._config.sensors.latency_s / self._config.vehicle.step_s),
-            self._steps_per_tick - 1,
-        )
         self._lockstep, self._answer_timeout_s = p.lockstep, p.answer_timeout_s
         self._awaiting: tuple[float, float] | None = None
         """(stamp of the sample awaiting its command, wall time it was sent)."""
-        self._answered = False
-        self._wall_period_s = self._config.sensors.period_s / p.rate_factor
+        self._wall_period_s = sensors.period_s / p.rate_factor
         self._next_tick_wall = 0.0
 
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
@@ -131,20 +124,22 @@ class SimulatorNode(Node):
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
         self.create_timer(self._wall_period_s, self._tick)
         self.get_logger().info(
-            f"simulating a {soil.name} paddy at {p.rate_factor:g}x real time, "
-            f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
+            f"simulating a {p.soil.value} paddy at {p.rate_factor:g}x real time, "
+            f"GNSS/INS at {sensors.rate_hz:g} Hz"
         )
 
     # --- inputs --------------------------------------------------------------------------
 
     def _on_command(self, msg: VehicleCommand) -> None:
         command = command_from_msg(msg)
-        if math.isnan(command.steering_rad):  # "hold": keep the wheels where they are
-            command = dataclasses.replace(command, steering_rad=self._vehicle.state.steer)
-        self._vehicle.apply(command)
-        if self._awaiting is not None and stamp_to_s(msg.header.stamp) >= self._awaiting[0] - 1e-6:
-            self._answered = True
-            self._tick()  # the answer is in: go on now rather than at the next timer tick
+        awaiting = self._awaiting
+        if awaiting is not None and stamp_to_s(msg.header.stamp) >= awaiting[0] - 1e-6:
+            # the answer is in: it acts from t + latency on, and the next period starts now
+            self._awaiting = None
+            self._plant.act(command)
+            self._tick()
+        else:
+            self._plant.apply(command)
 
     def _on_route(self, msg: RouteMsg) -> None:
         self._georef = (
@@ -157,24 +152,19 @@ class SimulatorNode(Node):
         except PaddyError as exc:
             self.get_logger().error(f"route ignored: {exc}")
             return
-        start = start_state(route, self._config)
-        state = self._vehicle.state
-        state.x, state.y, state.heading = start.x, start.y, start.heading
-        state.speed = state.wheel_speed = state.steer = state.yaw_rate = 0.0
+        start = dataclasses.replace(start_state(route, self._config), t=self._plant.now_s)
+        self._plant.place(start)
+        self._awaiting = None
         self.get_logger().info(f"tractor placed at the route start ({start.x:.2f}, {start.y:.2f})")
 
     def _on_set_rtk(self, request: SetBool.Request, response: SetBool.Response):
-        now = self._vehicle.state.t
-        outages = () if request.data else ((now, math.inf),)
-        self._sensor.config = dataclasses.replace(self._sensor.config, rtk_outages=outages)
+        self._plant.set_rtk_fixed(request.data)
         response.success, response.message = True, "RTK fixed" if request.data else "RTK lost"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
         return response
 
     def _on_set_dropout(self, request: SetBool.Request, response: SetBool.Response):
-        now = self._vehicle.state.t
-        dropouts = ((now, math.inf),) if request.data else ()
-        self._sensor.config = dataclasses.replace(self._sensor.config, dropouts=dropouts)
+        self._plant.set_dropout(request.data)
         response.success = True
         response.message = "output stopped" if request.data else "output restored"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
@@ -187,57 +177,54 @@ class SimulatorNode(Node):
         return Header(stamp=stamp.to_msg(), frame_id=self._frame)
 
     def _tick(self) -> None:
-        """One sensor period, in the order of `paddy.sim.scenario.simulate`.
+        """One sensor period of the plant (`Plant.sense`, then `Plant.act`).
 
-        Measure at t, let the latency pass under the old command, deliver the sample; the
-        tracker's answer is applied on arrival, then the rest of the period is integrated.
-        In lockstep the rest waits (up to `answer_timeout_s` of wall time) for the command
-        that answers this sample, so a graph slower than `rate_factor` slows the simulated
-        time instead of falling behind it.
+        In lockstep `act` waits (up to `answer_timeout_s` of wall time) for the command that
+        answers this period's sample, so a graph slower than `rate_factor` slows the
+        simulated time instead of falling behind it; otherwise the commands act as they come.
         """
         now = time.monotonic()
         if now < self._next_tick_wall:  # never faster than rate_factor
             return
         if self._awaiting is not None:
-            waited = now - self._awaiting[1]
-            if not self._answered and waited < self._answer_timeout_s:
+            if now - self._awaiting[1] < self._answer_timeout_s:
                 return
-            if not self._answered:
-                self.get_logger().warning(
-                    f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
-                    f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
-                )
+            self.get_logger().warning(
+                f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
+                f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
+            )
             self._awaiting = None
-            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
-        s = self._vehicle.state
-        sample = self._sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
-        truth_header = self._stamp(s.t)
+            self._plant.act()
+        truth, sample = self._plant.sense()
+        truth_header = self._stamp(truth.t)
         self._truth.publish(self._odometry_msg(
-            PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t), truth_header,
-            truth=True,
+            PoseSample(x=truth.x, y=truth.y, yaw=truth.heading, speed=truth.speed,
+                       stamp_s=truth.t),
+            truth_header, truth=True,
         ))
         self._joints.publish(JointState(
             header=truth_header, name=["front_wheel_steer", "hitch", "wings"],
-            position=[s.steer, float(s.hitch), float(s.wings)],
+            position=[truth.steer, float(truth.hitch), float(truth.wings)],
         ))
-        self._vehicle.advance(self._latency_steps)
         if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
+            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(self._plant.now_s * 1e9))
+                                          .to_msg()))
         if sample is not None:
             self._publish_sample(sample)
         # Pace at rate_factor on average; a late tick may catch up by one period.
         self._next_tick_wall = max(self._next_tick_wall + self._wall_period_s,
                                    now - self._wall_period_s)
         if self._lockstep and sample is not None:
-            self._awaiting, self._answered = (sample.stamp_s, now), False
+            self._awaiting = (sample.stamp_s, now)
         else:
-            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
+            self._plant.act()
 
     def _publish_sample(self, sample: PoseSample) -> None:
-        s = self._vehicle.state
+        s = self._plant.state
         header = self._stamp(sample.stamp_s)
-        self._odometry.publish(self._odometry_msg(sample, header))
+        # the fix first: the tracker takes the RTK state of its pose from the latest fix
         self._fix.publish(self._fix_msg(sample, header))
+        self._odometry.publish(self._odometry_msg(sample, header))
         self._imu.publish(Imu(
             header=Header(stamp=header.stamp, frame_id="base_link"),
             orientation=yaw_to_quaternion(sample.yaw),
@@ -252,12 +239,12 @@ class SimulatorNode(Node):
         if not truth:
             msg.pose.covariance = self._covariance[pose.rtk_fixed][0]
         msg.twist.twist.linear = Vector3(x=pose.speed)
-        msg.twist.twist.angular = Vector3(z=self._vehicle.state.yaw_rate)
+        msg.twist.twist.angular = Vector3(z=self._plant.state.yaw_rate)
         return msg
 
     def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
         """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""
-        config = self._sensor.config
+        config = self._plant.sensor_config
         variance = (config.position_noise_m if rtk_fixed else config.float_noise_m) ** 2
         heading = config.heading_noise_rad**2
         pose = np.diag([variance, variance, 4.0 * variance, 1e-4, 1e-4, heading]).ravel()

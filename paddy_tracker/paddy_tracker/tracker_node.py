@@ -12,8 +12,9 @@ Publishes
 Services
   ~/start, ~/resume  std_srvs/Trigger
 
-The control step runs on every pose, and a timer runs it with the last pose when poses stop
-coming, so a stale pose is noticed (the core tracker then enters SAFE_STOP).
+The control step runs on every pose, and a timer runs it with the last pose once no pose has
+come for two watch periods, so a stale pose is noticed (the core tracker then enters
+SAFE_STOP); while poses come (20 Hz) it steps on them alone, once each, as `simulate` does.
 """
 
 from __future__ import annotations
@@ -34,12 +35,13 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from paddy.errors import PaddyError
-from paddy.tracking.records import PoseSample, TrackerState, TrackerStatus
+from paddy.signals import PoseSample
+from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WATCH_PERIOD_S = 0.05
-"""How often the timer checks for missing poses."""
+"""How often the timer checks for missing poses; it steps after two periods without one."""
 
 
 class TrackerNode(Node):
@@ -108,7 +110,7 @@ class TrackerNode(Node):
             self._step()
 
     def _on_watch(self) -> None:
-        if self._pose is not None and self._now_s() - self._last_step_s > WATCH_PERIOD_S:
+        if self._pose is not None and self._now_s() - self._last_step_s > 2 * WATCH_PERIOD_S:
             self._step()
 
     # --- services ------------------------------------------------------------------------

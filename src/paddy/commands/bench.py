@@ -21,6 +21,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "tracking": ("paddy.bench.tracking", "tracker vs simulator on the reference fields"),
     "coverage": ("paddy.bench.coverage", "traffic-intensity raster against exact swept areas"),
     "fields": ("paddy.bench.fields", "tillage X and C on a seeded corpus of realistic outlines"),
+    "graph": ("paddy.bench.graph", "the lockstep node graph against the in-process loop"),
 }
 """Benchmark name -> (module, one-line help)."""
 

@@ -73,11 +73,6 @@ class Plant:
         """Simulated time, s."""
         return self._vehicle.state.t
 
-    @property
-    def period_open(self) -> bool:
-        """Between `sense()` and `act()`: the sample is out, its answer not yet in."""
-        return self._open
-
     def place(self, start: VehicleState) -> None:
         """Start afresh from `start` (e.g. a new route): actuators as `start` has them, the
         noise drawn from the seed's beginning as a new `simulate` run draws it, any period
