@@ -13,7 +13,8 @@ launch:
     name: planner
     param:
     - {from: "$(find-pkg-share paddy_planner)/config/planner.yaml"}
-    - {name: use_sim_time, value: "$(var use_sim_time)"}
+    # wall time: the planner takes no part in the simulated loop, and /clock would wake it
+    # 20 times per simulated second for nothing
 
 - node:
     pkg: paddy_sim

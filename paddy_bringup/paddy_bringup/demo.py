@@ -124,7 +124,7 @@ class DemoClient(Node):
         t (the first stamped at or after t), from the tracker's first FOLLOWING answer to
         its FINISHED one or `max_time_s` after the first."""
         rows = [(t, *pose, *self.joints[t]) for t, *pose in self.truth if t in self.joints]
-        truth = np.array(rows, dtype=float).reshape(-1, 9)
+        truth = np.array(rows, dtype=float).reshape(-1, 8)
         answers = np.array(self.answers, dtype=float).reshape(-1, 7)
         t = truth[:, 0] * 1e-9
         k = np.searchsorted(answers[:, 0], t - 1e-6)
@@ -142,7 +142,7 @@ class DemoClient(Node):
             "t": t, "x": truth[:, 1], "y": truth[:, 2], "heading": heading,
             "impl_x": truth[:, 1] - offset * np.cos(heading),
             "impl_y": truth[:, 2] - offset * np.sin(heading),
-            "hitch": truth[:, 7], "wings": truth[:, 8], "speed": truth[:, 4],
+            "hitch": truth[:, 6], "wings": truth[:, 7], "speed": truth[:, 4],
             "steer": truth[:, 5], "sideslip_front": nan, "sideslip_rear": nan,
             "est_sideslip_front": answer[:, 1], "est_sideslip_rear": answer[:, 2],
             "waypoint": answer[:, 3], "state": state, "lateral_error": answer[:, 5],
@@ -259,8 +259,8 @@ class Drive:
     pattern: str = "C"
     entry_exit: bool = True
     """Plan the entry and exit paths (where the field has an entrance)."""
-    rate_factor: float = 50.0
-    """Most simulated seconds per wall-clock second."""
+    rate_factor: float = 1000.0
+    """Most simulated seconds per wall-clock second (the lockstep graph runs slower)."""
     soil: Soil = Soil.WET
     seed: int = 0
     stall_s: float = 120.0
@@ -331,7 +331,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--operation", default="tillage", choices=("tillage", "puddling"))
     parser.add_argument("--pattern", default="C", choices=("X", "C"))
     parser.add_argument("--no-entry-exit", action="store_true", help="coverage route only")
-    parser.add_argument("--rate-factor", type=float, default=50.0,
+    parser.add_argument("--rate-factor", type=float, default=1000.0,
                         help="most simulated seconds per wall-clock second (the graph runs in "
                              "lockstep, so a slower machine slows the simulated time instead)")
     parser.add_argument("--soil", default=Soil.WET.value, choices=[s.value for s in Soil])

@@ -1,7 +1,9 @@
 """cmd_watchdog: passes `cmd` on to `cmd_safe` while fresh, the safe state once stale.
 
-Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes `cmd_safe` at `rate_hz`, and a
-`/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with the age).
+Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes each command on `cmd_safe` as it
+comes, repeats it (or, stale, the safe state) at `rate_hz` when none came within the last
+period, and a `/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with
+the age).
 The safe state is speed 0, NEUTRAL, steering held at the last commanded angle (NaN,
 "hold", before any command), hitch and wings unchanged, `safe_stop` set.
 """
@@ -67,6 +69,8 @@ class CommandWatchdogNode(Node):
         now = self._now_s()
         stale = self._watchdog.is_stale(now)
         last = self._watchdog.last
+        if not stale and self._watchdog.age_s(now) < 1.0 / self._watchdog.config.rate_hz:
+            return  # passed on within this period already: the actuators are fed
         if stale or last is None:
             command = safe_command(last)
             command.header.stamp = self.get_clock().now().to_msg()

@@ -16,8 +16,10 @@ Services
   ~/set_rtk_fixed  std_srvs/SetBool  (false: an RTK outage from now on)
   ~/set_dropout    std_srvs/SetBool  (true: no GNSS/INS output from now on)
 
-Simulated time advances one sensor period per timer tick; the timer runs `rate_factor`
-times faster than that period in wall time.
+Simulated time advances one sensor period per tick; the ticks run at most `rate_factor`
+times faster than real time. In lockstep the command answering a period's sample starts the
+next period at once, and the timer only paces and notices a missing answer. A topic nobody
+subscribes to is not published (a lockstep tick costs its messages).
 """
 
 from __future__ import annotations
@@ -52,6 +54,13 @@ from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleState
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+JOINTS = ["front_wheel_steer", "hitch", "wings"]
+"""`joint_states` names: front-wheel angle (rad), hitch and wings (0/1)."""
+LOCKSTEP_TIMER_S = 0.01
+"""In lockstep, the timer's period at most this short (answers, not the timer, drive the
+ticks; a timer as fast as `rate_factor` would keep a core busy)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class SimulatorNodeConfig:
     """How the node runs the simulation (the simulated world is `paddy.sim`'s)."""
@@ -109,6 +118,7 @@ class SimulatorNode(Node):
         """(stamp of the sample awaiting its command, wall time it was sent)."""
         self._wall_period_s = sensors.period_s / p.rate_factor
         self._next_tick_wall = 0.0
+        timer_s = max(self._wall_period_s, LOCKSTEP_TIMER_S) if p.lockstep else self._wall_period_s
 
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
@@ -122,7 +132,7 @@ class SimulatorNode(Node):
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
-        self.create_timer(self._wall_period_s, self._tick)
+        self.create_timer(timer_s, self._tick)
         self.get_logger().info(
             f"simulating a {p.soil.value} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {sensors.rate_hz:g} Hz"
@@ -137,6 +147,9 @@ class SimulatorNode(Node):
             # the answer is in: it acts from t + latency on, and the next period starts now
             self._awaiting = None
             self._plant.act(command)
+            early = self._next_tick_wall - time.monotonic()
+            if early > 0.0:  # never faster than rate_factor (at most one wall period)
+                time.sleep(early)
             self._tick()
         else:
             self._plant.apply(command)
@@ -197,15 +210,17 @@ class SimulatorNode(Node):
             self._plant.act()
         truth, sample = self._plant.sense()
         truth_header = self._stamp(truth.t)
-        self._truth.publish(self._odometry_msg(
-            PoseSample(x=truth.x, y=truth.y, yaw=truth.heading, speed=truth.speed,
-                       stamp_s=truth.t),
-            truth_header, truth=True,
-        ))
-        self._joints.publish(JointState(
-            header=truth_header, name=["front_wheel_steer", "hitch", "wings"],
-            position=[truth.steer, float(truth.hitch), float(truth.wings)],
-        ))
+        if self._truth.get_subscription_count():
+            self._truth.publish(self._odometry_msg(
+                PoseSample(x=truth.x, y=truth.y, yaw=truth.heading, speed=truth.speed,
+                           stamp_s=truth.t),
+                truth_header, truth=True,
+            ))
+        if self._joints.get_subscription_count():
+            self._joints.publish(JointState(
+                header=truth_header, name=JOINTS,
+                position=[truth.steer, float(truth.hitch), float(truth.wings)],
+            ))
         if self._clock_pub is not None:
             self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(self._plant.now_s * 1e9))
                                           .to_msg()))
@@ -225,12 +240,13 @@ class SimulatorNode(Node):
         # the fix first: the tracker takes the RTK state of its pose from the latest fix
         self._fix.publish(self._fix_msg(sample, header))
         self._odometry.publish(self._odometry_msg(sample, header))
-        self._imu.publish(Imu(
-            header=Header(stamp=header.stamp, frame_id="base_link"),
-            orientation=yaw_to_quaternion(sample.yaw),
-            angular_velocity=Vector3(z=s.yaw_rate),
-            linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
-        ))
+        if self._imu.get_subscription_count():
+            self._imu.publish(Imu(
+                header=Header(stamp=header.stamp, frame_id="base_link"),
+                orientation=yaw_to_quaternion(sample.yaw),
+                angular_velocity=Vector3(z=s.yaw_rate),
+                linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
+            ))
 
     def _odometry_msg(self, pose: PoseSample, header: Header, *, truth: bool = False) -> Odometry:
         msg = Odometry(header=header, child_frame_id="base_link")
