@@ -61,7 +61,8 @@ COMPARED = ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "skipped_pct"
 
 
 def say(text: str) -> None:
-    print(f"[demo] {text}", flush=True)
+    """Progress, on stderr: stdout stays free for what a caller prints (the bench's JSON)."""
+    print(f"[demo] {text}", file=sys.stderr, flush=True)
 
 
 class DemoClient(Node):

@@ -74,7 +74,9 @@ class SimulatorNodeConfig:
     seed: int = 0
     """Seed of the noise generators."""
     start_at_route: bool = True
-    """Place the tractor at the first waypoint of each new route."""
+    """Place the tractor at the first waypoint of each new route, and there again, with the
+    noise started afresh from `seed`, when the first command to drive it arrives (so that a
+    run and `paddy.sim.scenario.simulate` with the same seed draw the same noise)."""
     initial_x: float = 0.0
     """Initial rear-axle x in map, m."""
     initial_y: float = 0.0
@@ -116,6 +118,8 @@ class SimulatorNode(Node):
         self._lockstep, self._answer_timeout_s = p.lockstep, p.answer_timeout_s
         self._awaiting: tuple[float, float] | None = None
         """(stamp of the sample awaiting its command, wall time it was sent)."""
+        self._route_start: VehicleState | None = None
+        """The start of the route placed last, until the drive along it begins."""
         self._wall_period_s = sensors.period_s / p.rate_factor
         self._next_tick_wall = 0.0
         timer_s = max(self._wall_period_s, LOCKSTEP_TIMER_S) if p.lockstep else self._wall_period_s
@@ -143,16 +147,22 @@ class SimulatorNode(Node):
     def _on_command(self, msg: VehicleCommand) -> None:
         command = command_from_msg(msg)
         awaiting = self._awaiting
-        if awaiting is not None and stamp_to_s(msg.header.stamp) >= awaiting[0] - 1e-6:
-            # the answer is in: it acts from t + latency on, and the next period starts now
-            self._awaiting = None
+        answer = awaiting is not None and stamp_to_s(msg.header.stamp) >= awaiting[0] - 1e-6
+        if self._route_start is not None and not command.safe_stop:
+            # the drive begins: the plant starts afresh here, as `simulate` starts it with
+            # the tracker, so the two draw the same noise from the seed (this period dropped)
+            self._plant.place(dataclasses.replace(self._route_start, t=self._plant.now_s))
+            self._route_start, answer = None, awaiting is not None
+        elif answer:  # it acts from t + latency on, and the next period starts now
             self._plant.act(command)
+        else:
+            self._plant.apply(command)
+        if answer:
+            self._awaiting = None
             early = self._next_tick_wall - time.monotonic()
             if early > 0.0:  # never faster than rate_factor (at most one wall period)
                 time.sleep(early)
             self._tick()
-        else:
-            self._plant.apply(command)
 
     def _on_route(self, msg: RouteMsg) -> None:
         self._georef = (
@@ -165,9 +175,9 @@ class SimulatorNode(Node):
         except PaddyError as exc:
             self.get_logger().error(f"route ignored: {exc}")
             return
-        start = dataclasses.replace(start_state(route, self._config), t=self._plant.now_s)
-        self._plant.place(start)
-        self._awaiting = None
+        start = start_state(route, self._config)
+        self._plant.place(dataclasses.replace(start, t=self._plant.now_s))
+        self._route_start, self._awaiting = start, None
         self.get_logger().info(f"tractor placed at the route start ({start.x:.2f}, {start.y:.2f})")
 
     def _on_set_rtk(self, request: SetBool.Request, response: SetBool.Response):
