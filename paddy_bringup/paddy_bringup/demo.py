@@ -8,6 +8,9 @@
 5. Stops the graph (SIGINT; every node must exit 0), drives the same route in process with
    the same seed for comparison, and writes into `--out`: `route.csv`, `trajectory.csv`,
    `metrics.json` (`graph` and `in_process`), `report.png` and the nodes' `logs/`.
+Both runs step the same `paddy.sim.plant.Plant` from the same seed, so their figures agree
+(`paddy bench graph` shows both side by side). Ctrl-C or SIGTERM stops the graph and exits
+with status 130, without a traceback.
 """
 
 from __future__ import annotations

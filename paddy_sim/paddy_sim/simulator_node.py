@@ -31,7 +31,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from geometry_msgs.msg import Point, Vector3
+from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
 from paddy_bridge.node import ConfigParameters, run
@@ -39,7 +39,6 @@ from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
@@ -108,7 +107,6 @@ class SimulatorNode(Node):
         self._config = dataclasses.replace(
             base, vehicle=dataclasses.replace(base.vehicle, soil=SOILS[p.soil]), sensors=sensors,
         )
-        self._frame = p.frame_id
         self._publish_clock = p.publish_clock
         self._start_at_route = p.start_at_route
         start = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
@@ -124,6 +122,17 @@ class SimulatorNode(Node):
         self._next_tick_wall = 0.0
         timer_s = max(self._wall_period_s, LOCKSTEP_TIMER_S) if p.lockstep else self._wall_period_s
 
+        # one message of each kind, refilled every period (publishing copies it out)
+        self._odometry_msg = Odometry(header=Header(frame_id=p.frame_id),
+                                      child_frame_id="base_link")
+        self._truth_msg = Odometry(header=Header(frame_id=p.frame_id), child_frame_id="base_link")
+        self._fix_msg = NavSatFix(
+            header=Header(frame_id="gnss"),
+            status=NavSatStatus(service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS),
+            position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN,
+        )
+        self._joint_msg = JointState(header=Header(frame_id=p.frame_id), name=JOINTS)
+        self._clock_msg = Clock()
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
@@ -195,9 +204,10 @@ class SimulatorNode(Node):
 
     # --- the tick ------------------------------------------------------------------------
 
-    def _stamp(self, t: float) -> Header:
-        stamp = Time(nanoseconds=int(t * 1e9)) if self._publish_clock else self.get_clock().now()
-        return Header(stamp=stamp.to_msg(), frame_id=self._frame)
+    def _stamp(self, header: Header, t: float) -> None:
+        """Stamp `header` with simulated time t (with /clock) or the wall clock's now."""
+        ns = int(t * 1e9) if self._publish_clock else self.get_clock().now().nanoseconds
+        header.stamp.sec, header.stamp.nanosec = divmod(ns, 1_000_000_000)
 
     def _tick(self) -> None:
         """One sensor period of the plant (`Plant.sense`, then `Plant.act`).
@@ -205,6 +215,8 @@ class SimulatorNode(Node):
         In lockstep `act` waits (up to `answer_timeout_s` of wall time) for the command that
         answers this period's sample, so a graph slower than `rate_factor` slows the
         simulated time instead of falling behind it; otherwise the commands act as they come.
+        What the tracker needs goes out first (clock, fix, odometry), the simulator's own
+        topics after it.
         """
         now = time.monotonic()
         if now < self._next_tick_wall:  # never faster than rate_factor
@@ -219,23 +231,19 @@ class SimulatorNode(Node):
             self._awaiting = None
             self._plant.act()
         truth, sample = self._plant.sense()
-        truth_header = self._stamp(truth.t)
-        if self._truth.get_subscription_count():
-            self._truth.publish(self._odometry_msg(
-                PoseSample(x=truth.x, y=truth.y, yaw=truth.heading, speed=truth.speed,
-                           stamp_s=truth.t),
-                truth_header, truth=True,
-            ))
-        if self._joints.get_subscription_count():
-            self._joints.publish(JointState(
-                header=truth_header, name=JOINTS,
-                position=[truth.steer, float(truth.hitch), float(truth.wings)],
-            ))
         if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(self._plant.now_s * 1e9))
-                                          .to_msg()))
+            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(
+                int(self._plant.now_s * 1e9), 1_000_000_000)
+            self._clock_pub.publish(self._clock_msg)
         if sample is not None:
             self._publish_sample(sample)
+        if self._truth.get_subscription_count():
+            self._publish_odometry(self._truth, self._truth_msg, truth.t, truth.x, truth.y,
+                                   truth.heading, truth.speed)
+        if self._joints.get_subscription_count():
+            self._stamp(self._joint_msg.header, truth.t)
+            self._joint_msg.position = [truth.steer, float(truth.hitch), float(truth.wings)]
+            self._joints.publish(self._joint_msg)
         # Pace at rate_factor on average; a late tick may catch up by one period.
         self._next_tick_wall = max(self._next_tick_wall + self._wall_period_s,
                                    now - self._wall_period_s)
@@ -245,28 +253,40 @@ class SimulatorNode(Node):
             self._plant.act()
 
     def _publish_sample(self, sample: PoseSample) -> None:
-        s = self._plant.state
-        header = self._stamp(sample.stamp_s)
         # the fix first: the tracker takes the RTK state of its pose from the latest fix
-        self._fix.publish(self._fix_msg(sample, header))
-        self._odometry.publish(self._odometry_msg(sample, header))
+        fix = self._fix_msg
+        self._stamp(fix.header, sample.stamp_s)
+        fix.status.status = (NavSatStatus.STATUS_GBAS_FIX if sample.rtk_fixed
+                             else NavSatStatus.STATUS_FIX)
+        if self._georef is not None:
+            lon, lat = self._georef.to_lonlat(np.array([[sample.x, sample.y]]))
+            fix.latitude, fix.longitude = float(lat[0]), float(lon[0])
+        else:
+            fix.latitude = fix.longitude = math.nan
+        fix.position_covariance = self._covariance[sample.rtk_fixed][1]
+        self._fix.publish(fix)
+        self._odometry_msg.pose.covariance = self._covariance[sample.rtk_fixed][0]
+        self._publish_odometry(self._odometry, self._odometry_msg, sample.stamp_s, sample.x,
+                               sample.y, sample.yaw, sample.speed)
         if self._imu.get_subscription_count():
+            s = self._plant.state
             self._imu.publish(Imu(
-                header=Header(stamp=header.stamp, frame_id="base_link"),
+                header=Header(stamp=fix.header.stamp, frame_id="base_link"),
                 orientation=yaw_to_quaternion(sample.yaw),
                 angular_velocity=Vector3(z=s.yaw_rate),
                 linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
             ))
 
-    def _odometry_msg(self, pose: PoseSample, header: Header, *, truth: bool = False) -> Odometry:
-        msg = Odometry(header=header, child_frame_id="base_link")
-        msg.pose.pose.position = Point(x=pose.x, y=pose.y)
-        msg.pose.pose.orientation = yaw_to_quaternion(pose.yaw)
-        if not truth:
-            msg.pose.covariance = self._covariance[pose.rtk_fixed][0]
-        msg.twist.twist.linear = Vector3(x=pose.speed)
-        msg.twist.twist.angular = Vector3(z=self._plant.state.yaw_rate)
-        return msg
+    def _publish_odometry(self, publisher, msg: Odometry, t: float, x: float, y: float,
+                          yaw: float, speed: float) -> None:
+        """Fill the reused `msg` (rear-axle pose in the map frame, body twist) and publish it."""
+        self._stamp(msg.header, t)
+        pose = msg.pose.pose
+        pose.position.x, pose.position.y = x, y
+        pose.orientation.z, pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        msg.twist.twist.linear.x = speed
+        msg.twist.twist.angular.z = self._plant.state.yaw_rate
+        publisher.publish(msg)
 
     def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
         """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""
@@ -275,21 +295,6 @@ class SimulatorNode(Node):
         heading = config.heading_noise_rad**2
         pose = np.diag([variance, variance, 4.0 * variance, 1e-4, 1e-4, heading]).ravel()
         return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
-
-    def _fix_msg(self, pose: PoseSample, header: Header) -> NavSatFix:
-        status = NavSatStatus(
-            status=NavSatStatus.STATUS_GBAS_FIX if pose.rtk_fixed else NavSatStatus.STATUS_FIX,
-            service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS,
-        )
-        msg = NavSatFix(header=Header(stamp=header.stamp, frame_id="gnss"), status=status)
-        if self._georef is not None:
-            lon, lat = self._georef.to_lonlat(np.array([[pose.x, pose.y]]))
-            msg.latitude, msg.longitude = float(lat[0]), float(lon[0])
-        else:
-            msg.latitude = msg.longitude = math.nan
-        msg.position_covariance = self._covariance[pose.rtk_fixed][1]
-        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
-        return msg
 
 
 def main(args: list[str] | None = None) -> int:

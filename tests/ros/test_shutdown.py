@@ -1,7 +1,12 @@
-"""Every node starts, logs that it is ready, and exits 0 on SIGINT (as Ctrl-C would send)."""
+"""Every node starts, logs that it is ready, and exits 0 on SIGINT (as Ctrl-C would send);
+the demo, stopped by Ctrl-C or SIGTERM while it drives, stops its graph and exits quietly."""
 
 from __future__ import annotations
 
+import ast
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -28,3 +33,27 @@ def test_node_logs_that_it_is_ready_and_exits_0_on_sigint(start_graph, pkg, exe,
     time.sleep(0.5)  # running, callbacks firing
     assert graph.stop() == {exe: 0}
     assert "shutting down" in graph.logs[exe].read_text()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["sigint", "sigterm"])
+def test_the_demo_stops_its_graph_and_exits_quietly_on_a_signal(domain_id, tmp_path, sig):
+    log = tmp_path / "demo.log"
+    with log.open("w") as out:
+        demo = subprocess.Popen([sys.executable, "-m", "paddy_bringup.demo",
+                                 "--out", str(tmp_path / "out")], stdout=out, stderr=out)
+    try:
+        deadline = time.monotonic() + 120.0
+        while "driving:" not in log.read_text() and time.monotonic() < deadline:
+            assert demo.poll() is None, log.read_text()
+            time.sleep(0.2)
+        assert "driving:" in log.read_text()
+        demo.send_signal(sig)
+        assert demo.wait(timeout=30.0) == 130
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+    text = log.read_text()
+    assert "Traceback" not in text and "interrupted; the graph is stopped" in text
+    codes = ast.literal_eval(text.split("graph stopped; exit codes ", 1)[1].splitlines()[0])
+    assert set(codes) == {"planner", "simulator", "cmd_watchdog", "tracker"}
+    assert set(codes.values()) == {0}
