@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import sys
 
+from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_to_msg, pose_from_odometry, route_from_msg, status_to_msg
@@ -29,7 +30,6 @@ from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
-from rclpy.time import Time
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
@@ -42,6 +42,12 @@ from paddy.tracking.tracker import Tracker, TrackerConfig
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WATCH_PERIOD_S = 0.05
 """How often the timer checks for missing poses; it steps after two periods without one."""
+
+
+def map_header(stamp_ns: int) -> Header:
+    """A `map`-frame header stamped `stamp_ns` (ns on the node's clock)."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return Header(stamp=TimeMsg(sec=sec, nanosec=nanosec), frame_id="map")
 
 
 class TrackerNode(Node):
@@ -137,17 +143,16 @@ class TrackerNode(Node):
     # --- outputs -------------------------------------------------------------------------
 
     def _step(self) -> None:
-        now = self._now_s()
-        self._last_step_s = now
+        now_ns = self.get_clock().now().nanoseconds
+        now = self._last_step_s = now_ns * 1e-9
         before = self._tracker.state
         command, status = self._tracker.step(self._pose, now)
         if status.state != before:
             self.get_logger().info(f"{before.name} -> {status.state.name} {status.reason}")
         # The command answers this pose: stamped with the pose's time (VehicleCommand.msg).
-        stamp = Time(nanoseconds=round(self._pose.stamp_s * 1e9)).to_msg()
-        self._cmd.publish(command_to_msg(command, header=Header(stamp=stamp, frame_id="map")))
-        header = Header(stamp=self.get_clock().now().to_msg(), frame_id="map")
-        self._status.publish(status_to_msg(status, header=header))
+        answered = round(self._pose.stamp_s * 1e9)
+        self._cmd.publish(command_to_msg(command, header=map_header(answered)))
+        self._status.publish(status_to_msg(status, header=map_header(now_ns)))
         self._last_status = status
 
     def _publish_diagnostics(self) -> None:
