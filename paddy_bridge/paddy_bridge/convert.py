@@ -22,7 +22,8 @@ from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
 from paddy.machine import Machine
-from paddy.tracking.records import PoseSample, TrackerStatus, VehicleCommand
+from paddy.signals import PoseSample, VehicleCommand
+from paddy.tracking.records import TrackerStatus
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:

@@ -20,8 +20,10 @@ Services
   ~/set_rtk_fixed  std_srvs/SetBool  (false: an RTK outage from now on)
   ~/set_dropout    std_srvs/SetBool  (true: no GNSS/INS output from now on)
 
-Simulated time advances one sensor period per timer tick; the timer runs `rate_factor`
-times faster than that period in wall time.
+Simulated time advances one sensor period per tick; the ticks run at most `rate_factor`
+times faster than real time. In lockstep the command answering a period's sample starts the
+next period at once, and the timer only paces and notices a missing answer. A topic nobody
+subscribes to is not published (a lockstep tick costs its messages).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Point, Vector3
+from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
 from paddy_bridge.node import ConfigParameters, NodeMachine, run
@@ -42,7 +44,6 @@ from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
-from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
@@ -51,12 +52,20 @@ from std_srvs.srv import SetBool
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.machine import ROTARY
+from paddy.signals import PoseSample
+from paddy.sim.plant import Plant
 from paddy.sim.scenario import SimConfig, start_state
-from paddy.sim.sensors import GnssIns, GnssInsConfig
-from paddy.sim.vehicle import SOILS, Soil, Vehicle, VehicleState
-from paddy.tracking.records import PoseSample
+from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import SOILS, Soil, VehicleState
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+JOINTS = ["front_wheel_steer", "hitch", "wings"]
+"""`joint_states` names: front-wheel angle (rad), hitch and wings (0/1)."""
+LOCKSTEP_TIMER_S = 0.01
+"""In lockstep, the timer's period at most this short (answers, not the timer, drive the
+ticks; a timer as fast as `rate_factor` would keep a core busy)."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class SimulatorNodeConfig:
     """How the node runs the simulation (the simulated world is `paddy.sim`'s)."""
@@ -70,7 +79,9 @@ class SimulatorNodeConfig:
     seed: int = 0
     """Seed of the noise generators."""
     start_at_route: bool = True
-    """Place the tractor at the first waypoint of each new route."""
+    """Place the tractor at the first waypoint of each new route, and there again, with the
+    noise started afresh from `seed`, when the first command to drive it arrives (so that a
+    run and `paddy.sim.scenario.simulate` with the same seed draw the same noise)."""
     initial_x: float = 0.0
     """Initial rear-axle x in map, m."""
     initial_y: float = 0.0
@@ -92,41 +103,48 @@ class SimulatorNodeConfig:
 
 
 class SimulatorNode(Node):
+    """Steps a `paddy.sim.plant.Plant` once per sensor period and publishes what it gives."""
+
     def __init__(self) -> None:
         super().__init__("simulator")
         self._machine = NodeMachine(self)
         machine = self._machine.machine
         p = ConfigParameters(self, SimulatorNodeConfig).config
-        self._sensor_params = ConfigParameters(self, GnssInsConfig, prefix="gnss.")
-        soil = SOILS[p.soil]
+        sensors = ConfigParameters(self, GnssInsConfig, prefix="gnss.").config
         base = SimConfig()
         self._config = dataclasses.replace(
             base, vehicle=dataclasses.replace(
-                base.vehicle, soil=soil, machine=machine, implement=self._machine.implement(ROTARY)
+                base.vehicle, soil=SOILS[p.soil], machine=machine,
+                implement=self._machine.implement(ROTARY),
             ),
-            sensors=self._sensor_params.config,
+            sensors=sensors,
         )
-        self._frame = p.frame_id
         self._publish_clock = p.publish_clock
         self._start_at_route = p.start_at_route
-        rng = np.random.default_rng(p.seed)
-        state = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
-        self._vehicle = Vehicle(self._config.vehicle, state, rng=rng)
-        self._sensor = GnssIns(self._config.sensors, rng=rng)
+        start = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
+        self._plant = Plant(self._config.vehicle, sensors, start, seed=p.seed)
         self._georef: Georeference | None = None
         self._covariance = {fixed: self._covariances(fixed) for fixed in (True, False)}
-        self._steps_per_tick = round(self._config.sensors.period_s / self._config.vehicle.step_s)
-        self._latency_steps = min(
-            round(self._config.sensors.latency_s / self._config.vehicle.step_s),
-            self._steps_per_tick - 1,
-        )
         self._lockstep, self._answer_timeout_s = p.lockstep, p.answer_timeout_s
         self._awaiting: tuple[float, float] | None = None
         """(stamp of the sample awaiting its command, wall time it was sent)."""
-        self._answered = False
-        self._wall_period_s = self._config.sensors.period_s / p.rate_factor
+        self._route_start: VehicleState | None = None
+        """The start of the route placed last, until the drive along it begins."""
+        self._wall_period_s = sensors.period_s / p.rate_factor
         self._next_tick_wall = 0.0
+        timer_s = max(self._wall_period_s, LOCKSTEP_TIMER_S) if p.lockstep else self._wall_period_s
 
+        # one message of each kind, refilled every period (publishing copies it out)
+        self._odometry_msg = Odometry(header=Header(frame_id=p.frame_id),
+                                      child_frame_id="base_link")
+        self._truth_msg = Odometry(header=Header(frame_id=p.frame_id), child_frame_id="base_link")
+        self._fix_msg = NavSatFix(
+            header=Header(frame_id="gnss"),
+            status=NavSatStatus(service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS),
+            position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN,
+        )
+        self._joint_msg = JointState(header=Header(frame_id=p.frame_id), name=JOINTS)
+        self._clock_msg = Clock()
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
@@ -140,23 +158,34 @@ class SimulatorNode(Node):
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
-        self.create_timer(self._wall_period_s, self._tick)
+        self.create_timer(timer_s, self._tick)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
-            f"simulating a {soil.name} paddy at {p.rate_factor:g}x real time, "
-            f"GNSS/INS at {self._config.sensors.rate_hz:g} Hz"
+            f"simulating a {p.soil.value} paddy at {p.rate_factor:g}x real time, "
+            f"GNSS/INS at {sensors.rate_hz:g} Hz"
         )
 
     # --- inputs --------------------------------------------------------------------------
 
     def _on_command(self, msg: VehicleCommand) -> None:
         command = command_from_msg(msg)
-        if math.isnan(command.steering_rad):  # "hold": keep the wheels where they are
-            command = dataclasses.replace(command, steering_rad=self._vehicle.state.steer)
-        self._vehicle.apply(command)
-        if self._awaiting is not None and stamp_to_s(msg.header.stamp) >= self._awaiting[0] - 1e-6:
-            self._answered = True
-            self._tick()  # the answer is in: go on now rather than at the next timer tick
+        awaiting = self._awaiting
+        answer = awaiting is not None and stamp_to_s(msg.header.stamp) >= awaiting[0] - 1e-6
+        if self._route_start is not None and not command.safe_stop:
+            # the drive begins: the plant starts afresh here, as `simulate` starts it with
+            # the tracker, so the two draw the same noise from the seed (this period dropped)
+            self._plant.place(dataclasses.replace(self._route_start, t=self._plant.now_s))
+            self._route_start, answer = None, awaiting is not None
+        elif answer:  # it acts from t + latency on, and the next period starts now
+            self._plant.act(command)
+        else:
+            self._plant.apply(command)
+        if answer:
+            self._awaiting = None
+            early = self._next_tick_wall - time.monotonic()
+            if early > 0.0:  # never faster than rate_factor (at most one wall period)
+                time.sleep(early)
+            self._tick()
 
     def _on_route(self, msg: RouteMsg) -> None:
         self._georef = (
@@ -170,23 +199,18 @@ class SimulatorNode(Node):
             self.get_logger().error(f"route ignored: {exc}")
             return
         start = start_state(route, self._config)
-        state = self._vehicle.state
-        state.x, state.y, state.heading = start.x, start.y, start.heading
-        state.speed = state.wheel_speed = state.steer = state.yaw_rate = 0.0
+        self._plant.place(dataclasses.replace(start, t=self._plant.now_s))
+        self._route_start, self._awaiting = start, None
         self.get_logger().info(f"tractor placed at the route start ({start.x:.2f}, {start.y:.2f})")
 
     def _on_set_rtk(self, request: SetBool.Request, response: SetBool.Response):
-        now = self._vehicle.state.t
-        outages = () if request.data else ((now, math.inf),)
-        self._sensor.config = dataclasses.replace(self._sensor.config, rtk_outages=outages)
+        self._plant.set_rtk_fixed(request.data)
         response.success, response.message = True, "RTK fixed" if request.data else "RTK lost"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
         return response
 
     def _on_set_dropout(self, request: SetBool.Request, response: SetBool.Response):
-        now = self._vehicle.state.t
-        dropouts = ((now, math.inf),) if request.data else ()
-        self._sensor.config = dataclasses.replace(self._sensor.config, dropouts=dropouts)
+        self._plant.set_dropout(request.data)
         response.success = True
         response.message = "output stopped" if request.data else "output restored"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
@@ -198,101 +222,97 @@ class SimulatorNode(Node):
 
     # --- the tick ------------------------------------------------------------------------
 
-    def _stamp(self, t: float) -> Header:
-        stamp = Time(nanoseconds=int(t * 1e9)) if self._publish_clock else self.get_clock().now()
-        return Header(stamp=stamp.to_msg(), frame_id=self._frame)
+    def _stamp(self, header: Header, t: float) -> None:
+        """Stamp `header` with simulated time t (with /clock) or the wall clock's now."""
+        ns = int(t * 1e9) if self._publish_clock else self.get_clock().now().nanoseconds
+        header.stamp.sec, header.stamp.nanosec = divmod(ns, 1_000_000_000)
 
     def _tick(self) -> None:
-        """One sensor period, in the order of `paddy.sim.scenario.simulate`.
+        """One sensor period of the plant (`Plant.sense`, then `Plant.act`).
 
-        Measure at t, let the latency pass under the old command, deliver the sample; the
-        tracker's answer is applied on arrival, then the rest of the period is integrated.
-        In lockstep the rest waits (up to `answer_timeout_s` of wall time) for the command
-        that answers this sample, so a graph slower than `rate_factor` slows the simulated
-        time instead of falling behind it.
+        In lockstep `act` waits (up to `answer_timeout_s` of wall time) for the command that
+        answers this period's sample, so a graph slower than `rate_factor` slows the
+        simulated time instead of falling behind it; otherwise the commands act as they come.
+        What the tracker needs goes out first (clock, fix, odometry), the simulator's own
+        topics after it.
         """
         now = time.monotonic()
         if now < self._next_tick_wall:  # never faster than rate_factor
             return
         if self._awaiting is not None:
-            waited = now - self._awaiting[1]
-            if not self._answered and waited < self._answer_timeout_s:
+            if now - self._awaiting[1] < self._answer_timeout_s:
                 return
-            if not self._answered:
-                self.get_logger().warning(
-                    f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
-                    f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
-                )
+            self.get_logger().warning(
+                f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
+                f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
+            )
             self._awaiting = None
-            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
-        s = self._vehicle.state
-        sample = self._sensor.measure(s.t, s.x, s.y, s.heading, s.speed)
-        truth_header = self._stamp(s.t)
-        self._truth.publish(self._odometry_msg(
-            PoseSample(x=s.x, y=s.y, yaw=s.heading, speed=s.speed, stamp_s=s.t), truth_header,
-            truth=True,
-        ))
-        self._joints.publish(JointState(
-            header=truth_header, name=["front_wheel_steer", "hitch", "wings"],
-            position=[s.steer, float(s.hitch), float(s.wings)],
-        ))
-        self._vehicle.advance(self._latency_steps)
+            self._plant.act()
+        truth, sample = self._plant.sense()
         if self._clock_pub is not None:
-            self._clock_pub.publish(Clock(clock=Time(nanoseconds=int(s.t * 1e9)).to_msg()))
+            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(
+                int(self._plant.now_s * 1e9), 1_000_000_000)
+            self._clock_pub.publish(self._clock_msg)
         if sample is not None:
             self._publish_sample(sample)
+        if self._truth.get_subscription_count():
+            self._publish_odometry(self._truth, self._truth_msg, truth.t, truth.x, truth.y,
+                                   truth.heading, truth.speed)
+        if self._joints.get_subscription_count():
+            self._stamp(self._joint_msg.header, truth.t)
+            self._joint_msg.position = [truth.steer, float(truth.hitch), float(truth.wings)]
+            self._joints.publish(self._joint_msg)
         # Pace at rate_factor on average; a late tick may catch up by one period.
         self._next_tick_wall = max(self._next_tick_wall + self._wall_period_s,
                                    now - self._wall_period_s)
         if self._lockstep and sample is not None:
-            self._awaiting, self._answered = (sample.stamp_s, now), False
+            self._awaiting = (sample.stamp_s, now)
         else:
-            self._vehicle.advance(self._steps_per_tick - self._latency_steps)
+            self._plant.act()
 
     def _publish_sample(self, sample: PoseSample) -> None:
-        s = self._vehicle.state
-        header = self._stamp(sample.stamp_s)
-        self._odometry.publish(self._odometry_msg(sample, header))
-        self._fix.publish(self._fix_msg(sample, header))
-        self._imu.publish(Imu(
-            header=Header(stamp=header.stamp, frame_id="base_link"),
-            orientation=yaw_to_quaternion(sample.yaw),
-            angular_velocity=Vector3(z=s.yaw_rate),
-            linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
-        ))
+        # the fix first: the tracker takes the RTK state of its pose from the latest fix
+        fix = self._fix_msg
+        self._stamp(fix.header, sample.stamp_s)
+        fix.status.status = (NavSatStatus.STATUS_GBAS_FIX if sample.rtk_fixed
+                             else NavSatStatus.STATUS_FIX)
+        if self._georef is not None:
+            lon, lat = self._georef.to_lonlat(np.array([[sample.x, sample.y]]))
+            fix.latitude, fix.longitude = float(lat[0]), float(lon[0])
+        else:
+            fix.latitude = fix.longitude = math.nan
+        fix.position_covariance = self._covariance[sample.rtk_fixed][1]
+        self._fix.publish(fix)
+        self._odometry_msg.pose.covariance = self._covariance[sample.rtk_fixed][0]
+        self._publish_odometry(self._odometry, self._odometry_msg, sample.stamp_s, sample.x,
+                               sample.y, sample.yaw, sample.speed)
+        if self._imu.get_subscription_count():
+            s = self._plant.state
+            self._imu.publish(Imu(
+                header=Header(stamp=fix.header.stamp, frame_id="base_link"),
+                orientation=yaw_to_quaternion(sample.yaw),
+                angular_velocity=Vector3(z=s.yaw_rate),
+                linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
+            ))
 
-    def _odometry_msg(self, pose: PoseSample, header: Header, *, truth: bool = False) -> Odometry:
-        msg = Odometry(header=header, child_frame_id="base_link")
-        msg.pose.pose.position = Point(x=pose.x, y=pose.y)
-        msg.pose.pose.orientation = yaw_to_quaternion(pose.yaw)
-        if not truth:
-            msg.pose.covariance = self._covariance[pose.rtk_fixed][0]
-        msg.twist.twist.linear = Vector3(x=pose.speed)
-        msg.twist.twist.angular = Vector3(z=self._vehicle.state.yaw_rate)
-        return msg
+    def _publish_odometry(self, publisher, msg: Odometry, t: float, x: float, y: float,
+                          yaw: float, speed: float) -> None:
+        """Fill the reused `msg` (rear-axle pose in the map frame, body twist) and publish it."""
+        self._stamp(msg.header, t)
+        pose = msg.pose.pose
+        pose.position.x, pose.position.y = x, y
+        pose.orientation.z, pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        msg.twist.twist.linear.x = speed
+        msg.twist.twist.angular.z = self._plant.state.yaw_rate
+        publisher.publish(msg)
 
     def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
         """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""
-        config = self._sensor.config
+        config = self._plant.sensor_config
         variance = (config.position_noise_m if rtk_fixed else config.float_noise_m) ** 2
         heading = config.heading_noise_rad**2
         pose = np.diag([variance, variance, 4.0 * variance, 1e-4, 1e-4, heading]).ravel()
         return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
-
-    def _fix_msg(self, pose: PoseSample, header: Header) -> NavSatFix:
-        status = NavSatStatus(
-            status=NavSatStatus.STATUS_GBAS_FIX if pose.rtk_fixed else NavSatStatus.STATUS_FIX,
-            service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS,
-        )
-        msg = NavSatFix(header=Header(stamp=header.stamp, frame_id="gnss"), status=status)
-        if self._georef is not None:
-            lon, lat = self._georef.to_lonlat(np.array([[pose.x, pose.y]]))
-            msg.latitude, msg.longitude = float(lat[0]), float(lon[0])
-        else:
-            msg.latitude = msg.longitude = math.nan
-        msg.position_covariance = self._covariance[pose.rtk_fixed][1]
-        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
-        return msg
 
 
 def main(args: list[str] | None = None) -> int:

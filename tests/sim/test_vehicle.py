@@ -10,6 +10,7 @@ import pytest
 
 from paddy.errors import ConfigError
 from paddy.machine import default_machine
+from paddy.signals import FORWARD, REVERSE, VehicleCommand
 from paddy.sim.vehicle import (
     SOILS,
     Soil,
@@ -19,7 +20,6 @@ from paddy.sim.vehicle import (
     VehicleState,
     steady_sideslip,
 )
-from paddy.tracking.records import FORWARD, REVERSE, VehicleCommand
 
 
 def drive(command: VehicleCommand, seconds: float, *, soil: Soil = Soil.DRY, **config) -> Vehicle:

@@ -30,7 +30,7 @@ import numpy as np
 
 from paddy.errors import ConfigError, require_numbers
 from paddy.machine import ROTARY, Implement, Machine, default_machine
-from paddy.tracking.records import VehicleCommand
+from paddy.signals import VehicleCommand
 
 
 class Soil(enum.Enum):

@@ -49,17 +49,11 @@ from paddy.errors import ConfigError, require_numbers
 from paddy.geometry.frames import point_ahead, wrap_angle
 from paddy.machine import ROTARY, Machine, default_machine
 from paddy.route import KMH, Route
+from paddy.signals import FORWARD, REVERSE, PoseSample, VehicleCommand
 from paddy.tracking import safety
 from paddy.tracking.geometry import RouteGeometry, segment_errors
 from paddy.tracking.lookahead import FixedLookahead, LookaheadInput, LookaheadPolicy
-from paddy.tracking.records import (
-    FORWARD,
-    REVERSE,
-    PoseSample,
-    TrackerState,
-    TrackerStatus,
-    VehicleCommand,
-)
+from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.safety import SafeHitch
 from paddy.tracking.sideslip import SideslipObserver
 from paddy.tracking.steering import steering_angle
