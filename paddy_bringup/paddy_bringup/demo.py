@@ -16,6 +16,7 @@ with status 130, without a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import os
@@ -23,7 +24,7 @@ import random
 import signal
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -159,9 +160,12 @@ class DemoClient(Node):
     # --- waiting -------------------------------------------------------------------------
 
     def spin_until(self, condition: Callable[[], bool], timeout_s: float) -> bool:
+        """Spin until `condition()` or `timeout_s`; a Ctrl-C or SIGTERM meanwhile raises
+        KeyboardInterrupt here, once the executor has returned (`INTERRUPT`)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not condition():
-            self._executor.spin_once(timeout_sec=0.05)
+            with INTERRUPT.deferred():
+                self._executor.spin_once(timeout_sec=0.05)
         return condition()
 
     def call(self, client, request, timeout_s: float = 120.0):
@@ -353,7 +357,7 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    signal.signal(signal.SIGTERM, _interrupt)  # as Ctrl-C: stop the graph, then leave
+    INTERRUPT.install()  # Ctrl-C and SIGTERM: stop the graph, then leave
     try:
         drive = Drive(
             field=load_field(args.field), logs=args.out / "logs", operation=args.operation,
@@ -381,8 +385,36 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0 if finished else 1
 
 
-def _interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+class Interrupt:
+    """Ctrl-C and SIGTERM as KeyboardInterrupt, deferred while the executor spins: raised
+    inside a callback that rclpy's C++ executor called, it would surface as a RuntimeError."""
+
+    def __init__(self) -> None:
+        self._deferring = False
+        self._pending = False
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    @contextlib.contextmanager
+    def deferred(self) -> Iterator[None]:
+        self._deferring = True
+        try:
+            yield
+        finally:
+            self._deferring = False
+        if self._pending:
+            raise KeyboardInterrupt
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        self._pending = True
+        if not self._deferring:
+            raise KeyboardInterrupt
+
+
+INTERRUPT = Interrupt()
+"""The demo's signal handling (`Interrupt`)."""
 
 
 def write_outputs(out: Path, result: SimResult, metrics: dict, *, title: str) -> None:

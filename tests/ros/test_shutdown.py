@@ -48,7 +48,7 @@ def test_the_demo_stops_its_graph_and_exits_quietly_on_a_signal(domain_id, tmp_p
             time.sleep(0.2)
         assert "driving:" in log.read_text()
         demo.send_signal(sig)
-        assert demo.wait(timeout=30.0) == 130
+        assert demo.wait(timeout=30.0) == 130, log.read_text()
     finally:
         if demo.poll() is None:
             demo.kill()
