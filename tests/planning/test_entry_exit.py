@@ -21,11 +21,11 @@ from paddy.planning.diagnostics import check_route
 from paddy.planning.entry_exit.checks import check_entry_exit
 from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
 from paddy.planning.entry_exit.planner import complete_route, entry_path, exit_path, plan_path
-from paddy.planning.entry_exit.rig import rig_length_m
 from paddy.planning.entry_exit.space import entrance_poses
 from paddy.planning.entry_exit.u_obstacles import TooNarrowError
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
+from paddy.rig import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 
 COARSE = EntryExitConfig(grid_m=0.2)
@@ -390,7 +390,7 @@ def test_every_reference_field_gets_an_entry_and_exit_a_tractor_can_drive(tilled
 
 def test_the_shared_route_diagnostics_find_nothing_on_entry_and_exit_but_at_the_entrance(tilled):
     field, _, route, config = tilled
-    zone = rig_length_m(config.tractor, config.implement)
+    zone = rig_reach_m(config.tractor, config.implement)
     entrance = np.array([field.entrance.x, field.entrance.y])
     for problem in check_route(field, route, config.tractor, config.implement):
         if route[problem.index].kind in (SegmentKind.ENTRY, SegmentKind.EXIT):

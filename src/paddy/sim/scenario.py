@@ -22,6 +22,8 @@ import shapely
 from paddy.errors import ConfigError
 from paddy.field import Field
 from paddy.geo import Georeference
+from paddy.geometry.frames import centre_from_rear_axle, place
+from paddy.machine import ROTARY, default_machine
 from paddy.outputs import atomic_open
 from paddy.rig import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
@@ -214,12 +216,12 @@ class SimResult:
         folded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=False)
         unfolded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=True)
         wings = c["wings"].astype(bool)[:, None, None]
-        local = np.concatenate(
-            [np.broadcast_to(body, (len(wings), 4, 2)), np.where(wings, unfolded, folded)], axis=1
+        poses = np.column_stack([c["x"], c["y"], c["heading"]])
+        corners = np.concatenate(
+            [place(body, poses), np.where(wings, place(unfolded, poses), place(folded, poses))],
+            axis=1,
         )
-        cos, sin = np.cos(c["heading"])[:, None], np.sin(c["heading"])[:, None]
-        xs = (c["x"][:, None] + local[..., 0] * cos - local[..., 1] * sin).ravel()
-        ys = (c["y"][:, None] + local[..., 0] * sin + local[..., 1] * cos).ravel()
+        xs, ys = corners[..., 0].ravel(), corners[..., 1].ravel()
         outside = ~shapely.contains_xy(self.field.boundary, xs, ys)
         entrance = self.field.entrance
         if entrance is not None:
@@ -371,15 +373,16 @@ def c_turn_route(
     *,
     track_m: float = 25.0,
     track_spacing_m: float = 8.8,
-    radius_m: float = 4.0,
+    radius_m: float | None = None,
     work_kmh: float = 4.5,
     turn_kmh: float | None = None,
     spacing_m: float = 1.0,
     turn_spacing_m: float = 0.5,
     left: bool = True,
-    offset_m: float = 1.6,
+    offset_m: float | None = None,
 ) -> Route:
-    """Two straight work tracks joined by a C-type headland turn (Fig. 69 (b)).
+    """Two straight work tracks joined by a C-type headland turn (Fig. 69 (b)); `radius_m`
+    and `offset_m` default to the default machine's R and rotary offset.
 
     Planned like `paddy.planning.turns`: the rear axle drives the first track east from
     (`offset_m`, 0), a quarter circle of `radius_m`, a straight of `track_spacing_m` - 2 R, a
@@ -387,6 +390,9 @@ def c_turn_route(
     from x = `track_m` to 0; the waypoints are the implement centre `offset_m` behind the rear
     axle (rigid hitch), with the hitch down on the two tracks only.
     """
+    machine = default_machine()
+    radius_m = machine.tractor.min_turn_radius_m if radius_m is None else radius_m
+    offset_m = machine.implement(ROTARY).offset_m if offset_m is None else offset_m
     if track_spacing_m < 2.0 * radius_m - 1e-9:
         raise ConfigError(
             f"track spacing {track_spacing_m} m is below 2 R = {2 * radius_m} m; a C turn "
@@ -441,17 +447,17 @@ def c_turn_route(
     back += [(end - lead - track_m * k / n_track, SegmentKind.INNER_TRACK)
              for k in range(1, n_track + 1)]
     poses += [(x, side * track_spacing_m, side * math.pi, kind) for x, kind in back]
+    x, y, yaw = np.array([pose[:3] for pose in poses]).T
+    ix, iy = centre_from_rear_axle(x, y, yaw, offset_m)
     return Route(
         tuple(
             Waypoint(
-                x=x - offset_m * math.cos(yaw),
-                y=y - offset_m * math.sin(yaw),
-                heading=math.remainder(yaw, 2 * math.pi),
+                x=float(ix[k]), y=float(iy[k]), heading=math.remainder(yaw[k], 2 * math.pi),
                 kind=kind,
                 speed_mps=(work_kmh if kind == SegmentKind.INNER_TRACK else turn_kmh) * KMH,
                 hitch=kind == SegmentKind.INNER_TRACK,
             )
-            for x, y, yaw, kind in poses
+            for k, (*_, kind) in enumerate(poses)
         )
     )
 

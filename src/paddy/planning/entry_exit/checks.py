@@ -9,6 +9,7 @@ import shapely
 
 from paddy.field import Field
 from paddy.geometry.arcs import arc_radii
+from paddy.geometry.frames import rear_axle_from_centre, wrap_angle
 from paddy.planning.entry_exit.config import EntryExitConfig
 from paddy.planning.entry_exit.rig import Rig
 from paddy.planning.entry_exit.space import search_space
@@ -48,13 +49,12 @@ def check_entry_exit(field: Field, route: Route, config: EntryExitConfig) -> lis
         jumps = np.flatnonzero(np.abs(np.diff(heads)) > MAX_HEADING_STEP_RAD)
         problems += [f"{name}: body yaw jumps {math.degrees(abs(heads[i + 1] - heads[i])):.1f} "
                      f"deg at waypoint {first + i + 1}" for i in jumps[:3]]
-        axle = part.xy + offset * np.column_stack([np.cos(heads), np.sin(heads)])
+        axle = np.column_stack(rear_axle_from_centre(*part.xy.T, heads, offset))
         steps = np.diff(axle, axis=0)
         backward = part.column("reverse")[1:].astype(bool)
         moving = np.hypot(*steps.T) > 1e-6
         motion = np.arctan2(steps[:, 1], steps[:, 0]) - np.where(backward, math.pi, 0.0)
-        slip = np.abs(np.remainder(motion - 0.5 * (heads[1:] + heads[:-1]) + math.pi, math.tau)
-                      - math.pi)
+        slip = np.abs(wrap_angle(motion - 0.5 * (heads[1:] + heads[:-1])))
         problems += [f"{name}: rear axle moves {math.degrees(slip[i]):.1f} deg off the body yaw "
                      f"into waypoint {first + i + 1}"
                      for i in np.flatnonzero(moving & (slip > math.radians(1.0)))[:3]]
@@ -70,7 +70,7 @@ def check_entry_exit(field: Field, route: Route, config: EntryExitConfig) -> lis
         problems += [f"{name}: implement centre of waypoint {first + i} ({xy[i, 0]:.3f}, "
                      f"{xy[i, 1]:.3f}) lies outside the search space" for i in outside[:3]]
         poses, owner = densified_poses(part)
-        poses[:, :2] += offset * np.column_stack([np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+        poses[:, :2] = np.column_stack(rear_axle_from_centre(*poses.T, offset))
         crossing = np.flatnonzero(rig.outline_outside(poses))
         problems += [f"{name}: tractor or implement outline crosses the levee (outside the "
                      f"entrance gap) before waypoint {first + owner[p]} at rear-axle pose "

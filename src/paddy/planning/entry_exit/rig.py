@@ -9,15 +9,10 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
 from paddy.field import Field
-from paddy.machine import Implement, Tractor
+from paddy.geometry.frames import centre_from_rear_axle, place
 from paddy.planning.entry_exit.config import EntryExitConfig
 from paddy.planning.entry_exit.space import entrance_poses
-
-
-def rig_length_m(tractor: Tractor, implement: Implement) -> float:
-    """From the rear of the implement to the front of the tractor, metres."""
-    return (tractor.length_m - tractor.rear_overhang_m + implement.offset_m
-            + 0.5 * implement.depth_m)
+from paddy.rig import body_points, rig_reach_m
 
 
 class Rig:
@@ -38,7 +33,7 @@ class Rig:
         self.space = space.buffer(1e-6)
         inward, _ = entrance_poses(field)
         self.entrance = inward.xy
-        self.zone_m = rig_length_m(config.tractor, config.implement)
+        self.zone_m = rig_reach_m(config.tractor, config.implement)
         into, along = inward.direction, np.array([inward.direction[1], -inward.direction[0]])
         half = 0.5 * config.entrance_gap_m
         gap = Polygon([self.entrance + sa * half * along + si * into
@@ -52,23 +47,16 @@ class Rig:
         self.inside = field.boundary
         for geom in (self.space, self.allowed, self.levee, self.inside):
             shapely.prepare(geom)
-        self.corners = np.vstack([
-            config.tractor.outline(0.0, 0.0, 0.0),
-            config.implement.outline(-config.implement.offset_m, 0.0, 0.0),
-        ])
+        self.corners = body_points(config.tractor, config.implement)
         """Tractor and implement corners (8, 2) in the rear-axle body frame."""
 
     def implement_xy(self, poses: np.ndarray) -> np.ndarray:
         """Implement centres (n, 2) for rear-axle poses (n, 3)."""
-        return poses[:, :2] - self.offset_m * np.column_stack(
-            [np.cos(poses[:, 2]), np.sin(poses[:, 2])])
+        return np.column_stack(centre_from_rear_axle(*poses.T, self.offset_m))
 
     def outlines(self, poses: np.ndarray) -> np.ndarray:
         """Outline corners (n, 8, 2) for rear-axle poses (n, 3)."""
-        c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-        px = poses[:, :1] + c * self.corners[:, 0] - s * self.corners[:, 1]
-        py = poses[:, 1:2] + s * self.corners[:, 0] + c * self.corners[:, 1]
-        return np.stack([px, py], axis=-1)
+        return place(self.corners, poses)
 
     def free(self, poses: np.ndarray, *, body: bool) -> bool:
         """Implement centres in the search space and, with `body`, outlines allowed."""
