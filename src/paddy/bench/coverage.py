@@ -1,8 +1,8 @@
 """`paddy bench coverage --json`: the traffic-intensity raster on the reference fields.
 
 Per reference field: a synthetic boustrophedon of straight passes along the longest edge
-(implement 2.2 m, spacing 2.1 m, clipped to the boundary moved in by half the width, hitch
-up between passes) is swept over the 5 cm raster. The raster's covered area is first
+(the default machine's rotary, 2.2 m, spacing w - 0.1 m, clipped to the boundary moved in
+by half the width, hitch up between passes) is swept over the 5 cm raster. The raster's covered area is first
 checked against the exact area of the same passes computed with shapely (within one cell
 row along the covered area's outline); a mismatch raises PaddyError before anything is
 printed. Then: grid size, build / sweep / report times (the fastest of `--repeat`).
@@ -21,9 +21,12 @@ from shapely.ops import unary_union
 from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError
 from paddy.field import REFERENCE_FIELDS, Field, reference_field
+from paddy.machine import ROTARY, default_machine
 
-WIDTH_M = 2.2
-SPACING_M = 2.1
+WIDTH_M = default_machine().implement(ROTARY).width_m
+"""The passes' width: the default machine's rotary cultivator."""
+SPACING_M = round(WIDTH_M - 0.1, 9)
+"""Pass spacing: w - w_o with the planners' initial overlap of 0.1 m."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -64,6 +64,7 @@ from paddy.coverage import CoverageRaster
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import Field
 from paddy.geometry.clearance import ConvexField, pose_clearance
+from paddy.geometry.frames import point_ahead
 from paddy.machine import HARROW, Implement, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import INSIDE_TOL_M, check_route
@@ -509,14 +510,14 @@ def traffic_rasters(
     xy = np.asarray(xy, dtype=float)
     headings = np.asarray(headings, dtype=float)
     down = np.asarray(hitch, dtype=bool)
-    behind = (harrow.offset_m - rotary.offset_m) * np.column_stack(
-        [np.cos(headings), np.sin(headings)]
+    harrow_xy = np.column_stack(
+        point_ahead(*xy.T, headings, rotary.offset_m - harrow.offset_m)
     )
     puddling = CoverageRaster(field, cell_m=cell_m)
     puddling.sweep(xy, headings, rotary.width_m, down)
     leveling = CoverageRaster(field, cell_m=cell_m)
     widths = np.where(np.asarray(wings, dtype=bool), harrow.working_width(True), harrow.width_m)
-    leveling.sweep(xy - behind, headings, widths, down)
+    leveling.sweep(harrow_xy, headings, widths, down)
     return {"puddling": puddling, "leveling": leveling}
 
 
