@@ -5,7 +5,8 @@ Per reference field: a synthetic boustrophedon of straight passes along the long
 by half the width, hitch up between passes) is swept over the 5 cm raster. The raster's
 covered area is first checked against the exact area of the same passes computed with
 shapely (within one cell row along the covered area's outline); a mismatch raises PaddyError
-before anything is printed. Then: grid size, build / sweep / report times (the fastest of `--repeat`).
+before anything is printed. Then: grid size, build / sweep / report times (the fastest of
+`--repeat`).
 """
 
 from __future__ import annotations
