@@ -4,7 +4,10 @@
 2. Waits until the nodes see each other and their topics flow, and says so.
 3. Asks the planner for the complete route (coverage, plus entry and exit when the field has
    an entrance), waits for the tracker to take it, and starts the tracker.
-4. Records the simulator's ground truth and the tracker's status until the route ends.
+   Waits for the simulator to place the tractor at the route's start.
+4. Records the simulator's ground truth and the tracker's status until the route ends (the
+   ground truth and joint states as they come off the wire, serialized, as a bag records
+   them: the recorder takes no part in the lockstep loop, and is read after the drive).
 5. Stops the graph (SIGINT; every node must exit 0), drives the same route in process with
    the same seed for comparison, and writes into `--out`: `route.csv`, `trajectory.csv`,
    `metrics.json` (`graph` and `in_process`), `report.png` and the nodes' `logs/`.
@@ -30,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
 from paddy_bridge.node import executor_for
@@ -38,6 +42,7 @@ from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -50,8 +55,9 @@ from paddy.sim.scenario import (
     SimConfig,
     SimResult,
     simulate,
+    start_state,
 )
-from paddy.sim.vehicle import SOILS, Soil, VehicleConfig
+from paddy.sim.vehicle import SOILS, Soil, VehicleConfig, VehicleState
 from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
 
@@ -59,9 +65,16 @@ NODES = ("planner", "simulator", "cmd_watchdog", "tracker")
 """The nodes of sim.launch.yaml."""
 TOPICS = ("ins/odometry", "joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
+START_TOLERANCE_M = 0.01
+"""How near the route's start the ground truth must put the tractor before the drive."""
 COMPARED = ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "skipped_pct",
             "boundary_violations", "time_s", "realtime_factor")
 """Figures printed side by side for the graph and the in-process run."""
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A header stamp in integer nanoseconds (the key joining truth and joint states)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def say(text: str) -> None:
@@ -77,16 +90,18 @@ class DemoClient(Node):
         self.seen = dict.fromkeys(TOPICS, 0)
         self.status: TrackingStatus | None = None
         self.recording = False
-        self.truth: list[tuple[float, ...]] = []
-        """(t, x, y, heading, speed) of each ground-truth sample while recording."""
-        self.joints: dict[int, tuple[float, ...]] = {}
-        """Stamp (ns) -> (steer, hitch, wings) of each joint state while recording."""
+        self.truth: list[bytes] = []
+        """Each ground-truth sample (serialized Odometry) while recording."""
+        self.joints: list[bytes] = []
+        """Each joint state (serialized JointState) while recording."""
+        self.latest_truth: bytes | None = None
+        """The latest ground-truth sample (serialized Odometry), recording or not."""
         self.answers: list[tuple[float, ...]] = []
         """(stamp, then the tracker's columns of TRAJECTORY_COLUMNS) of each status."""
         self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
                                                   qos_profile_sensor_data)
-        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100)
-        self.create_subscription(JointState, "joint_states", self._on_joints, 100)
+        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100, raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_joints, 100, raw=True)
         self.create_subscription(TrackingStatus, "tracking_status", self._on_status, 100)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
@@ -98,11 +113,10 @@ class DemoClient(Node):
     def _on_odometry(self, _msg: Odometry) -> None:
         self.seen["ins/odometry"] += 1
 
-    def _on_joints(self, msg: JointState) -> None:
+    def _on_joints(self, data: bytes) -> None:
         self.seen["joint_states"] += 1
         if self.recording:
-            stamp = msg.header.stamp
-            self.joints[stamp.sec * 1_000_000_000 + stamp.nanosec] = tuple(msg.position)
+            self.joints.append(data)
 
     def _on_status(self, msg: TrackingStatus) -> None:
         self.seen["tracking_status"] += 1
@@ -113,13 +127,10 @@ class DemoClient(Node):
                 msg.waypoint_index, msg.state, msg.lateral_error, msg.lookahead,
             ))
 
-    def _on_truth(self, msg: Odometry) -> None:
+    def _on_truth(self, data: bytes) -> None:
+        self.latest_truth = data
         if self.recording:
-            pose, stamp = msg.pose.pose, msg.header.stamp
-            self.truth.append((
-                stamp.sec * 1_000_000_000 + stamp.nanosec, pose.position.x, pose.position.y,
-                quaternion_to_yaw(pose.orientation), msg.twist.twist.linear.x,
-            ))
+            self.truth.append(data)
 
     def trajectory(
         self, vehicle: VehicleConfig, max_time_s: float | None = None
@@ -128,7 +139,18 @@ class DemoClient(Node):
         `simulate` writes them: the truth at t with the status that answered the sample of
         t (the first stamped at or after t), from the tracker's first FOLLOWING answer to
         its FINISHED one or `max_time_s` after the first."""
-        rows = [(t, *pose, *self.joints[t]) for t, *pose in self.truth if t in self.joints]
+        joints = {}
+        for data in self.joints:
+            msg = deserialize_message(data, JointState)
+            joints[stamp_ns(msg.header.stamp)] = tuple(msg.position)
+        rows = []
+        for data in self.truth:
+            msg = deserialize_message(data, Odometry)
+            t, pose = stamp_ns(msg.header.stamp), msg.pose.pose
+            if t in joints:
+                rows.append((t, pose.position.x, pose.position.y,
+                             quaternion_to_yaw(pose.orientation), msg.twist.twist.linear.x,
+                             *joints[t]))
         truth = np.array(rows, dtype=float).reshape(-1, 8)
         answers = np.array(self.answers, dtype=float).reshape(-1, 7)
         t = truth[:, 0] * 1e-9
@@ -153,7 +175,7 @@ class DemoClient(Node):
             "waypoint": answer[:, 3], "state": state, "lateral_error": answer[:, 5],
             "lookahead": answer[:, 6],
         }
-        if max_time_s is not None:
+        if max_time_s is not None and first < len(t):
             last = min(last, first + int(np.count_nonzero(t[first:] - t[first] < max_time_s)))
         return {name: columns[name][first:last] for name in TRAJECTORY_COLUMNS}
 
@@ -186,8 +208,24 @@ class DemoClient(Node):
         return self.status is not None and self.status.state in states
 
     def sim_time_s(self) -> float:
-        """The latest ground-truth stamp recorded, s (-inf before the first)."""
-        return self.truth[-1][0] * 1e-9 if self.truth else -math.inf
+        """The stamp of the latest tracking status, s (the tracker's clock: simulated time)."""
+        return stamp_to_s(self.status.header.stamp)
+
+    def at_start(self, start: VehicleState) -> Callable[[], bool]:
+        """A condition: the ground truth has put the tractor at `start` on two samples (in
+        lockstep the second comes only after the tracker answered a pose from there)."""
+        stamps: set[int] = set()
+
+        def there() -> bool:
+            if self.latest_truth is None:
+                return False
+            msg = deserialize_message(self.latest_truth, Odometry)
+            position = msg.pose.pose.position
+            if math.hypot(position.x - start.x, position.y - start.y) < START_TOLERANCE_M:
+                stamps.add(stamp_ns(msg.header.stamp))
+            return len(stamps) >= 2
+
+        return there
 
     # --- the run -------------------------------------------------------------------------
 
@@ -204,7 +242,7 @@ class DemoClient(Node):
         say(f"graph talking: messages seen {self.seen}")
         self.destroy_subscription(self._odometry)  # seen: the drive needs only the truth
 
-    def plan(self, request: PlanCoverage.Request) -> Route:
+    def plan(self, request: PlanCoverage.Request, sim_config: SimConfig) -> Route:
         response = self.call(self.planner, request)
         if not response.success:
             raise PaddyError(f"planner refused the field: {response.message}")
@@ -215,6 +253,8 @@ class DemoClient(Node):
 
         if not self.spin_until(taken, 30.0):
             raise PaddyError("the tracker did not take the route")
+        if not self.spin_until(self.at_start(start_state(route, sim_config)), 30.0):
+            raise PaddyError("the simulator did not place the tractor at the route's start")
         return route
 
     def drive(self, route: Route, drive: Drive) -> float:
@@ -304,7 +344,7 @@ def graph_run(drive: Drive) -> SimResult:
             field=field_to_msg(drive.field), operation=drive.operation, pattern=drive.pattern,
             plan_entry_exit=drive.entry_exit and drive.field.entrance is not None,
             seed=drive.seed,
-        ))
+        ), dataclasses.replace(SimConfig(), vehicle=drive.vehicle))
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time")
         wall = client.drive(route, drive)

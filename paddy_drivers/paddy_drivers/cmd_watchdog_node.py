@@ -2,8 +2,9 @@
 
 Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes each command on `cmd_safe` as it
 comes, repeats it (or, stale, the safe state) at `rate_hz` when none came within the last
-period, and a `/diagnostics` status at 1 Hz and on every change (OK fresh, ERROR stale, with
-the age), with the machine it was given (parameter machine_file,
+period (one that came a whole period ago, as the tracker's answers do in lockstep with
+/clock, counts as within it), and a `/diagnostics` status at 1 Hz and on every change (OK
+fresh, ERROR stale, with the age), with the machine it was given (parameter machine_file,
 `paddy_bridge.node.NodeMachine`).
 The safe state is speed 0, NEUTRAL, steering held at the last commanded angle (NaN,
 "hold", before any command), hitch and wings unchanged, `safe_stop` set.
@@ -21,6 +22,10 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 
 from paddy.devices.watchdog import CommandWatchdog, WatchdogConfig
+
+PERIOD_TOLERANCE_S = 1e-6
+"""A command this much older than one period still counts as passed on within it (the
+clock's nanoseconds read as float seconds)."""
 
 
 def safe_command(last: VehicleCommand | None) -> VehicleCommand:
@@ -71,7 +76,8 @@ class CommandWatchdogNode(Node):
         now = self._now_s()
         stale = self._watchdog.is_stale(now)
         last = self._watchdog.last
-        if not stale and self._watchdog.age_s(now) < 1.0 / self._watchdog.config.rate_hz:
+        period_s = 1.0 / self._watchdog.config.rate_hz
+        if not stale and self._watchdog.age_s(now) <= period_s + PERIOD_TOLERANCE_S:
             return  # passed on within this period already: the actuators are fed
         if stale or last is None:
             command = safe_command(last)
