@@ -42,6 +42,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 from std_msgs.msg import Header
 
 from paddy.errors import ConfigError, PaddyError
@@ -405,6 +406,14 @@ def executor_for(context: Context | None = None) -> Executor:
     return EventsExecutor(context=context)
 
 
+def spin_for(spinner: Executor, timeout_s: float) -> None:
+    """Run `spinner`'s callbacks for `timeout_s` (or until its context shuts down) in the
+    executor's own loop: not one return to Python per callback, as `spin_once` makes (a
+    lockstep period has a dozen). A fresh future each call: the executor keeps a callback
+    on the one it waits for."""
+    spinner.spin_until_future_complete(Future(), timeout_sec=timeout_s)
+
+
 def run(
     node_class: Callable[[], Node], args: list[str] | None = None, *,
     executor: Callable[[Node], Executor] | None = None,
@@ -420,7 +429,7 @@ def run(
         spinner = executor_for(node.context) if executor is None else executor(node)
         spinner.add_node(node)
         while rclpy.ok(context=node.context):  # the events executor's spin() misses a SIGINT
-            spinner.spin_once(timeout_sec=SPIN_CHECK_S)
+            spin_for(spinner, SPIN_CHECK_S)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:

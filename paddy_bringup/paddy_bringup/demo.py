@@ -36,7 +36,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
-from paddy_bridge.node import executor_for
+from paddy_bridge.node import executor_for, spin_for
 from paddy_bringup.launcher import Graph, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
@@ -65,6 +65,8 @@ NODES = ("planner", "simulator", "cmd_watchdog", "tracker")
 """The nodes of sim.launch.yaml."""
 TOPICS = ("ins/odometry", "joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
+CHECK_S = 0.02
+"""How often (wall clock) the demo's conditions are checked while its executor spins."""
 START_TOLERANCE_M = 0.01
 """How near the route's start the ground truth must put the tractor before the drive."""
 COMPARED = ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "skipped_pct",
@@ -182,12 +184,13 @@ class DemoClient(Node):
     # --- waiting -------------------------------------------------------------------------
 
     def spin_until(self, condition: Callable[[], bool], timeout_s: float) -> bool:
-        """Spin until `condition()` or `timeout_s`; a Ctrl-C or SIGTERM meanwhile raises
-        KeyboardInterrupt here, once the executor has returned (`INTERRUPT`)."""
+        """Spin until `condition()` (checked every `CHECK_S`) or `timeout_s`; a Ctrl-C or
+        SIGTERM meanwhile raises KeyboardInterrupt here, once the executor has returned
+        (`INTERRUPT`)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not condition():
             with INTERRUPT.deferred():
-                self._executor.spin_once(timeout_sec=0.05)
+                spin_for(self._executor, min(CHECK_S, max(deadline - time.monotonic(), 0.0)))
         return condition()
 
     def call(self, client, request, timeout_s: float = 120.0):
