@@ -14,9 +14,10 @@ Parameters
 Services
   ~/start, ~/resume  std_srvs/Trigger
 
-The control step runs on every pose, and a timer runs it with the last pose once no pose has
-come for two watch periods, so a stale pose is noticed (the core tracker then enters
-SAFE_STOP); while poses come (20 Hz) it steps on them alone, once each, as `simulate` does.
+The control step runs on every pose, and a timer runs it with the last pose once no step has
+come for `WATCH_S` (and every `WATCH_S` after), so a stale pose is noticed (the core tracker
+then enters SAFE_STOP); while poses come (20 Hz) it steps on them alone, once each, as
+`simulate` does.
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-WATCH_PERIOD_S = 0.05
-"""How often the timer checks for missing poses; it steps after two periods without one."""
+WATCH_S = 0.1
+"""The timer steps with the last pose once no step has come for this long; every step
+restarts it, so while poses come (in lockstep, one per /clock period) it never fires."""
 
 
 def map_header(stamp_ns: int) -> Header:
@@ -62,7 +64,6 @@ class TrackerNode(Node):
         self._tracker = self._new_tracker(self._params.config)
         self._pose: PoseSample | None = None
         self._rtk_fixed = False
-        self._last_step_s = -1.0
         self._pending_config: TrackerConfig | None = None
         self._last_status: TrackerStatus | None = None
         self._cmd = self.create_publisher(VehicleCommand, "cmd", 10)
@@ -75,15 +76,12 @@ class TrackerNode(Node):
         self.create_subscription(Bool, "estop", self._on_estop, 10)
         self.create_service(Trigger, "~/start", self._on_start)
         self.create_service(Trigger, "~/resume", self._on_resume)
-        self.create_timer(WATCH_PERIOD_S, self._on_watch)
+        self._watch = self.create_timer(WATCH_S, self._on_watch)
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f"tracker ready: look-ahead {self._params.config.lookahead_m} m, pose timeout "
             f"{self._params.config.pose_timeout_s} s; waiting for a route"
         )
-
-    def _now_s(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def _new_tracker(self, config: TrackerConfig) -> Tracker:
         return Tracker(config, machine=self._machine.machine)
@@ -123,7 +121,7 @@ class TrackerNode(Node):
             self._step()
 
     def _on_watch(self) -> None:
-        if self._pose is not None and self._now_s() - self._last_step_s > 2 * WATCH_PERIOD_S:
+        if self._pose is not None:
             self._step()
 
     # --- services ------------------------------------------------------------------------
@@ -151,7 +149,8 @@ class TrackerNode(Node):
 
     def _step(self) -> None:
         now_ns = self.get_clock().now().nanoseconds
-        now = self._last_step_s = now_ns * 1e-9
+        now = now_ns * 1e-9
+        self._watch.reset()
         before = self._tracker.state
         command, status = self._tracker.step(self._pose, now)
         if status.state != before:
