@@ -49,6 +49,7 @@ from std_srvs.srv import Trigger
 
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.geometry.frames import centre_from_rear_axle
 from paddy.route import Route
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
@@ -165,12 +166,12 @@ class DemoClient(Node):
         first = following[0] if following.size else len(t)
         last = finished[0] + 1 if finished.size else len(t)
         nan = np.full(len(t), math.nan)
-        offset = vehicle.implement.offset_m  # the implement is a rigid point behind the axle
         heading = truth[:, 3]
+        impl_x, impl_y = centre_from_rear_axle(truth[:, 1], truth[:, 2], heading,
+                                               vehicle.implement.offset_m)
         columns = {
             "t": t, "x": truth[:, 1], "y": truth[:, 2], "heading": heading,
-            "impl_x": truth[:, 1] - offset * np.cos(heading),
-            "impl_y": truth[:, 2] - offset * np.sin(heading),
+            "impl_x": impl_x, "impl_y": impl_y,
             "hitch": truth[:, 6], "wings": truth[:, 7], "speed": truth[:, 4],
             "steer": truth[:, 5], "sideslip_front": nan, "sideslip_rear": nan,
             "est_sideslip_front": answer[:, 1], "est_sideslip_rear": answer[:, 2],
