@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import sys
 from pathlib import Path
 
@@ -36,6 +35,7 @@ import numpy as np
 
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.geometry.frames import point_ahead
 from paddy.machine import HARROW, ROTARY, Machine, load_machine
 from paddy.outputs import OutputFolder
 from paddy.planning.request import Operation, PlanRequest, plan
@@ -197,11 +197,10 @@ def towed_route(route: Route, machine: Machine, implement: str) -> Route:
     back = machine.implement(implement).offset_m - machine.implement(ROTARY).offset_m
     if back == 0.0:
         return route
+    xs, ys = point_ahead(*route.xy.T, route.headings, -back)
     return Route(tuple(
-        dataclasses.replace(
-            w, x=w.x - back * math.cos(w.heading), y=w.y - back * math.sin(w.heading)
-        )
-        for w in route.waypoints
+        dataclasses.replace(w, x=float(x), y=float(y))
+        for w, x, y in zip(route.waypoints, xs, ys, strict=True)
     ), dict(route.info))
 
 
