@@ -49,7 +49,7 @@ from shapely.geometry.polygon import orient
 
 from paddy.bench.corpus import KINDS, CorpusField, generate
 from paddy.coverage import CoverageRaster
-from paddy.errors import PaddyError
+from paddy.errors import PaddyError, PlanningTimeoutError
 from paddy.field import DUPLICATE_TOL_M, Field
 from paddy.machine import default_machine
 from paddy.planning.budget import PlanBudget
@@ -182,9 +182,7 @@ def evaluate(item: CorpusField, settings: Settings) -> list[dict]:
         except (PaddyError, BudgetExceeded) as exc:
             row["plan_ms"] = round(1000.0 * (time.perf_counter() - started), 2)
             row["reason"] = _one_line(exc)
-            row["timed_out"] = isinstance(exc, BudgetExceeded) or (
-                type(exc).__name__ == "PlanningTimeoutError"
-            )
+            row["timed_out"] = isinstance(exc, BudgetExceeded | PlanningTimeoutError)
             rows.append(row)
             continue
         row["plan_ms"] = round(1000.0 * (time.perf_counter() - started), 2)

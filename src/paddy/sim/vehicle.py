@@ -243,7 +243,3 @@ class Vehicle:
             s.hitch, self._hitch_change = self._hitch_change[1], None
         if self._wings_change is not None and s.t >= self._wings_change[0] - 1e-9:
             s.wings, self._wings_change = self._wings_change[1], None
-
-    def implement_centre(self) -> tuple[float, float]:
-        s = self.state
-        return self.config.implement.centre_from_rear_axle(s.x, s.y, s.heading)
