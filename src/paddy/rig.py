@@ -18,11 +18,13 @@ DENSIFY_STEP_M = 0.1
 """Straight-line interpolation step between waypoints for the outline check."""
 
 
-def body_points(tractor: Tractor, implement: Implement) -> np.ndarray:
-    """Corners (8, 2) of the tractor body and the implement in the rear-axle body frame."""
-    return np.vstack(
-        [tractor.outline(0.0, 0.0, 0.0), implement.outline(-implement.offset_m, 0.0, 0.0)]
-    )
+def body_points(tractor: Tractor, implement: Implement, *, wings: bool = False) -> np.ndarray:
+    """Corners (8, 2) of the tractor body and the implement (its wings unfolded with `wings`)
+    in the rear-axle body frame."""
+    return np.vstack([
+        tractor.outline(0.0, 0.0, 0.0),
+        implement.outline(-implement.offset_m, 0.0, 0.0, wings=wings),
+    ])
 
 
 def rig_reach_m(tractor: Tractor, implement: Implement) -> float:

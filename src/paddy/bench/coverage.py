@@ -23,11 +23,12 @@ from paddy.coverage import CoverageRaster
 from paddy.errors import PaddyError
 from paddy.field import REFERENCE_FIELDS, Field, reference_field
 from paddy.machine import ROTARY, default_machine
+from paddy.planning.tillage import TillageConfig
 
 WIDTH_M = default_machine().implement(ROTARY).width_m
 """The passes' width: the default machine's rotary cultivator."""
-SPACING_M = round(WIDTH_M - 0.1, 9)
-"""Pass spacing: w - w_o with the planners' initial overlap of 0.1 m."""
+SPACING_M = WIDTH_M - TillageConfig().overlap_init_m
+"""Pass spacing: w - w_o with the planners' initial overlap."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -25,7 +25,7 @@ from paddy.geo import Georeference
 from paddy.geometry.frames import centre_from_rear_axle, place
 from paddy.machine import ROTARY, default_machine
 from paddy.outputs import atomic_open
-from paddy.rig import rig_reach_m
+from paddy.rig import body_points, rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.signals import PoseSample
 from paddy.sim.plant import Plant, period_steps
@@ -212,15 +212,11 @@ class SimResult:
         c, cfg = self.columns, self.vehicle_config
         if self.field is None:
             return np.zeros(len(c["t"]))
-        body = cfg.machine.tractor.outline(0.0, 0.0, 0.0)
-        folded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=False)
-        unfolded = cfg.implement.outline(-cfg.implement.offset_m, 0.0, 0.0, wings=True)
+        folded, unfolded = (body_points(cfg.machine.tractor, cfg.implement, wings=w)
+                            for w in (False, True))
         wings = c["wings"].astype(bool)[:, None, None]
         poses = np.column_stack([c["x"], c["y"], c["heading"]])
-        corners = np.concatenate(
-            [place(body, poses), np.where(wings, place(unfolded, poses), place(folded, poses))],
-            axis=1,
-        )
+        corners = np.where(wings, place(unfolded, poses), place(folded, poses))
         xs, ys = corners[..., 0].ravel(), corners[..., 1].ravel()
         outside = ~shapely.contains_xy(self.field.boundary, xs, ys)
         entrance = self.field.entrance
