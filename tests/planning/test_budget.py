@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import pickle
 
 import numpy as np
 import pytest
-from builders import sequence_problem
+from builders import rectangle, sequence_problem
 
 from paddy.errors import ConfigError, PlanningError, PlanningTimeoutError
 from paddy.field import reference_field
@@ -17,6 +18,7 @@ from paddy.planning.entry_exit.grid import astar
 from paddy.planning.request import PlanRequest, plan
 from paddy.planning.sequence.ends import TrackEnds
 from paddy.planning.sequence.exact import EXACT_MAX_SEARCH_BLOCK, ExactOrder
+from paddy.planning.tillage import TillageConfig, plan_tillage
 
 
 class FakeClock:
@@ -42,7 +44,8 @@ def test_check_does_nothing_without_an_active_budget():
 
 def test_check_raises_once_the_budget_is_spent_and_every_time_after():
     clock = FakeClock()
-    with PlanBudget(2.5, clock=clock) as plan_budget:
+    # a block whose checks found the deadline passed ends as the timeout too
+    with pytest.raises(PlanningTimeoutError), PlanBudget(2.5, clock=clock) as plan_budget:
         clock.now += 2.4
         budget.check()
         assert plan_budget.remaining_s == pytest.approx(0.1)
@@ -78,7 +81,8 @@ def test_a_core_error_after_the_deadline_leaves_the_block_as_the_timeout():
 
 def test_an_inner_budget_stops_at_the_outer_deadline_when_that_comes_first():
     clock = FakeClock()
-    with PlanBudget(5.0, clock=clock):
+    with pytest.raises(PlanningTimeoutError, match="budget of 5 s"), \
+            PlanBudget(5.0, clock=clock):
         clock.now += 4.0
         with PlanBudget(10.0, clock=clock) as inner:
             assert inner.remaining_s == pytest.approx(1.0)
@@ -147,7 +151,7 @@ def test_astar_stops_at_the_budget():
     walled = np.zeros((300, 300), dtype=bool)
     walled[:, 150] = True  # the goal is out of reach: A* floods the 45000 cells on its side
     assert astar(walled, (0, 0), (299, 299)) is None
-    with PlanBudget(1.0, clock=clock):
+    with pytest.raises(PlanningTimeoutError), PlanBudget(1.0, clock=clock):
         clock.now += 1.0
         with pytest.raises(PlanningTimeoutError):
             astar(walled, (0, 0), (299, 299))
@@ -207,3 +211,22 @@ def test_a_generous_budget_plans_the_same_route_and_reports_progress_to_the_end(
     assert any("GA track order" in stage for stage in stages)
     fractions = [fraction for _, fraction in reports]
     assert fractions == sorted(fractions) and fractions[-1] == 1.0
+
+
+def test_a_block_that_caught_its_timeout_and_ended_normally_still_ends_as_the_timeout():
+    clock = FakeClock()
+    with pytest.raises(PlanningTimeoutError, match="budget of 1 s"), \
+            PlanBudget(1.0, clock=clock):
+        clock.now += 1.0
+        # a search that keeps its best candidate so far when one candidate fails
+        with contextlib.suppress(PlanningError):
+            budget.check()
+
+
+@pytest.mark.parametrize("reads", [1, 30, 60, 90, 115])
+def test_a_tillage_angle_search_cut_short_by_its_budget_is_no_plan(reads):
+    config = TillageConfig(search_driving_angle=True)
+    clock = ExpiringClock(reads)
+    with pytest.raises(PlanningTimeoutError, match=r"budget of 0\.2 s"), \
+            PlanBudget(0.2, clock=clock):
+        plan_tillage(rectangle(60.0, 40.0), config)

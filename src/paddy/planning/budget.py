@@ -8,7 +8,8 @@ same routes with or without a budget. Inside `with PlanBudget(seconds):` the fir
 of 30 s"), and so does every later one: a loop that catches `PlanningError` to try its next
 candidate stops at that candidate's first check. A `PaddyError` that leaves the block after
 the deadline (a loop that wrapped the timeout in its own "no plan with ..." error) leaves it
-as `PlanningTimeoutError`.
+as `PlanningTimeoutError`, and so does a block that ends normally after one of its checks
+raised (a search that kept its best candidate so far): a plan its budget cut short is no plan.
 
 `progress(stage, fraction)` says where the plan is (the planner node forwards it as action
 feedback); inside `span(name, start, end)` the fractions reported map onto [start, end] of
@@ -71,6 +72,7 @@ class PlanBudget:
         self._spans: list[tuple[str, float, float]] = [("", 0.0, 1.0)]
         self._fraction = 0.0
         self._reported: tuple[str, float] | None = None  # (stage, when)
+        self._timed_out = False  # a `check` in the block found the deadline passed
 
     # --- the deadline ----------------------------------------------------------------------
 
@@ -78,6 +80,7 @@ class PlanBudget:
         if self._token is not None:
             raise RuntimeError("this PlanBudget is already active")
         self._started = self._clock()
+        self._timed_out = False
         self._deadline = math.inf if self.seconds is None else self._started + self.seconds
         self._parent = _ACTIVE.get()
         if self._parent is not None and self._parent._deadline < self._deadline:
@@ -93,9 +96,13 @@ class PlanBudget:
         assert self._token is not None
         _ACTIVE.reset(self._token)
         self._token = None
+        if self._timed_out and self._parent is not None:
+            self._parent._timed_out = True  # cut short inside: the enclosing plan is too
         if (isinstance(error, PaddyError) and not isinstance(error, PlanningTimeoutError)
                 and self.expired()):
             raise PlanningTimeoutError(self._binding_s) from error
+        if error is None and self._timed_out:
+            raise PlanningTimeoutError(self._binding_s)
 
     @property
     def elapsed_s(self) -> float:
@@ -114,6 +121,7 @@ class PlanBudget:
     def check(self) -> None:
         """Raise `PlanningTimeoutError` once the deadline has passed."""
         if self._clock() >= self._deadline:
+            self._timed_out = True
             raise PlanningTimeoutError(self._binding_s)
 
     # --- progress --------------------------------------------------------------------------
