@@ -108,3 +108,15 @@ def test_walking_a_vertex_outward_changes_the_plan_by_a_few_percent_never_its_ki
         assert total_time_s(route) == pytest.approx(total_time_s(clean), rel=0.03), kink_m
         assert reversing_manoeuvres(route) <= reversing_manoeuvres(clean), kink_m
     assert_plan_holds(field, route)
+
+
+def test_a_round_is_numbered_by_its_place_in_the_plan_however_its_passes_were_found_before():
+    # the joined rounds are kept between calls; a second plan whose rounds start one offset
+    # further in must still number them from 0 (puddling's stage 4 plans offsets[1:])
+    cf = ConvexField(ellipse(40.0, 30.0, 60).vertices)
+    offsets = headland_offsets(3, W, WO, 0.05)
+    limits = TillageConfig().limits()
+    first = headland_passes(cf, offsets, 0, limits)
+    inner = headland_passes(cf, offsets[1:], 0, limits)
+    assert {p.loop for p in first} == {0, 1, 2}
+    assert {p.loop for p in inner} == {0, 1}

@@ -672,7 +672,7 @@ def headland_passes(
     def joined(loop: int, start: int, count: int) -> tuple[HeadlandPass, ...]:
         """Round `loop`'s passes along `count` edges from `start`, each joined to the one
         before it where their vertex is gentle (`follow_curves`), kept in `_ROUNDS`."""
-        key = (cf.vertices.tobytes(), float(offsets[loop]),
+        key = (cf.vertices.tobytes(), loop, float(offsets[loop]),
                outermost_work_offset_m if loop == 0 else None, limits.key, start, count)
         if key in _ROUNDS:
             return _ROUNDS[key]
