@@ -194,7 +194,7 @@ class ConfigParameters:
     at the declared default, so `ros2 param get` shows the value in use (the overrides are
     taken together when they fit together, else one by one in declaration order); at run
     time the parameter keeps its previous value. Either way the reason goes to the error
-    log and to `/diagnostics` (WARN, one status per config, `PARAMETERS_DIAGNOSTICS_S`), and
+    log and to `/diagnostics` (WARN, one status per config, `StatusPublisher`), and
     the node keeps serving.
     """
 
@@ -204,7 +204,7 @@ class ConfigParameters:
         self._spec = parameter_spec(cls, self._default)
         self._refused: dict[str, str] = {}
         """Parameter name (without prefix) -> why its last refused value was refused."""
-        self._diagnostics = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._diagnostics = StatusPublisher(node, self._status)
         metadata = field_metadata(cls)
         self._ranges = {name: meta["range"] for name, meta in metadata.items() if "range" in meta}
         overrides = {}
@@ -224,9 +224,6 @@ class ConfigParameters:
         self._listeners: list[Callable[[Any], None]] = []
         node.add_pre_set_parameters_callback(self._out_of_range)
         node.add_on_set_parameters_callback(self._check)
-        node.create_timer(PARAMETERS_DIAGNOSTICS_S, self._publish_diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self._publish_diagnostics()
 
     def on_change(self, listener: Callable[[Any], None]) -> None:
         """Call `listener(config)` after an accepted parameter change."""
@@ -307,7 +304,7 @@ class ConfigParameters:
             return SetParametersResult(successful=False, reason=reason)
         self.config = config
         if any(self._refused.pop(name, None) for name in mine):
-            self._publish_diagnostics()
+            self._diagnostics.publish()
         for listener in self._listeners:
             listener(config)
         return SetParametersResult(successful=True)
@@ -316,23 +313,37 @@ class ConfigParameters:
         """Log `reason` as an error and report it on `/diagnostics` for `names`."""
         self._node.get_logger().error(reason)
         self._refused.update(dict.fromkeys(names, reason))
-        self._publish_diagnostics()
+        self._diagnostics.publish()
 
-    def _publish_diagnostics(self) -> None:
+    def _status(self) -> DiagnosticStatus:
         """One status: OK with every value accepted, WARN naming each refused parameter."""
-        status = DiagnosticStatus(
+        return DiagnosticStatus(
             name=f"{self._node.get_name()}: {self._cls.__name__} parameters",
             level=DiagnosticStatus.WARN if self._refused else DiagnosticStatus.OK,
             message=f"{len(self._refused)} refused" if self._refused else "all accepted",
             values=[KeyValue(key=self._prefix + name, value=reason)
                     for name, reason in self._refused.items()],
         )
+
+
+DIAGNOSTICS_PERIOD_S = 1.0
+"""Period (wall clock) of each `StatusPublisher`'s status on `/diagnostics`."""
+
+
+class StatusPublisher:
+    """One `/diagnostics` status of a node, `status()`, published at once, then every
+    `DIAGNOSTICS_PERIOD_S` of wall time and on each `publish()` (a change)."""
+
+    def __init__(self, node: Node, status: Callable[[], DiagnosticStatus]) -> None:
+        self._node, self._status = node, status
+        self._publisher = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        node.create_timer(DIAGNOSTICS_PERIOD_S, self.publish,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.publish()
+
+    def publish(self) -> None:
         header = Header(stamp=self._node.get_clock().now().to_msg())
-        self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
-
-
-PARAMETERS_DIAGNOSTICS_S = 1.0
-"""Period (wall clock) of each `ConfigParameters`' status on `/diagnostics`."""
+        self._publisher.publish(DiagnosticArray(header=header, status=[self._status()]))
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -344,8 +355,9 @@ def _same(a: Any, b: Any) -> bool:
 
 class NodeMachine:
     """The machine a node is given: the read-only parameter `machine_file` (a machine YAML
-    file, `paddy.machine`; empty: the core's default) loaded once at start-up. A file that
-    cannot be used ends the node with its one-line reason (exit status 1)."""
+    file, `paddy.machine`; empty: the core's default) loaded once at start-up, and reported
+    on `/diagnostics` (`paddy_bridge.convert.machine_status`). A file that cannot be used
+    ends the node with its one-line reason (exit status 1)."""
 
     PARAMETER = "machine_file"
 
@@ -367,6 +379,8 @@ class NodeMachine:
         node.get_logger().info(
             f"machine {self.machine.name} ({self.machine.short_digest}) from {self.source}"
         )
+        status = machine_status(self.machine, node=node.get_name(), source=self.source)
+        StatusPublisher(node, lambda: status)
 
     def implement(self, name: str) -> Implement:
         """The machine's implement `name`; the node ends with the reason if it has none."""
@@ -378,10 +392,6 @@ class NodeMachine:
     def _fail(self, exc: ConfigError) -> typing.NoReturn:
         self._node.get_logger().fatal(str(exc))
         raise SystemExit(1) from None
-
-    def status(self) -> DiagnosticStatus:
-        """Its `/diagnostics` status (`paddy_bridge.convert.machine_status`)."""
-        return machine_status(self.machine, node=self._node.get_name(), source=self.source)
 
 
 SPIN_CHECK_S = 0.2

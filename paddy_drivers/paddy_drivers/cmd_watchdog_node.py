@@ -109,9 +109,7 @@ class CommandWatchdogNode(Node):
             values=[KeyValue(key="age_s", value=f"{age_s:.3f}")],
         )
         header = Header(stamp=self.get_clock().now().to_msg())
-        self._diagnostics.publish(
-            DiagnosticArray(header=header, status=[status, self._machine.status()])
-        )
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
 
 
 def main(args: list[str] | None = None) -> int:

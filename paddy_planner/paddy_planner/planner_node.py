@@ -38,7 +38,7 @@ import time
 import traceback
 from dataclasses import dataclass, field
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from paddy_bridge.convert import (
     field_from_msg,
@@ -156,8 +156,6 @@ class PlannerNode(Node):
         self._route_pub = self.create_publisher(RouteMsg, "route", LATCHED)
         self._path_pub = self.create_publisher(Path, "route_path", LATCHED)
         self._field_pub = self.create_publisher(FieldBoundary, "field_boundary", LATCHED)
-        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_timer(1.0, self._publish_diagnostics)
         planning = ReentrantCallbackGroup()  # a waiting plan must not hold the next caller
         self.create_service(PlanCoverage, "plan_coverage", self._on_plan_coverage,
                             callback_group=planning)
@@ -183,11 +181,6 @@ class PlannerNode(Node):
         self._workers.close()  # kills the plans: their callbacks return at once
         self._action.destroy()
         super().destroy_node()
-
-    def _publish_diagnostics(self) -> None:
-        self._diagnostics.publish(
-            DiagnosticArray(header=self._header(), status=[self._machine.status()])
-        )
 
     def _stopping(self) -> bool:
         return self._closing.is_set() or not self.context.ok()

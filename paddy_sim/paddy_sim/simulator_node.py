@@ -35,7 +35,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
@@ -150,7 +149,6 @@ class SimulatorNode(Node):
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
         self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
         self._joints = self.create_publisher(JointState, "joint_states", 10)
-        self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._clock_pub = (
             self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
         )
@@ -159,7 +157,6 @@ class SimulatorNode(Node):
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
         self.create_timer(timer_s, self._tick)
-        self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(
             f"simulating a {p.soil.value} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {sensors.rate_hz:g} Hz"
@@ -215,10 +212,6 @@ class SimulatorNode(Node):
         response.message = "output stopped" if request.data else "output restored"
         self.get_logger().warning(f"GNSS/INS: {response.message}")
         return response
-
-    def _publish_diagnostics(self) -> None:
-        header = Header(stamp=self.get_clock().now().to_msg())
-        self._diagnostics.publish(DiagnosticArray(header=header, status=[self._machine.status()]))
 
     # --- the tick ------------------------------------------------------------------------
 

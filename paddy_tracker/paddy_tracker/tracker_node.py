@@ -175,9 +175,7 @@ class TrackerNode(Node):
         diag = DiagnosticStatus(name=f"{self.get_name()}: tracking", hardware_id="tractor",
                                 level=level, message=message, values=values)
         header = Header(stamp=self.get_clock().now().to_msg())
-        self._diagnostics.publish(
-            DiagnosticArray(header=header, status=[diag, self._machine.status()])
-        )
+        self._diagnostics.publish(DiagnosticArray(header=header, status=[diag]))
 
 
 def main(args: list[str] | None = None) -> int:
