@@ -19,6 +19,7 @@ import inspect
 import itertools
 import math
 import os
+import signal
 import sys
 import threading
 import types
@@ -42,6 +43,7 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from std_msgs.msg import Header
 
@@ -430,23 +432,23 @@ def run(
 ) -> int:
     """The standard rclpy main(): spin until SIGINT/SIGTERM or shutdown, then clean up; exit 0.
     `executor(node)` gives the executor to spin (default: `executor_for`); the callbacks of
-    one given here still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed."""
-    rclpy.init(args=args)
+    one given here still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed.
+
+    A signal only asks the loop to stop (`StopRequest`): rclpy's own handlers would raise
+    KeyboardInterrupt wherever the main thread is, inside a callback too, before the context
+    is shut down, and the node would end with the exception instead of cleanly."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopRequest()
     node = None
     spinner: Executor | None = None
     try:
         node = node_class()
         spinner = executor_for(node.context) if executor is None else executor(node)
         spinner.add_node(node)
-        while rclpy.ok(context=node.context):  # the events executor's spin() misses a SIGINT
+        while rclpy.ok(context=node.context) and not stop.requested:
             spin_for(spinner, SPIN_CHECK_S)
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
-    except Exception:
-        # SIGINT shuts the context down at once; a callback still running then fails to
-        # publish. That is the shutdown, not a fault: only a live context re-raises.
-        if rclpy.ok():
-            raise
     finally:
         if executor is not None:
             _exit_after(SHUTDOWN_EXIT_S)
@@ -457,6 +459,19 @@ def run(
             spinner.shutdown(timeout_sec=SHUTDOWN_WAIT_S)
         rclpy.try_shutdown()
     return 0
+
+
+class StopRequest:
+    """SIGINT and SIGTERM noted, not raised: `requested` turns true and the spin loop ends
+    within `SPIN_CHECK_S`."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        self.requested = True
 
 
 def _exit_after(seconds: float) -> None:
