@@ -15,7 +15,9 @@ from paddy.machine import (
     HARROW,
     ROTARY,
     Implement,
+    Ins,
     Machine,
+    Throttle,
     Tractor,
     default_machine,
     load_machine,
@@ -44,9 +46,19 @@ def test_the_wheel_angle_sensor_maps_0_v_to_100_deg_and_2_5_v_to_0_deg():
     assert sensor.volts_at(math.radians(35.0)) == pytest.approx(1.625)
 
 
+def test_the_throttle_maps_0_to_idle_and_1_to_full_and_clamps_between():
+    throttle = default_machine().throttle
+    assert throttle.position_rad(0.0) == throttle.idle_rad
+    assert throttle.position_rad(1.0) == pytest.approx(throttle.full_rad)
+    assert throttle.position_rad(-0.5) == throttle.idle_rad
+    assert throttle.position_rad(2.0) == pytest.approx(throttle.full_rad)
+    for value in (0.0, 0.25, 0.5, 1.0):
+        assert throttle.throttle_at(throttle.position_rad(value)) == pytest.approx(value)
+
+
 def test_the_classes_carry_no_numbers_of_their_own():
     # the file is the one place the machine's numbers are written
-    for cls in (Machine, Tractor, Implement):
+    for cls in (Machine, Tractor, Implement, Throttle, Ins):
         with_defaults = [
             f.name for f in dataclasses.fields(cls)
             if f.default is not dataclasses.MISSING and f.default is not None
@@ -87,10 +99,13 @@ def test_any_changed_value_changes_the_digest(machine_file):
         ({"implements": {}}, "machine needs implements with distinct names, got []"),
         ({"tractor.max_steer_deg": 10.0}, "below what the steering allows"),
         ({"eps.can_bitrate_bps": 5e5}, "eps.can_bitrate_bps must be an integer, got 500000.0"),
-        ({"wheel_angle_sensor.volts": [0.0]}, "wheel_angle_sensor.volts must be two numbers"),
+        ({"wheel_angle_sensor.volts": [0.0]}, "wheel_angle_sensor.volts must be 2 numbers"),
         ({"wheel_angle_sensor.volts": [1.0, 1.0]}, "two distinct calibration points"),
         ({"name": ""}, "name must be a non-empty string"),
         ({"hitch_delay_s": -1.0}, "machine hitch_delay_s must be >= 0, got -1.0"),
+        ({"throttle.full_deg": 90.0}, "throttle positions must be distinct and within 0..360"),
+        ({"throttle.idle_deg": 400.0}, "throttle positions must be distinct and within 0..360"),
+        ({"ins.lever_arm_m": [0.3, 0.0]}, "ins.lever_arm_m must be 3 numbers"),
     ],
 )
 def test_a_bad_machine_file_is_refused_with_one_line_naming_the_file(machine_file, changes,

@@ -178,6 +178,48 @@ class WheelAngleSensor:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Throttle:
+    """The hand throttle, pulled by a servo through a steel cable (SPEC "Throttle": an
+    MX-106R): throttle 0..1 maps linearly to the servo's absolute position between the idle
+    and the full-throttle positions, which are calibrated on the tractor."""
+
+    idle_rad: float
+    """Servo position at idle (the safe state), rad on the servo's 0..2 pi scale."""
+    full_rad: float
+    """Servo position at full throttle, rad."""
+
+    def __post_init__(self) -> None:
+        require_numbers(self, "throttle")
+        inside = all(0.0 <= a <= 2.0 * math.pi for a in (self.idle_rad, self.full_rad))
+        if not inside or self.idle_rad == self.full_rad:
+            raise ConfigError(
+                f"throttle positions must be distinct and within 0..360 deg, got idle "
+                f"{math.degrees(self.idle_rad):g} and full {math.degrees(self.full_rad):g} deg"
+            )
+
+    def position_rad(self, throttle: float) -> float:
+        """Servo position (rad) for a throttle 0..1 (clamped to it)."""
+        return self.idle_rad + min(max(throttle, 0.0), 1.0) * (self.full_rad - self.idle_rad)
+
+    def throttle_at(self, position_rad: float) -> float:
+        """Throttle 0..1 of a servo position (rad), clamped."""
+        value = (position_rad - self.idle_rad) / (self.full_rad - self.idle_rad)
+        return min(max(value, 0.0), 1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Ins:
+    """The GNSS/INS (SPEC "GNSS/INS": an SBG Ellipse-D on the roof canopy)."""
+
+    lever_arm_m: tuple[float, float, float]
+    """Where the INS reports its position, in base_link (x forward, y left, z up from the
+    rear-axle centre on the ground), m."""
+
+    def __post_init__(self) -> None:
+        require_numbers(self, "ins")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Machine:
     """The tractor, the implements it can carry, its steering and its sensors."""
 
@@ -192,6 +234,8 @@ class Machine:
     """Time from a wings command to the wings reaching their new position."""
     eps: Eps
     wheel_angle_sensor: WheelAngleSensor
+    throttle: Throttle
+    ins: Ins
 
     def __post_init__(self) -> None:
         require_numbers(self, "machine", non_negative=("hitch_delay_s", "wings_delay_s"))
@@ -259,6 +303,8 @@ def machine_from_mapping(data: Any) -> Machine:
     tractor = top.section("tractor")
     eps = top.section("eps")
     sensor = top.section("wheel_angle_sensor")
+    throttle = top.section("throttle")
+    ins = top.section("ins")
     implements = top.section("implements")
     machine = Machine(
         name=top.text("name"),
@@ -284,8 +330,13 @@ def machine_from_mapping(data: Any) -> Machine:
             volts=sensor.pair("volts"),
             angles_rad=tuple(math.radians(a) for a in sensor.pair("angles_deg")),
         ),
+        throttle=Throttle(
+            idle_rad=math.radians(throttle.number("idle_deg")),
+            full_rad=math.radians(throttle.number("full_deg")),
+        ),
+        ins=Ins(lever_arm_m=ins.numbers("lever_arm_m", 3)),
     )
-    for section in (top, tractor, eps, sensor, implements):
+    for section in (top, tractor, eps, sensor, implements, throttle, ins):
         section.refuse_unread()
     return machine
 
@@ -341,14 +392,17 @@ class _Section:
         return float(value)
 
     def pair(self, key: str) -> tuple[float, float]:
+        return self.numbers(key, 2)
+
+    def numbers(self, key: str, count: int) -> tuple[float, ...]:
         value = self._get(key)
-        numbers = isinstance(value, list) and len(value) == 2 and all(
+        numbers = isinstance(value, list) and len(value) == count and all(
             isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
             for v in value
         )
         if not numbers:
-            raise ConfigError(f"{self._name(key)} must be two numbers, got {value!r}")
-        return float(value[0]), float(value[1])
+            raise ConfigError(f"{self._name(key)} must be {count} numbers, got {value!r}")
+        return tuple(float(v) for v in value)
 
     def refuse_unread(self) -> None:
         """ConfigError naming a key no one read (a typo, or a setting this code lacks)."""
