@@ -187,15 +187,21 @@ class Throttle:
     """Servo position at idle (the safe state), rad on the servo's 0..2 pi scale."""
     full_rad: float
     """Servo position at full throttle, rad."""
+    full_speed_mps: float
+    """Ground speed at full throttle in the working gear, m/s (throttle = speed / this)."""
 
     def __post_init__(self) -> None:
-        require_numbers(self, "throttle")
+        require_numbers(self, "throttle", positive=("full_speed_mps",))
         inside = all(0.0 <= a <= 2.0 * math.pi for a in (self.idle_rad, self.full_rad))
         if not inside or self.idle_rad == self.full_rad:
             raise ConfigError(
                 f"throttle positions must be distinct and within 0..360 deg, got idle "
                 f"{math.degrees(self.idle_rad):g} and full {math.degrees(self.full_rad):g} deg"
             )
+
+    def throttle_for(self, speed_mps: float) -> float:
+        """Throttle 0..1 for a ground speed (m/s), clamped."""
+        return min(max(speed_mps / self.full_speed_mps, 0.0), 1.0)
 
     def position_rad(self, throttle: float) -> float:
         """Servo position (rad) for a throttle 0..1 (clamped to it)."""
@@ -333,6 +339,7 @@ def machine_from_mapping(data: Any) -> Machine:
         throttle=Throttle(
             idle_rad=math.radians(throttle.number("idle_deg")),
             full_rad=math.radians(throttle.number("full_deg")),
+            full_speed_mps=throttle.number("full_speed_kmh") / 3.6,
         ),
         ins=Ins(lever_arm_m=ins.numbers("lever_arm_m", 3)),
     )

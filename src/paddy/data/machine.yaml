@@ -32,5 +32,6 @@ wheel_angle_sensor:           # ComeSys, analog, at the front kingpin centre (si
 throttle:                     # hand throttle on a Dynamixel MX-106R through a steel cable
   idle_deg: 90.0              # servo position at idle (UNKNOWN on the TX853: calibrate)
   full_deg: 210.0             # servo position at full throttle (UNKNOWN: calibrate)
+  full_speed_kmh: 8.0         # ground speed at full throttle in the working gear
 ins:                          # SBG Ellipse-D on the roof canopy
   lever_arm_m: [0.3, 0.0, 2.71]  # from the rear-axle centre on the ground (x UNKNOWN: measure)

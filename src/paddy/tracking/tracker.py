@@ -48,7 +48,7 @@ import numpy as np
 from paddy.errors import ConfigError, require_numbers
 from paddy.geometry.frames import point_ahead, wrap_angle
 from paddy.machine import ROTARY, Machine, default_machine
-from paddy.route import KMH, Route
+from paddy.route import Route
 from paddy.signals import FORWARD, REVERSE, PoseSample, VehicleCommand
 from paddy.tracking import safety
 from paddy.tracking.geometry import RouteGeometry, segment_errors
@@ -126,8 +126,6 @@ class TrackerConfig:
     """Slowest speed commanded on the approach to a cusp or the route end."""
     approach_gain_per_s: float = field(default=0.5, metadata={"range": (0.01, 10.0)})
     """On the approach, speed <= approach_gain * remaining distance (m/s per m)."""
-    full_throttle_speed_mps: float = field(default=8.0 * KMH, metadata={"range": (0.5, 10.0)})
-    """Speed the hand throttle gives at position 1 (VehicleCommand.throttle = speed / this)."""
 
     def __post_init__(self) -> None:
         positive = (
@@ -144,7 +142,6 @@ class TrackerConfig:
             "creep_speed_mps",
             "cusp_feedback_limit_rad",
             "approach_gain_per_s",
-            "full_throttle_speed_mps",
         )
         non_negative = (
             "observer_min_speed_mps",
@@ -402,7 +399,7 @@ class Tracker:
         return self._command, self._status
 
     def _throttle(self, speed_mps: float) -> float:
-        return min(speed_mps / self.config.full_throttle_speed_mps, 1.0)
+        return self.machine.throttle.throttle_for(speed_mps)
 
     def _report(
         self,
