@@ -11,6 +11,7 @@
   <exec_depend>paddy_msgs</exec_depend>
   <exec_depend>paddy_bridge</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

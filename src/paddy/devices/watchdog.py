@@ -56,3 +56,59 @@ class CommandWatchdog(Generic[Command]):
 
     def is_stale(self, now_s: float) -> bool:
         return self.age_s(now_s) > self.config.timeout_s
+
+
+class CommandLatch(Generic[Command]):
+    """A driver's own watchdog (issue 12; DEVICES.md sec. 5.2): the actuator acts only on a
+    fresh command. Until the first command, and from the moment one goes stale, it is in the
+    safe state; a stale command latches the safe state until `enable` is called while
+    commands are fresh again (no automatic restart, the ISO 18497 start-up principle)."""
+
+    def __init__(self, config: WatchdogConfig) -> None:
+        self._watchdog: CommandWatchdog[Command] = CommandWatchdog(config)
+        self.latched = False
+        self.reason = "no command yet"
+        """Why the safe state holds ('' while acting on commands)."""
+
+    @property
+    def config(self) -> WatchdogConfig:
+        return self._watchdog.config
+
+    @config.setter
+    def config(self, config: WatchdogConfig) -> None:
+        self._watchdog.config = config
+
+    def feed(self, command: Command, now_s: float) -> None:
+        self._watchdog.feed(command, now_s)
+
+    @property
+    def last(self) -> Command | None:
+        return self._watchdog.last
+
+    def age_s(self, now_s: float) -> float:
+        return self._watchdog.age_s(now_s)
+
+    def active(self, now_s: float) -> Command | None:
+        """The command to act on at `now_s`, or None for the safe state."""
+        if self.latched:
+            return None
+        if self._watchdog.last is None:
+            return None
+        if self._watchdog.is_stale(now_s):
+            self.latched = True
+            self.reason = (f"no command for {self.age_s(now_s):.3f} s (timeout "
+                           f"{self.config.timeout_s} s): latched until enabled")
+            return None
+        self.reason = ""
+        return self._watchdog.last
+
+    def latch(self, reason: str) -> None:
+        """Hold the safe state for `reason` (a device fault) until `enable`."""
+        self.latched, self.reason = True, reason
+
+    def enable(self, now_s: float) -> tuple[bool, str]:
+        """Clear the latch if commands are fresh; (done, what happened)."""
+        if self._watchdog.last is None or self._watchdog.is_stale(now_s):
+            return False, f"refused: no fresh command (last {self.age_s(now_s):.3f} s ago)"
+        self.latched, self.reason = False, ""
+        return True, "enabled: acting on commands"
