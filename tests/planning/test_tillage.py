@@ -22,13 +22,13 @@ from paddy.errors import ConfigError, PlanningError
 from paddy.field import Field, reference_field
 from paddy.geometry.clearance import ConvexField
 from paddy.machine import ROTARY, default_machine
+from paddy.planning.figures import field_efficiency_pct
 from paddy.planning.reach import coverage_bound_pct
 from paddy.planning.tillage import (
     TillageConfig,
     TurnPattern,
     candidate_angles,
     connect_tracks,
-    field_efficiency_pct,
     min_headland_passes,
     plan_tillage,
 )

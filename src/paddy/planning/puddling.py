@@ -68,6 +68,7 @@ from paddy.geometry.frames import point_ahead
 from paddy.machine import HARROW, Implement, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import INSIDE_TOL_M, check_route
+from paddy.planning.figures import route_figures
 from paddy.planning.headland import (
     MIN_PASS_M,
     HeadlandPass,
@@ -86,7 +87,6 @@ from paddy.planning.tillage import (
     TillageConfig,
     TurnPattern,
     connect_tracks,
-    field_efficiency_pct,
     min_headland_passes,
 )
 from paddy.planning.tracks import InnerTrack, TrackLayout, inner_border_distance_m, inner_tracks
@@ -460,9 +460,6 @@ def _route_of(field: Field, stages: _Stages, config: PuddlingConfig) -> Route:
 def _with_info(
     route: Route, stages: _Stages, field: Field, config: PuddlingConfig, started: float
 ) -> Route:
-    predicted = route.predicted()
-    distance, duration = predicted["distance_m"], predicted["time_s"]
-    work = (SegmentKind.INNER_TRACK.value, SegmentKind.HEADLAND_PASS.value)
     order = stages.order
     return route.with_info(
         operation="puddling",
@@ -478,13 +475,7 @@ def _with_info(
         n_i=len(stages.tracks),
         w_o_m=round(stages.overlap_m, 4),
         plan_ms=round(1000.0 * (time.perf_counter() - started), 3),
-        field_area_m2=round(field.area_m2, 3),
-        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
-        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
-        field_efficiency_time_pct=round(
-            field_efficiency_pct(sum(duration[k] for k in work), duration["total"]), 3),
-        field_efficiency_distance_pct=round(
-            field_efficiency_pct(sum(distance[k] for k in work), distance["total"]), 3),
+        **route_figures(route, field),
     )
 
 

@@ -61,6 +61,7 @@ from paddy.geometry.frames import to_frame
 from paddy.machine import ROTARY, Implement, Tractor, default_machine
 from paddy.planning import budget
 from paddy.planning.diagnostics import check_route
+from paddy.planning.figures import route_figures
 from paddy.planning.headland import (
     ManoeuvreLimits,
     connection_start,
@@ -744,10 +745,6 @@ def _with_figures(
     route: Route, field: Field, config: TillageConfig, best: _Plan, plan_ms: float
 ) -> Route:
     """`route` with the plan's figures in `route.info` (see `plan_tillage`)."""
-    predicted = route.predicted()
-    distance, duration = predicted["distance_m"], predicted["time_s"]
-    work_d = distance[SegmentKind.INNER_TRACK.value] + distance[SegmentKind.HEADLAND_PASS.value]
-    work_t = duration[SegmentKind.INNER_TRACK.value] + duration[SegmentKind.HEADLAND_PASS.value]
     return route.with_info(
         operation="tillage",
         pattern=config.pattern.value,
@@ -759,17 +756,8 @@ def _with_figures(
         driving_angle_deg=round(math.degrees(best.angle_rad) % 360.0, 3),
         rounding="cw" if best.clockwise else "ccw",
         plan_ms=round(plan_ms, 3),
-        field_area_m2=round(field.area_m2, 3),
-        predicted_time_s={k: round(v, 3) for k, v in duration.items()},
-        predicted_distance_m={k: round(v, 3) for k, v in distance.items()},
-        field_efficiency_time_pct=round(field_efficiency_pct(work_t, duration["total"]), 3),
-        field_efficiency_distance_pct=round(field_efficiency_pct(work_d, distance["total"]), 3),
+        **route_figures(route, field),
     )
-
-
-def field_efficiency_pct(work: float, total: float) -> float:
-    """Eqs. 3.11-3.12: effective (working) over total time or distance, in percent."""
-    return 100.0 * work / total if total > 0.0 else 0.0
 
 
 def _duration(legs: list[Leg], config: TillageConfig) -> float:
