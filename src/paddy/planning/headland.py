@@ -144,6 +144,14 @@ edge short of the corner by about r^2 (tan(delta/2) - delta/2), r ~ R + w/2 its 
 0.16 m2 at 30 deg and 5.6 m2 at 90 deg for R 4 m, w 2.2 m, where a corner turn costs some
 25 m of manoeuvre (about a minute). Up to 30 deg the arc loses less than a corner turn's
 time would till; surveyed, curved and kinked levees turn by a few degrees a vertex."""
+_GENTLE_MAX_RAD = math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+"""`CURVE_MAX_TURN_DEG` in radians, with room for rounding."""
+
+
+def gentle(turn_rad):
+    """Whether a levee vertex turning by `turn_rad` (>= 0; a float or an array) is gentle:
+    a headland round follows it with one forward arc (`CURVE_MAX_TURN_DEG`)."""
+    return (turn_rad > 0.0) & (turn_rad <= _GENTLE_MAX_RAD)
 CURVE_OFFSET_STEP_M = 0.025
 """Step by which the passes at a bend of a curved stretch move in where their arc swings an
 outline corner over the levee at their eq. 3.4 offsets (`follow_curves`); neighbours differ
@@ -435,7 +443,7 @@ def _joinable(cf: ConvexField, a: HeadlandPass, b: HeadlandPass) -> bool:
     n = len(cf.vertices)
     if a.loop != b.loop or a.clean_up or b.clean_up or b.edge != (a.edge + 1) % n:
         return False
-    return 0.0 < _turn(a, b) <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
+    return bool(gentle(_turn(a, b)))
 
 
 def _curve_pass(
@@ -652,14 +660,14 @@ def headland_passes(
     n = len(cf.vertices)
     edges = np.roll(cf.vertices, -1, axis=0) - cf.vertices
     turns = vertex_turns(cf)
-    gentle = (turns > 0.0) & (turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9)
-    closed = not np.any(~gentle)  # every vertex gentle (a circle): one run round the ring
+    at_gentle = gentle(turns)
+    closed = not np.any(~at_gentle)  # every vertex gentle (a circle): one run round the ring
 
     def round_of(loop: int, start: int, count: int) -> list[HeadlandPass]:
         """The `count` passes of round `loop` from edge `start` on (wrapping round)."""
         if closed:  # its arcs depend on where the round starts
             return list(joined(loop, start % n, count))
-        ring = joined(loop, int(np.flatnonzero(~gentle)[0]), n)
+        ring = joined(loop, int(np.flatnonzero(~at_gentle)[0]), n)
         ring = sorted(ring, key=lambda p: p.edge)
         passes = [ring[(start + k) % n] for k in range(count)]
         if passes[0].curve_in is not None:  # the round starts here: reached otherwise
@@ -693,7 +701,7 @@ def headland_passes(
     passes = round_of(0, first_edge, n + overrun)
     start = first_edge + overrun
     for loop in range(1, len(offsets)):
-        for skip in range(1, SPIRAL_MAX_SKIP + 1) if gentle[start % n] else ():
+        for skip in range(1, SPIRAL_MAX_SKIP + 1) if at_gentle[start % n] else ():
             if closed:  # a quick look at the round joined from edge 0 first
                 ring = joined(loop, 0, n)
                 first, second = ring[(start + skip) % n], ring[(start + skip + 1) % n]
@@ -744,15 +752,15 @@ def round_change_overruns(cf: ConvexField, first_edge: int) -> list[int]:
     edges = np.roll(v, -1, axis=0) - v
     lengths = np.hypot(edges[:, 0], edges[:, 1])
     turns = np.abs(vertex_turns(cf))
-    gentle = turns <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9
-    if not gentle[first_edge]:
+    smooth = turns <= _GENTLE_MAX_RAD
+    if not smooth[first_edge]:
         return [0]
     # heading change within the window either side of each vertex (the levee's bend there)
     at = np.r_[0.0, np.cumsum(lengths)[:-1]]  # distance along the levee to vertex k
     apart = np.abs(at[:, None] - at[None, :])
     apart = np.minimum(apart, lengths.sum() - apart)
     bend = (turns[None, :] * (apart <= ROUND_CHANGE_WINDOW_M)).sum(axis=1)
-    score = np.where(gentle, bend, -1.0)
+    score = np.where(smooth, bend, -1.0)
     order = [int((k - first_edge) % n) for k in np.argsort(score, kind="stable")]
     return [0, *[k for k in order if k != 0][: ROUND_CHANGE_TRIES - 1]]
 
@@ -1072,7 +1080,7 @@ def _rejoin_after(
         return
     a, b = passes[k], passes[k + 1]
     curve = None
-    if 0.0 < _turn(a, b) <= math.radians(CURVE_MAX_TURN_DEG) + 1e-9:  # as `fitting` takes
+    if gentle(_turn(a, b)):  # as `fitting` takes
         t_cross, s_cross = _crossing(a, b)
         after = passes[k + 2].curve_in if k + 2 < len(passes) else None
         on = 0.5 * (b.t_max - s_cross) if after is None else after.leave_t - s_cross
