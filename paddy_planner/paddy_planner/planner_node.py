@@ -61,7 +61,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Header
 
-from paddy.errors import ConfigError, PaddyError
+from paddy.errors import PaddyError
 from paddy.field import Field
 from paddy.planning.entry_exit.config import Pose2D
 from paddy.planning.request import PlanRequest
@@ -120,18 +120,7 @@ class PlannerLimits:
     """Plans running at once, each in a worker process; a request beyond that is refused as
     busy at once (read only: the executor's threads are sized for it at start)."""
 
-    def __post_init__(self) -> None:
-        for name in ("plan_time_budget_s", "max_parallel_plans"):
-            low, high = PLANNER_LIMIT_RANGES[name]
-            value = getattr(self, name)
-            number = isinstance(value, int | float) and not isinstance(value, bool)
-            if not (number and low <= value <= high):
-                raise ConfigError(f"{name} must lie in [{low:g}, {high:g}], got {value!r}")
 
-
-PLANNER_LIMIT_RANGES = {
-    f.name: f.metadata["range"] for f in dataclasses.fields(PlannerLimits)
-}
 SPARE_THREADS = 4
 """Executor threads besides one per parallel plan: goals, cancels, parameters, topics."""
 ERROR_CODES = {
