@@ -150,11 +150,11 @@ class _Port(sdk.PortHandler):  # type: ignore[misc]
 class ServoClient:
     """One MX-106 with ID `config.servo_id` on the bus at `config.port`."""
 
-    def __init__(self, config: BusConfig) -> None:
+    def __init__(self, config: BusConfig, *, counts: ExchangeCounts | None = None) -> None:
         self.config = config
         self.protocol = Protocol(config.protocol)
         self.table: ControlTable = TABLES[self.protocol]
-        self.counts = ExchangeCounts()
+        self.counts = counts if counts is not None else ExchangeCounts()
         self.hardware_errors = HardwareError(0)
         """Hardware faults the last reply reported (P1 error byte; P2 Alert, then register 70)."""
         self._port = _Port(config.port, config.reply_timeout_ms)

@@ -185,3 +185,14 @@ MX106_P2 = _table(Protocol.TWO, 321, {
 """MX-106(2.0), Protocol 2.0 (the X-series layout): EEPROM 0..63, RAM 64..."""
 
 TABLES = {Protocol.ONE: MX106_P1, Protocol.TWO: MX106_P2}
+
+POSITION_LIMITS = {
+    Protocol.ONE: ("cw_angle_limit", "ccw_angle_limit"),
+    Protocol.TWO: ("min_position_limit", "max_position_limit"),
+}
+"""(low, high) goal-position limit registers, EEPROM (P1: both 0 would mean wheel mode)."""
+
+
+def ticks(position_rad: float) -> int:
+    """Encoder ticks of a position on 0..2 pi, nearest, within 0..4095."""
+    return min(max(round(position_rad / RAD_PER_TICK), 0), TICKS_PER_REV - 1)
