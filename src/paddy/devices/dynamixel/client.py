@@ -11,6 +11,7 @@ ever returned from a reply that arrived whole and passed its checksum/CRC.
 from __future__ import annotations
 
 import math
+import termios
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -36,6 +37,9 @@ BAUDS_BPS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 
              1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
 """Rates the SDK's PortHandler accepts (it refuses others, e.g. the servo's 4.5 Mbps)."""
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
+PORT_ERRORS = (OSError, termios.error)
+"""What a vanished port raises inside pyserial: SerialException (an OSError), or termios's
+own error from flushing a hung-up pty."""
 
 STATE = ("torque_enable", "present_temperature", "moving")
 """Registers whose span one READ per cycle covers: with the others between them, the whole
@@ -165,7 +169,7 @@ class ServoClient:
         try:
             if not self._port.openPort() or not self._port.setBaudRate(self.config.baud_bps):
                 raise PortLostError(f"{self.config.port}: cannot set {self.config.baud_bps} bps")
-        except OSError as exc:
+        except PORT_ERRORS as exc:
             raise PortLostError(f"{self.config.port}: {exc}") from None
         try:
             model = self.ping()
@@ -182,7 +186,7 @@ class ServoClient:
         if self._port.is_open:
             try:
                 self._port.closePort()
-            except OSError:
+            except PORT_ERRORS:
                 self._port.is_open = False
 
     def ping(self) -> int:
@@ -253,7 +257,7 @@ class ServoClient:
         self.counts.exchanges += 1
         try:
             *value, result, error = call(*args)
-        except OSError as exc:  # pyserial's SerialException is one
+        except PORT_ERRORS as exc:
             self._port.is_using = False
             self.counts.port_errors += 1
             raise PortLostError(self._reason(what, str(exc))) from None
