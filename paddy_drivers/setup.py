@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cmd_watchdog = paddy_drivers.cmd_watchdog_node:main",
+            "throttle = paddy_drivers.throttle_node:main",
         ],
     },
 )

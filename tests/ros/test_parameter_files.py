@@ -11,6 +11,7 @@ import yaml
 from paddy_bridge.node import parameter_spec
 from paddy_planner.planner_node import PlannerLimits
 
+from paddy.devices.dynamixel.client import BusConfig
 from paddy.devices.watchdog import WatchdogConfig
 from paddy.planning.request import PlanRequest
 from paddy.sim.sensors import GnssInsConfig
@@ -21,6 +22,8 @@ FILES = [
     # (parameter file, node name, prefix of the configs' parameters, config classes)
     ("paddy_tracker/config/tracker.yaml", "tracker", "", (TrackerConfig,)),
     ("paddy_drivers/config/cmd_watchdog.yaml", "cmd_watchdog", "", (WatchdogConfig,)),
+    ("paddy_drivers/config/throttle.yaml", "throttle", "bus.", (BusConfig,)),
+    ("paddy_drivers/config/throttle.yaml", "throttle", "watchdog.", (WatchdogConfig,)),
     ("paddy_planner/config/planner.yaml", "planner", "", (PlanRequest, PlannerLimits)),
     ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", (GnssInsConfig,)),
 ]
