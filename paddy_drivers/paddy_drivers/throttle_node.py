@@ -41,12 +41,13 @@ class ThrottleNode(Node):
         self._params.on_change(self._reconfigure)
         self._bad_commands = 0
         self._faults: list[str] = []
+        self._was_connected = False
+        self._down_reason = ""
         self._joint = self.create_publisher(JointState, "joint_states", qos_profile_sensor_data)
         self._safety: DriverSafety[VehicleCommand] = DriverSafety(self, self._act)
         self._status = StatusPublisher(self, self._diagnostics)
         self._safety.on_change = self._status.publish
         self.create_subscription(VehicleCommand, "cmd_safe", self._on_command, 10)
-        self._was_connected = False
         bus = self._params.config.bus
         self.get_logger().info(
             f"throttle servo {bus.servo_id} on {bus.port} at {bus.baud_bps} bps, Protocol "
@@ -72,6 +73,12 @@ class ThrottleNode(Node):
         connected = self._driver.link.connected
         if faults:
             self._safety.fault("; ".join(faults))  # latches; kept latched while they last
+        if not connected and self._driver.link.reason != self._down_reason:
+            self._down_reason = self._driver.link.reason
+            self.get_logger().warning(f"servo down: {self._down_reason}")
+        if connected and not self._was_connected:
+            self._down_reason = ""
+            self.get_logger().info(f"servo connected (connection {self._driver.link.connects})")
         if faults != self._faults or connected != self._was_connected:
             self._faults, self._was_connected = faults, connected
             self._status.publish()

@@ -357,6 +357,12 @@ class Mx106Emulator:
         return str(self.link_path) if self.link_path is not None else self._slave_name
 
     @property
+    def position_rad(self) -> float:
+        """The servo's present position (rad), what a simulator turns into a throttle."""
+        with self.lock:
+            return self.servo.position_rad
+
+    @property
     def plugged(self) -> bool:
         return self._master is not None
 
