@@ -121,7 +121,7 @@ def test_unstuff_undoes_stuff(body):
 
 @settings(max_examples=400, deadline=None)
 @given(st.sampled_from([ONE, TWO]), st.booleans(),
-       st.lists(st.binary(max_size=40) | packets.map(lambda p: p), max_size=12),
+       st.lists(st.binary(max_size=40) | packets, max_size=12),
        st.integers(1, 30))
 def test_arbitrary_bytes_never_raise_and_accepted_packets_reencode_to_their_bytes(
         protocol, replies, pieces, chunk):

@@ -109,3 +109,20 @@ def test_a_silent_servo_counts_as_lost_after_lost_after_failures(servo, bus_of):
 def test_throttle_config_refuses_impossible_values(change, message):
     with pytest.raises(ConfigError, match=message):
         ThrottleConfig(**change)
+
+
+def test_a_simulator_steps_the_servo_and_reads_the_throttle_it_set(start_servo, bus_of):
+    # hardware-in-the-loop: the servo moves only when the simulator advances it
+    servo = start_servo(Protocol.ONE, realtime=False, position_rad=THROTTLE.idle_rad)
+    driver = ThrottleDriver(ThrottleConfig(bus=bus_of(servo)), THROTTLE)
+    assert driver.step(1.0) is not None  # goal written at full throttle
+    assert servo.position_rad == THROTTLE.idle_rad  # no simulated time yet
+    servo.advance(0.2)
+    # 45 rpm no-load = 4.712 rad/s: 0.942 rad of the 2.094 rad travel in 0.2 s
+    moved = 45.0 / 60.0 * 2.0 * math.pi * 0.2
+    assert servo.position_rad == pytest.approx(THROTTLE.idle_rad + moved, abs=RAD_PER_TICK)
+    throttle = THROTTLE.throttle_at(servo.position_rad)
+    assert throttle * THROTTLE.full_speed_mps == pytest.approx(
+        moved / (THROTTLE.full_rad - THROTTLE.idle_rad) * THROTTLE.full_speed_mps, abs=0.01)
+    assert driver.step(1.0).throttle == pytest.approx(throttle, abs=0.001)  # whole ticks
+    driver.close()

@@ -167,7 +167,7 @@ class ServoClient:
     def open(self) -> None:
         """Open the port and check that the servo answers as an MX-106 of this protocol."""
         try:
-            if not self._port.openPort() or not self._port.setBaudRate(self.config.baud_bps):
+            if not self._port.setBaudRate(self.config.baud_bps):  # opens the port at it
                 raise PortLostError(f"{self.config.port}: cannot set {self.config.baud_bps} bps")
         except PORT_ERRORS as exc:
             raise PortLostError(f"{self.config.port}: {exc}") from None
