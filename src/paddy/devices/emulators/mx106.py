@@ -4,7 +4,7 @@
 321 in 2.0), the instructions it executes (PING, READ, WRITE, REBOOT), and its motion when
 `advance(dt)` is called: the present position moves toward the goal at the moving speed
 (P1 Moving Speed / P2 Profile Velocity, 0 = the no-load speed, 45 rpm at 12 V), the load
-is a holding load against the cable, the hardware faults (overheating above the temperature
+is a constant holding load against the cable, the hardware faults (overheating above the temperature
 limit, input voltage outside its limits, an injected overload) switch the torque off as the
 shutdown register says, and the P2 bus watchdog (address 98) stops it when no instruction
 came within its time. Left out: REG_WRITE/ACTION, SYNC/BULK instructions, the return delay,
@@ -88,7 +88,8 @@ class Mx106:
         self.table = TABLES[protocol]
         self.no_load_speed_rpm = no_load_speed_rpm
         self.holding_load = holding_load
-        """Fraction of the stall torque the cable takes while torque is on."""
+        """Signed fraction of the stall torque the servo holds against the cable's pull
+        while torque is on (+ = CCW)."""
         self.voltage_v = voltage_v
         self.temperature_c = temperature_c
         self.overload = False
@@ -141,9 +142,7 @@ class Mx106:
         self._position_ticks += moved
         moving = self.torque_on and abs(goal - self._position_ticks) > ARRIVED_TICKS
         velocity_rpm = (moved / dt_s if dt_s > 0 else 0.0) / TICKS_PER_REV * 60.0
-        load = 0.0
-        if self.torque_on:
-            load = self.holding_load * (1.0 if error >= 0 else -1.0)
+        load = self.holding_load if self.torque_on else 0.0
         if self.overload:
             load = 1.2  # beyond the maximum torque: the fault it stands for
         self._present(round(self._position_ticks), velocity_rpm, load, moving)
