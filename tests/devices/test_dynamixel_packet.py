@@ -100,9 +100,10 @@ def test_p2_status_reader_refuses_an_instruction_and_vice_versa():
     assert PacketReader(TWO, replies=True).feed(ping) == []
 
 
+servo_ids = st.integers(0, 252) | st.just(0xFE)  # 253 and 255 are no IDs (P2), 254 broadcast
 packets = st.builds(
-    Command, st.integers(0, 0xFE), st.integers(0, 0x54), st.binary(max_size=20)
-) | st.builds(Reply, st.integers(0, 0xFC), st.integers(0, 0x7F), st.binary(max_size=20))
+    Command, servo_ids, st.integers(0, 0x54), st.binary(max_size=20)
+) | st.builds(Reply, st.integers(0, 252), st.integers(0, 0x7F), st.binary(max_size=20))
 
 
 @settings(max_examples=300, deadline=None)

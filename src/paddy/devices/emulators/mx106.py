@@ -4,9 +4,9 @@
 321 in 2.0), the instructions it executes (PING, READ, WRITE, REBOOT), and its motion when
 `advance(dt)` is called: the present position moves toward the goal at the moving speed
 (P1 Moving Speed / P2 Profile Velocity, 0 = the no-load speed, 45 rpm at 12 V), the load
-is a constant holding load against the cable, the hardware faults (overheating above the temperature
-limit, input voltage outside its limits, an injected overload) switch the torque off as the
-shutdown register says, and the P2 bus watchdog (address 98) stops it when no instruction
+is a constant holding load against the cable, the hardware faults (overheating above the
+temperature limit, input voltage outside its limits, an injected overload) switch the torque
+off as the shutdown register says, and the P2 bus watchdog (address 98) stops it when no instruction
 came within its time. Left out: REG_WRITE/ACTION, SYNC/BULK instructions, the return delay,
 status return level, multi-turn and the non-position operating modes.
 
