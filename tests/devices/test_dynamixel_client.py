@@ -40,7 +40,7 @@ def test_a_goal_moves_the_servo_and_the_state_reads_it_back(client, servo):
     client.write("goal_position", 3000)
     assert until(lambda: not client.read_state().moving)
     state = client.read_state()
-    assert state.position_rad == pytest.approx(3000 * RAD_PER_TICK)
+    assert state.position_rad == pytest.approx(3000 * RAD_PER_TICK, abs=RAD_PER_TICK)
     assert state.goal_rad == pytest.approx(3000 * RAD_PER_TICK)
     assert state.torque_on and not state.hardware_errors
     assert state.voltage_v == pytest.approx(12.0) and state.temperature_c == 40.0

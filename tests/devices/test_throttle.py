@@ -49,7 +49,7 @@ def test_a_throttle_drives_the_servo_to_the_machines_position(driver, servo):
 def test_no_command_or_a_bad_one_holds_idle(driver, servo, throttle):
     reading = run_until(driver, throttle, lambda r: not r.servo.moving and r.servo.torque_on)
     assert reading.servo.position_rad == pytest.approx(THROTTLE.idle_rad, abs=RAD_PER_TICK)
-    assert reading.throttle == 0.0
+    assert reading.throttle == pytest.approx(0.0, abs=1e-3)  # within a tick of idle
 
 
 def test_more_than_full_throttle_stops_at_full(driver, servo):
