@@ -69,7 +69,7 @@ class ThrottleNode(Node):
         """One cycle at the watchdog's rate: the goal (None or safe_stop: idle), read back."""
         throttle = None if command is None or command.safe_stop else command.throttle
         reading = self._driver.step(throttle)
-        faults = self._faults_of(reading)
+        faults = self._faults_of(self._driver.reading)  # the last good one: no flapping
         connected = self._driver.link.connected
         if faults:
             self._safety.fault("; ".join(faults))  # latches; kept latched while they last

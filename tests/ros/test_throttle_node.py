@@ -97,8 +97,10 @@ def test_stale_commands_bring_idle_latched_until_enabled(client, servo, throttle
     # commands again: still idle, the latch holds
     assert not drive(client, commands, 0.8, lambda: not at(servo, THROTTLE.idle_rad),
                      timeout_s=1.0)
-    assert statuses and statuses[-1].level == DiagnosticStatus.WARN
+    assert drive(client, commands, 0.8, lambda: bool(statuses)
+                 and statuses[-1].level == DiagnosticStatus.WARN, timeout_s=3.0)
     assert "latched until enabled" in statuses[-1].message
+    assert at(servo, THROTTLE.idle_rad)
     enable = client.create_client(Trigger, "/throttle/enable")
     assert enable.wait_for_service(timeout_sec=5.0)
     drive(client, commands, 0.8, lambda: False, timeout_s=0.2)  # commands fresh again

@@ -99,10 +99,6 @@ class ExchangeCounts:
     refused: int = 0
     port_errors: int = 0
 
-    @property
-    def failures(self) -> int:
-        return self.timeouts + self.corrupt + self.refused + self.port_errors
-
 
 @dataclass(frozen=True)
 class ServoState:
