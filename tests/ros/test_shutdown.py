@@ -20,6 +20,7 @@ NODES = [
     ("paddy_tracker", "tracker", "tracker ready"),
     ("paddy_sim", "simulator", "simulating"),
     ("paddy_drivers", "cmd_watchdog", "watching"),
+    ("paddy_drivers", "throttle", "servo down"),  # no servo on /dev/ttyUSB0: still serving
 ]
 
 
