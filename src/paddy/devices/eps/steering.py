@@ -53,8 +53,6 @@ class EpsConfig:
     """11-bit CAN id of EPS_CMD; None (-1): the DBC's."""
     status_id: int | None = field(default=None, metadata={"range": (-1, MAX_STANDARD_ID)})
     """11-bit CAN id of EPS_STATUS; None (-1): the DBC's."""
-    command_rate_hz: float = field(default=50.0, metadata={"range": (5.0, 200.0)})
-    """EPS_CMD sending rate, Hz."""
     status_rate_hz: float = field(default=50.0, metadata={"range": (1.0, 200.0)})
     """The board's EPS_STATUS rate, Hz."""
     status_timeout_periods: float = field(default=3.0, metadata={"range": (1.0, 50.0)})
@@ -67,8 +65,7 @@ class EpsConfig:
     """Highest plausible wheel-angle sensor voltage, V; above: sensor fault."""
 
     def __post_init__(self) -> None:
-        require_numbers(self, "eps", positive=("command_rate_hz", "status_rate_hz",
-                                               "status_timeout_periods"))
+        require_numbers(self, "eps", positive=("status_rate_hz", "status_timeout_periods"))
         if not self.sensor_min_v < self.sensor_max_v:
             raise ConfigError(f"eps sensor_min_v {self.sensor_min_v} must lie below "
                               f"sensor_max_v {self.sensor_max_v}")
