@@ -100,7 +100,7 @@ class EpsSteering:
         self.config, self.machine = config, machine
         self.protocol = config.protocol()
         self.rejected: collections.Counter[Reject] = collections.Counter()
-        """Received status frames that yielded nothing, by reason."""
+        """Received status frames that yielded nothing, by reason (but the SYNC of a start)."""
         self.ignored = 0
         """Received frames on other ids (the bus filter should keep them away)."""
         self.status: EpsStatus | None = None
@@ -122,7 +122,8 @@ class EpsSteering:
         try:
             status = self.protocol.decode_status(frame)
         except RejectedFrameError as exc:
-            self.rejected[exc.reason] += 1
+            if exc.reason is not Reject.SYNC:  # a start, not a fault
+                self.rejected[exc.reason] += 1
             return None
         self.status, self._status_s = status, now_s
         return status
