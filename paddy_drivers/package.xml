@@ -13,6 +13,8 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <!-- python-can and cantools come from PyPI with paddy's `devices` extra (eps) -->
 
   <test_depend>python3-pytest</test_depend>
 

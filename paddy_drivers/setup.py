@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cmd_watchdog = paddy_drivers.cmd_watchdog_node:main",
+            "eps = paddy_drivers.eps_node:main",
         ],
     },
 )

@@ -152,21 +152,26 @@ class EpsSteering:
             return None
         return self.machine.wheel_angle_sensor.angle_rad(self.status.sensor_volts)
 
+    def device_faults(self, now_s: float) -> list[str]:
+        """What is wrong with the board now: a stale status, a fault it reports, a sensor
+        voltage out of range (empty: nothing)."""
+        if self.status is None or self.status_stale(now_s):
+            return [f"board status stale ({self.status_age_s(now_s):.3f} s)"]
+        reasons = []
+        if self.status.state is EpsState.FAULT:
+            reasons.append("board fault: " + (", ".join(fault_names(self.status.faults))
+                                              or "unspecified"))
+        if not self.sensor_ok(self.status.sensor_volts):
+            reasons.append(f"sensor voltage {self.status.sensor_volts:.3f} V out of range")
+        return reasons
+
     def faults(self, request: SteeringRequest | None, now_s: float) -> list[str]:
         """Why the steering is in its safe state now (empty: it is not)."""
-        reasons = []
+        reasons = self.device_faults(now_s)
         if request is None:
-            reasons.append("no fresh command")
+            reasons.insert(0, "no fresh command")
         elif request.safe_stop:
-            reasons.append("safe stop requested")
-        if self.status is None or self.status_stale(now_s):
-            reasons.append(f"board status stale ({self.status_age_s(now_s):.3f} s)")
-        else:
-            if self.status.state is EpsState.FAULT:
-                reasons.append("board fault: " + (", ".join(fault_names(self.status.faults))
-                                                  or "unspecified"))
-            if not self.sensor_ok(self.status.sensor_volts):
-                reasons.append(f"sensor voltage {self.status.sensor_volts:.3f} V out of range")
+            reasons.insert(0, "safe stop requested")
         return reasons
 
     def command(self, request: SteeringRequest | None, now_s: float) -> EpsCommand:
