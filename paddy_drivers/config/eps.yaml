@@ -4,6 +4,7 @@ eps:
     can.interface: socketcan   # hil: virtual (one process) or udp_multicast (processes)
     can.channel: can0
     can.bitrate_bps: -1        # -1: the machine's eps.can_bitrate_bps (socketcan: set by ip link)
+    can.udp_port: -1           # udp_multicast only; -1: python-can's 43113
     can.retry_s: 1.0           # reopen a failed bus this often
     eps.dbc_file: ""           # "": the packaged paddy/data/eps.dbc
     eps.command_id: -1         # -1: the DBC's EPS_CMD id (0x310)

@@ -60,6 +60,8 @@ class EpsNode(Node):
             errors=(can.CanError, OSError, ValueError),
         )
         self._error_frames = 0
+        self._down_reason = ""
+        """The reason last logged for the bus being down."""
         self._faults: list[str] = []
         self._angles = self.create_publisher(JointState, "joint_states", qos_profile_sensor_data)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -89,6 +91,7 @@ class EpsNode(Node):
         bus = open_bus(self._bus_config, bitrate_bps=self._machine.eps.can_bitrate_bps,
                        can_filters=self._steering.protocol.status.can_filters)
         self._steering.resync()
+        self._down_reason = ""
         self.get_logger().info(f"CAN {self._bus_config.channel} open")
         return bus
 
@@ -101,6 +104,7 @@ class EpsNode(Node):
         reason = exc if isinstance(exc, str) else " ".join(f"{type(exc).__name__}: {exc}".split())
         self.get_logger().error(f"CAN {self._bus_config.channel} lost: {reason}")
         self._link.lost(reason)
+        self._down_reason = reason
 
     # -- commands in, EPS_CMD out --------------------------------------------------------------
 
@@ -108,11 +112,13 @@ class EpsNode(Node):
         self._safety.feed(SteeringRequest(angle_rad=msg.steering_angle, safe_stop=msg.safe_stop))
 
     def _act(self, request: SteeringRequest | None) -> None:
-        """Send this period's EPS_CMD; a board fault latches the safe state first."""
+        """Send this period's EPS_CMD; a fault of a board that has reported latches the safe
+        state first (before its first status the safe state holds unlatched)."""
         now = self._now_s()
         with self._lock:
             faults = self._steering.device_faults(now)
-        if faults and request is not None:
+            reported = self._steering.status is not None
+        if faults and reported and request is not None:
             self._safety.fault("; ".join(faults))  # acts again, with the safe state
             return
         with self._lock:
@@ -148,7 +154,11 @@ class EpsNode(Node):
         while not self._stop.is_set():
             with self._lock:
                 bus = self._link.port()
+                reason = self._link.reason
             if bus is None:
+                if reason != self._down_reason:
+                    self._down_reason = reason
+                    self.get_logger().error(f"CAN {self._bus_config.channel} down: {reason}")
                 self._stop.wait(RECEIVE_TIMEOUT_S)
                 continue
             try:

@@ -28,6 +28,9 @@ class CanBusConfig:
     bitrate_bps: int | None = field(default=None, metadata={"range": (-1, 1_000_000),
                                                              "read_only": True})
     """Bit rate for interfaces that set it; None (-1): the machine's eps.can_bitrate_bps."""
+    udp_port: int | None = field(default=None, metadata={"range": (-1, 65535),
+                                                          "read_only": True})
+    """udp_multicast only: the UDP port (one per simultaneous run); None (-1): python-can's."""
     retry_s: float = field(default=1.0, metadata={"range": (0.05, 30.0)})
     """While the bus is down, try to reopen it this often, s."""
 
@@ -40,9 +43,12 @@ def open_bus(
 ) -> can.BusABC:
     """The bus these settings name, passing only `can_filters`; `bitrate_bps` unless the
     settings give their own. Raises can.CanError or OSError when it cannot be opened."""
+    options: dict[str, Any] = {}
+    if config.interface == "udp_multicast" and config.udp_port is not None:
+        options["port"] = config.udp_port
     return can.Bus(
         interface=config.interface, channel=config.channel,
-        bitrate=config.bitrate_bps or bitrate_bps, can_filters=can_filters,
+        bitrate=config.bitrate_bps or bitrate_bps, can_filters=can_filters, **options,
     )
 
 

@@ -155,7 +155,9 @@ class EpsSteering:
     def device_faults(self, now_s: float) -> list[str]:
         """What is wrong with the board now: a stale status, a fault it reports, a sensor
         voltage out of range (empty: nothing)."""
-        if self.status is None or self.status_stale(now_s):
+        if self.status is None:
+            return ["no board status yet"]
+        if self.status_stale(now_s):
             return [f"board status stale ({self.status_age_s(now_s):.3f} s)"]
         reasons = []
         if self.status.state is EpsState.FAULT:

@@ -1,0 +1,28 @@
+"""Opening the CAN bus from settings, and bus-off from error frames."""
+
+from __future__ import annotations
+
+import can
+
+from paddy.devices.can_bus import CanBusConfig, is_bus_off, open_bus
+
+
+def test_the_bus_opens_with_the_filters_given():
+    config = CanBusConfig(interface="virtual", channel="can-bus-test")
+    filters = [{"can_id": 0x311, "can_mask": 0x7FF, "extended": False}]
+    bus = open_bus(config, bitrate_bps=500_000, can_filters=filters)
+    sender = can.Bus(interface="virtual", channel="can-bus-test")
+    try:
+        sender.send(can.Message(arbitration_id=0x310, is_extended_id=False, data=b"\x01"))
+        sender.send(can.Message(arbitration_id=0x311, is_extended_id=False, data=b"\x02"))
+        assert bus.recv(1.0).arbitration_id == 0x311
+        assert bus.recv(0.05) is None
+    finally:
+        bus.shutdown()
+        sender.shutdown()
+
+
+def test_bus_off_is_an_error_frame_of_class_busoff():
+    assert is_bus_off(can.Message(arbitration_id=0x40, is_error_frame=True))
+    assert not is_bus_off(can.Message(arbitration_id=0x04, is_error_frame=True))  # ctrl warning
+    assert not is_bus_off(can.Message(arbitration_id=0x40, is_extended_id=False))
