@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import can
+import pytest
 
 from paddy.devices.can_bus import CanBusConfig, is_bus_off, open_bus
+from paddy.errors import ConfigError
 
 
 def test_the_bus_opens_with_the_filters_given():
@@ -26,3 +28,12 @@ def test_bus_off_is_an_error_frame_of_class_busoff():
     assert is_bus_off(can.Message(arbitration_id=0x40, is_error_frame=True))
     assert not is_bus_off(can.Message(arbitration_id=0x04, is_error_frame=True))  # ctrl warning
     assert not is_bus_off(can.Message(arbitration_id=0x40, is_extended_id=False))
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"bitrate_bps": 2_000_000}, "bitrate_bps must lie in 1..1000000, got 2000000"),
+    ({"udp_port": 0}, "udp_port must lie in 1..65535, got 0"),
+])
+def test_impossible_bus_settings_are_refused(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        CanBusConfig(**kwargs)

@@ -163,6 +163,7 @@ def test_a_faster_board_needs_its_rate_configured():
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"sensor_min_v": 4.0, "sensor_max_v": 1.0}, "must lie below"),
     ({"command_id": 0x300, "status_id": 0x300}, "both 0x300"),
+    ({"status_id": 0x800}, "status_id must be an 11-bit id"),
     ({"status_rate_hz": 0.0}, "status_rate_hz must be a positive number"),
 ])
 def test_impossible_settings_are_refused(kwargs, match):

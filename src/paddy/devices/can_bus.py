@@ -13,8 +13,10 @@ from typing import Any
 
 import can
 
-from paddy.errors import require_numbers
+from paddy.errors import ConfigError, require_numbers
 
+MAX_BITRATE_BPS = 1_000_000
+"""Classic CAN's highest bit rate."""
 CAN_ERR_BUSOFF = 0x40
 """Error-frame class bit of a controller gone bus-off (linux/can/error.h)."""
 
@@ -25,17 +27,20 @@ class CanBusConfig:
     """python-can interface: socketcan on the tractor, virtual or udp_multicast in tests."""
     channel: str = field(default="can0", metadata={"read_only": True})
     """The interface's channel (can0; a virtual bus name; a multicast group)."""
-    bitrate_bps: int | None = field(default=None, metadata={"range": (-1, 1_000_000),
-                                                             "read_only": True})
+    bitrate_bps: int | None = field(default=None, metadata={"read_only": True})
     """Bit rate for interfaces that set it; None (-1): the machine's eps.can_bitrate_bps."""
-    udp_port: int | None = field(default=None, metadata={"range": (-1, 65535),
-                                                          "read_only": True})
+    udp_port: int | None = field(default=None, metadata={"read_only": True})
     """udp_multicast only: the UDP port (one per simultaneous run); None (-1): python-can's."""
     retry_s: float = field(default=1.0, metadata={"range": (0.05, 30.0)})
     """While the bus is down, try to reopen it this often, s."""
 
     def __post_init__(self) -> None:
         require_numbers(self, "can", positive=("retry_s",))
+        if self.bitrate_bps is not None and not 0 < self.bitrate_bps <= MAX_BITRATE_BPS:
+            raise ConfigError(f"can bitrate_bps must lie in 1..{MAX_BITRATE_BPS}, got "
+                              f"{self.bitrate_bps}")
+        if self.udp_port is not None and not 0 < self.udp_port < 65536:
+            raise ConfigError(f"can udp_port must lie in 1..65535, got {self.udp_port}")
 
 
 def open_bus(

@@ -47,20 +47,21 @@ class EpsBoardConfig:
     """EPS_STATUS rate, Hz."""
     command_timeout_s: float = field(default=0.25, metadata={"range": (0.01, 5.0)})
     """No valid EPS_CMD for this long: DISABLED with COMMAND_TIMEOUT."""
-    sensor_min_v: float = 0.1
+    sensor_min_v: float = field(default=0.1, metadata={"range": (0.0, 2.5)})
     """The board's own sensor check: below this voltage, V, SENSOR_RANGE."""
-    sensor_max_v: float = 4.9
+    sensor_max_v: float = field(default=4.9, metadata={"range": (2.5, 5.0)})
     """Above this voltage, V, SENSOR_RANGE."""
-    idle_current_a: float = 0.3
+    idle_current_a: float = field(default=0.3, metadata={"range": (0.0, 7.0)})
     """Motor current while enabled and still, A."""
-    full_rate_current_a: float = 5.0
+    full_rate_current_a: float = field(default=5.0, metadata={"range": (0.0, 7.0)})
     """Motor current while steering at the full rate, A."""
     step_s: float = field(default=0.002, metadata={"range": (1e-4, 0.05)})
     """Real-time mode (`start`): seconds between two steps."""
 
     def __post_init__(self) -> None:
         require_numbers(self, "eps board", positive=("status_rate_hz", "command_timeout_s",
-                                                     "step_s"))
+                                                     "step_s"),
+                        non_negative=("idle_current_a", "full_rate_current_a"))
         if not self.sensor_min_v < self.sensor_max_v:
             raise ConfigError(f"eps board sensor_min_v {self.sensor_min_v} must lie below "
                               f"sensor_max_v {self.sensor_max_v}")

@@ -47,11 +47,11 @@ class SafeState(enum.Enum):
 
 @dataclass(frozen=True, kw_only=True)
 class EpsConfig:
-    dbc_file: str = ""
+    dbc_file: str = field(default="", metadata={"read_only": True})
     """DBC file with EPS_CMD and EPS_STATUS; empty: the packaged paddy/data/eps.dbc."""
-    command_id: int | None = field(default=None, metadata={"range": (-1, MAX_STANDARD_ID)})
+    command_id: int | None = field(default=None, metadata={"read_only": True})
     """11-bit CAN id of EPS_CMD; None (-1): the DBC's."""
-    status_id: int | None = field(default=None, metadata={"range": (-1, MAX_STANDARD_ID)})
+    status_id: int | None = field(default=None, metadata={"read_only": True})
     """11-bit CAN id of EPS_STATUS; None (-1): the DBC's."""
     status_rate_hz: float = field(default=50.0, metadata={"range": (1.0, 200.0)})
     """The board's EPS_STATUS rate, Hz."""
@@ -59,9 +59,9 @@ class EpsConfig:
     """EPS_STATUS older than this many of its periods is stale: reported, safe state."""
     safe_state: SafeState = SafeState.HOLD
     """What the steering does in the safe state: hold (the last angle) or release."""
-    sensor_min_v: float = field(default=0.1, metadata={"range": (0.0, 5.0)})
+    sensor_min_v: float = field(default=0.1, metadata={"range": (0.0, 2.5)})
     """Lowest plausible wheel-angle sensor voltage, V; below: sensor fault."""
-    sensor_max_v: float = field(default=4.9, metadata={"range": (0.0, 5.0)})
+    sensor_max_v: float = field(default=4.9, metadata={"range": (2.5, 5.0)})
     """Highest plausible wheel-angle sensor voltage, V; above: sensor fault."""
 
     def __post_init__(self) -> None:
@@ -69,6 +69,10 @@ class EpsConfig:
         if not self.sensor_min_v < self.sensor_max_v:
             raise ConfigError(f"eps sensor_min_v {self.sensor_min_v} must lie below "
                               f"sensor_max_v {self.sensor_max_v}")
+        for name in ("command_id", "status_id"):
+            frame_id = getattr(self, name)
+            if frame_id is not None and not 0 <= frame_id <= MAX_STANDARD_ID:
+                raise ConfigError(f"eps {name} must be an 11-bit id (0..0x7ff), got {frame_id}")
         if self.command_id is not None and self.command_id == self.status_id:
             raise ConfigError(f"eps command_id and status_id are both {self.command_id:#x}")
 
