@@ -52,13 +52,15 @@ def test_the_wheel_angle_is_read_from_the_sensor_voltage(rig):
     assert math.degrees(rig.steering.wheel_angle_rad(rig.now_s)) == pytest.approx(10.0, abs=0.06)
 
 
-@pytest.mark.parametrize("volts", [0.05, 4.95])
-def test_a_sensor_voltage_out_of_range_yields_no_angle_and_is_a_fault(rig, volts):
+@pytest.mark.parametrize(("volts", "fault"), [
+    (0.05, "sensor voltage below 0.1 V"), (4.95, "sensor voltage above 4.9 V"),
+])
+def test_a_sensor_voltage_out_of_range_yields_no_angle_and_is_a_fault(rig, volts, fault):
     started(rig)
     rig.board.inject(sensor_volts=volts)
     rig.run(LEFT_10, 0.1)
     assert rig.steering.wheel_angle_rad(rig.now_s) is None
-    assert any("sensor voltage" in f for f in rig.steering.faults(LEFT_10, rig.now_s))
+    assert fault in rig.steering.faults(LEFT_10, rig.now_s)
 
 
 # -- commands and limits ---------------------------------------------------------------------
@@ -110,7 +112,7 @@ def test_board_silence_is_reported_after_three_periods_and_releases(releasing_ri
     assert rig.steering.faults(LEFT_10, rig.now_s) == []
     rig.run(LEFT_10, 0.04)
     assert rig.steering.status_stale(rig.now_s)
-    assert rig.steering.faults(LEFT_10, rig.now_s)[0].startswith("board status stale")
+    assert rig.steering.faults(LEFT_10, rig.now_s) == ["board status stale (none for 60 ms)"]
     assert rig.steering.command(LEFT_10, rig.now_s).enable is False
 
 

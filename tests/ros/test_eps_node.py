@@ -182,9 +182,10 @@ def test_a_silent_board_is_reported_and_latches_the_safe_state(eps_graph):
                     and "board status stale" in eps_graph.status().message)
     assert wait_for(lambda: bool(eps_graph.faults)
                     and "board status stale" in eps_graph.faults[-1].message)
-    count = len(eps_graph.angles)
-    time.sleep(0.2)
-    assert len(eps_graph.angles) == count  # no angle published without a status
+    angles, faults = len(eps_graph.angles), len(eps_graph.faults)
+    time.sleep(0.3)
+    assert len(eps_graph.angles) == angles  # no angle published without a status
+    assert len(eps_graph.faults) == faults  # the faults published once, on their change
     eps_graph.board.inject()  # it speaks again: reported OK, motion latched until enabled
     assert wait_for(lambda: eps_graph.faults[-1].level == DiagnosticStatus.OK)
     assert eps_graph.value("latched") == "true"

@@ -157,18 +157,22 @@ class EpsSteering:
         return self.machine.wheel_angle_sensor.angle_rad(self.status.sensor_volts)
 
     def device_faults(self, now_s: float) -> list[str]:
-        """What is wrong with the board now: a stale status, a fault it reports, a sensor
-        voltage out of range (empty: nothing)."""
+        """What is wrong with the board now: no status yet or a stale one, a fault it reports,
+        a sensor voltage out of range (empty: nothing). Each reason stays the same text while
+        it lasts, so a change of the list is a change of the faults."""
         if self.status is None:
             return ["no board status yet"]
         if self.status_stale(now_s):
-            return [f"board status stale ({self.status_age_s(now_s):.3f} s)"]
+            return [f"board status stale (none for {1e3 * self.config.status_timeout_s:.0f} ms)"]
         reasons = []
         if self.status.state is EpsState.FAULT:
             reasons.append("board fault: " + (", ".join(fault_names(self.status.faults))
                                               or "unspecified"))
-        if not self.sensor_ok(self.status.sensor_volts):
-            reasons.append(f"sensor voltage {self.status.sensor_volts:.3f} V out of range")
+        volts = self.status.sensor_volts
+        if volts < self.config.sensor_min_v:
+            reasons.append(f"sensor voltage below {self.config.sensor_min_v:g} V")
+        elif volts > self.config.sensor_max_v:
+            reasons.append(f"sensor voltage above {self.config.sensor_max_v:g} V")
         return reasons
 
     def faults(self, request: SteeringRequest | None, now_s: float) -> list[str]:
