@@ -89,6 +89,13 @@ def test_a_dbc_without_the_counter_is_refused(tmp_path: Path):
         EpsProtocol(dbc_file=path)
 
 
+def test_a_malformed_dbc_is_refused_with_the_parsers_reason(tmp_path: Path):
+    path = tmp_path / "eps.dbc"
+    path.write_text("garbage here\n")
+    with pytest.raises(ConfigError, match=r"cannot read the EPS DBC file .*Invalid syntax"):
+        EpsProtocol(dbc_file=path)
+
+
 # -- checksum and counter --------------------------------------------------------------------
 
 
@@ -238,3 +245,4 @@ def test_fuzzing_a_stream_of_frames_never_crashes_nor_yields_a_corrupted_frame()
     assert figures.corrupted_accepted == 0
     assert figures.accepted + figures.rejected_frames == figures.frames
     assert {"checksum", "length", "counter", "frame_type"} <= set(figures.rejected)
+
