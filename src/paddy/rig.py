@@ -18,18 +18,20 @@ DENSIFY_STEP_M = 0.1
 """Straight-line interpolation step between waypoints for the outline check."""
 
 
-def body_points(tractor: Tractor, implement: Implement, *, wings: bool = False) -> np.ndarray:
-    """Corners (8, 2) of the tractor body and the implement (its wings unfolded with `wings`)
+def body_points(tractor: Tractor, *implements: Implement, wings: bool = False) -> np.ndarray:
+    """Corners (4 + 4 per implement, 2) of the tractor body and of every implement on the
+    hitch (the rotary, and the harrow behind it when puddling; wings unfolded with `wings`)
     in the rear-axle body frame."""
     return np.vstack([
         tractor.outline(0.0, 0.0, 0.0),
-        implement.outline(-implement.offset_m, 0.0, 0.0, wings=wings),
+        *(part.outline(-part.offset_m, 0.0, 0.0, wings=wings) for part in implements),
     ])
 
 
-def rig_reach_m(tractor: Tractor, implement: Implement) -> float:
-    """Length (m) of the rig from the implement's rear edge to the tractor's front."""
-    return tractor.length_m - tractor.rear_overhang_m + implement.offset_m + 0.5 * implement.depth_m
+def rig_reach_m(tractor: Tractor, *implements: Implement) -> float:
+    """Length (m) of the rig from the rear edge of its last implement to the tractor's front."""
+    return max(tractor.length_m - tractor.rear_overhang_m + part.offset_m + 0.5 * part.depth_m
+               for part in implements)
 
 
 def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:

@@ -16,14 +16,15 @@ from shapely.geometry import LineString, Point
 from paddy.bench import entry_exit as bench
 from paddy.errors import ConfigError, FieldError, PlanningError
 from paddy.field import Entrance, Field, reference_field
-from paddy.machine import HARROW, default_machine
+from paddy.machine import HARROW, ROTARY, default_machine
 from paddy.planning.diagnostics import check_route
 from paddy.planning.entry_exit.checks import check_entry_exit
 from paddy.planning.entry_exit.config import EntryExitConfig, Pose2D
 from paddy.planning.entry_exit.planner import complete_route, entry_path, exit_path, plan_path
+from paddy.planning.entry_exit.rig import Rig
 from paddy.planning.entry_exit.space import entrance_poses
 from paddy.planning.entry_exit.u_obstacles import TooNarrowError
-from paddy.planning.request import PlanRequest, plan
+from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.tillage import plan_tillage
 from paddy.rig import rig_reach_m
 from paddy.route import KMH, Route, SegmentKind, Waypoint
@@ -501,3 +502,29 @@ def test_a_complete_route_that_starts_on_the_outermost_pass_keeps_the_body_insid
     assert arrival.reverse and not start.reverse
     assert (arrival.x, arrival.y, arrival.heading) == pytest.approx((start.x, start.y,
                                                                      start.heading))
+
+
+def test_puddling_entry_and_exit_are_checked_for_the_rotary_and_the_harrow_behind_it():
+    machine = default_machine()
+    config = PlanRequest(operation=Operation.PUDDLING).entry_exit_config(machine)
+    rotary, harrow = machine.implement(ROTARY), machine.implement(HARROW)
+    assert config.rig == (rotary, harrow)
+    field = reference_field("field_test")
+    rig = Rig(field, field.boundary, config)
+    assert len(rig.corners) == 12  # tractor, rotary, harrow
+    assert rig.zone_m == rig_reach_m(machine.tractor, harrow) > rig_reach_m(machine.tractor,
+                                                                           rotary)
+    # a pose whose harrow alone reaches over the levee is not free
+    far = rig.corners[:, 0].min()  # rear edge of the harrow, rear-axle frame
+    edge = field.boundary.exterior
+    x0, y0 = edge.coords[0]
+    x1, y1 = edge.coords[1]
+    heading = math.atan2(y1 - y0, x1 - x0)
+    inward = np.array([-math.sin(heading), math.cos(heading)])
+    mid = 0.5 * (np.array([x0, y0]) + np.array([x1, y1]))
+    # backed up square to the edge, the harrow's rear edge 2 cm over the levee
+    yaw = math.atan2(inward[1], inward[0])
+    axle = mid + (-far - 0.02) * inward
+    assert not rig.free(np.array([[*axle, yaw]]), body=True)
+    tillage = dataclasses.replace(config, towed=None)
+    assert Rig(field, field.boundary, tillage).free(np.array([[*axle, yaw]]), body=True)

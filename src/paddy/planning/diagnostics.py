@@ -75,7 +75,7 @@ def check_route(
     span = max(part.working_width(True) for part in rig)
     width = np.array([span if w.wings else implement.width_m for w in route.waypoints])
     xy = route.xy
-    gate = entrance_zone(field, route, tractor, rig[-1])
+    gate = entrance_zone(field, route, tractor, *rig)
     for half in np.unique(0.5 * width):
         limit = field.boundary.buffer(-half + INSIDE_TOL_M, join_style="mitre", mitre_limit=50.0)
         rows = np.flatnonzero(np.isclose(0.5 * width, half) & ~gate)
@@ -152,11 +152,14 @@ def check_route(
     return problems
 
 
-def entrance_zone(field: Field, route: Route, tractor: Tractor, implement: Implement) -> np.ndarray:
+def entrance_zone(
+    field: Field, route: Route, tractor: Tractor, *implements: Implement
+) -> np.ndarray:
     """Entry/exit waypoints within one rig length of the entrance, where the tractor and
-    implement drive through the gap in the levee: exempt from the levee checks (bool per
-    waypoint). The rig reaches from the implement's rear edge to the tractor's front."""
+    its implements drive through the gap in the levee: exempt from the levee checks (bool
+    per waypoint). The rig reaches from the last implement's rear edge to the tractor's
+    front (`rig_reach_m`)."""
     if field.entrance is None:
         return np.zeros(len(route), dtype=bool)
-    near = np.hypot(*(route.xy - field.entrance.xy).T) < rig_reach_m(tractor, implement)
+    near = np.hypot(*(route.xy - field.entrance.xy).T) < rig_reach_m(tractor, *implements)
     return route.of_kind(SegmentKind.ENTRY, SegmentKind.EXIT) & near

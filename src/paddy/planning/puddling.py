@@ -271,11 +271,7 @@ def rig_limits(config: PuddlingConfig, *, wings: bool) -> ManoeuvreLimits:
     body frame); the rotary's centre, which the route follows, keeps 0.5 w from the levee
     (diagnostic 1)."""
     geometry = _geometry(config)
-    harrow = config.harrow
-    body = np.vstack([
-        body_points(geometry.tractor, geometry.implement),
-        harrow.outline(-harrow.offset_m, 0.0, 0.0, wings=wings),
-    ])
+    body = body_points(geometry.tractor, geometry.implement, config.harrow, wings=wings)
     return replace(geometry.limits(), body=body)
 
 

@@ -176,10 +176,13 @@ class PlanRequest:
 
     def entry_exit_config(self, machine: Machine) -> EntryExitConfig:
         """The chapter 5 planner's settings: the machine's tractor, the implement whose
-        centre the coverage route follows (`route_implement`; the harrow drives folded),
-        transit at the work speed and arcs at the turn speed."""
+        centre the coverage route follows (`route_implement`) and, when puddling, the
+        harrow behind it (wings folded), transit at the work speed and arcs at the turn
+        speed."""
+        towed = (self.puddling_config(machine).harrow
+                 if self.operation is Operation.PUDDLING else None)
         return EntryExitConfig(
-            tractor=machine.tractor, implement=self.route_implement(machine),
+            tractor=machine.tractor, implement=self.route_implement(machine), towed=towed,
             speed_mps=self.work_speed_mps,
             turn_speed_mps=min(self.turn_speed_mps, self.work_speed_mps), lbo_m=self.lbo_m,
         )

@@ -55,6 +55,9 @@ class EntryExitConfig:
     """Body outline of the body-clearance checks, and R (`min_turn_radius_m`)."""
     implement: Implement = field(default_factory=lambda: default_machine().implement(ROTARY))
     """The implement, hitch up: its `offset_m` behind the rear axle and its folded outline."""
+    towed: Implement | None = None
+    """A second implement on the hitch behind it (the harrow behind the rotary when
+    puddling, chapter 4), its wings folded: its outline is checked too."""
     entrance_gap_m: float = 4.0
     """Width of the opening in the levee at the entrance: the outlines may leave the field
     only through it."""
@@ -64,12 +67,17 @@ class EntryExitConfig:
     """Gap the drivable stage keeps between the levee and every outline corner (as
     `TillageConfig.levee_margin_m` does in the turns), outside the entrance gap."""
 
+    @property
+    def rig(self) -> tuple[Implement, ...]:
+        """The implements on the hitch: `implement`, then `towed` if any."""
+        return (self.implement,) if self.towed is None else (self.implement, self.towed)
+
     def __post_init__(self) -> None:
         require_numbers(self, "entry-exit", positive=(
             "lookahead_m", "grid_m",
             "speed_mps", "turn_speed_mps", "lbo_m",
         ), non_negative=("max_reverse_m",))
-        narrowest = max(self.tractor.width_m, self.implement.width_m)
+        narrowest = max(self.tractor.width_m, *(part.width_m for part in self.rig))
         if not self.entrance_gap_m >= narrowest:
             raise ConfigError(
                 f"entrance_gap_m {self.entrance_gap_m!r} is narrower than the tractor or the "

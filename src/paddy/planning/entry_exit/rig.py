@@ -19,10 +19,11 @@ class Rig:
     """Where the tractor and its implement may be on an entry or exit path (`map` frame).
 
     The implement centre must stay in the search space (the levee moved in by 0.5 w but on
-    the entrance edge); the tractor and implement outlines (`Tractor.outline`,
-    `Implement.outline`, wings folded) `levee_margin_m` inside the levee, except that near
-    the entrance they may pass through the **entrance gap**: a strip `entrance_gap_m` wide
-    centred on the entrance, perpendicular to its edge, reaching one rig length out. The
+    the entrance edge); the outlines of the tractor and of every implement on the hitch
+    (`EntryExitConfig.rig`; `Tractor.outline`, `Implement.outline`, wings folded)
+    `levee_margin_m` inside the levee, except that near the entrance they may pass through
+    the **entrance gap**: a strip `entrance_gap_m` wide centred on the entrance,
+    perpendicular to its edge, reaching one rig length out. The
     **entrance zone** is the set of poses whose implement centre lies within one rig length
     of the entrance; the reported body clearance leaves it out. Poses are rear-axle poses.
     """
@@ -33,7 +34,7 @@ class Rig:
         self.space = space.buffer(1e-6)
         inward, _ = entrance_poses(field)
         self.entrance = inward.xy
-        self.zone_m = rig_reach_m(config.tractor, config.implement)
+        self.zone_m = rig_reach_m(config.tractor, *config.rig)
         into, along = inward.direction, np.array([inward.direction[1], -inward.direction[0]])
         half = 0.5 * config.entrance_gap_m
         gap = Polygon([self.entrance + sa * half * along + si * into
@@ -47,15 +48,16 @@ class Rig:
         self.inside = field.boundary
         for geom in (self.space, self.allowed, self.levee, self.inside):
             shapely.prepare(geom)
-        self.corners = body_points(config.tractor, config.implement)
-        """Tractor and implement corners (8, 2) in the rear-axle body frame."""
+        self.corners = body_points(config.tractor, *config.rig)
+        """Tractor and implement corners (4 + 4 per implement, 2) in the rear-axle body
+        frame."""
 
     def implement_xy(self, poses: np.ndarray) -> np.ndarray:
         """Implement centres (n, 2) for rear-axle poses (n, 3)."""
         return np.column_stack(centre_from_rear_axle(*poses.T, self.offset_m))
 
     def outlines(self, poses: np.ndarray) -> np.ndarray:
-        """Outline corners (n, 8, 2) for rear-axle poses (n, 3)."""
+        """Outline corners (n, k, 2) for rear-axle poses (n, 3), k = `len(corners)`."""
         return place(self.corners, poses)
 
     def free(self, poses: np.ndarray, *, body: bool) -> bool:
