@@ -3,15 +3,18 @@
 `DriverSafety` puts a driver between `cmd_safe` and its device (DEVICES.md sec. 5.2): the
 commands it is fed are acted on while fresh; none within `watchdog.timeout_s` (or a device
 fault the driver reports) latches the safe state until `~/enable` (std_srvs/Trigger) is
-called with commands fresh again. Its timer calls the driver's `act` at `watchdog.rate_hz`
-with the command to carry out, or None for the safe state, so the device is written at a
-fixed rate either way. Times are on the node's clock (ROS time; sim time under use_sim_time).
-`device_status` builds the one `/diagnostics` status a driver publishes with
+called with commands fresh again. The driver's `act` is called with the command to carry
+out, or None for the safe state: at once for each command fed, and from a timer whenever a
+whole period of `watchdog.rate_hz` went by without, so the device is written at least at
+that rate either way (commands arriving at the rate, as the tracker's do in lockstep with
+/clock, are not written twice). Times are on the node's clock (ROS time; sim time under
+use_sim_time). `device_status` builds the one `/diagnostics` status a driver publishes with
 `paddy_bridge.node.StatusPublisher`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Generic, TypeVar
 
@@ -24,6 +27,9 @@ from paddy.devices.link import DeviceLink
 from paddy.devices.watchdog import CommandLatch, WatchdogConfig
 
 Command = TypeVar("Command")
+PERIOD_TOLERANCE_S = 1e-6
+"""An act this much older than one period still counts as within it (the clock's
+nanoseconds read as float seconds)."""
 
 
 class DriverSafety(Generic[Command]):
@@ -35,9 +41,10 @@ class DriverSafety(Generic[Command]):
         self._params = ConfigParameters(node, WatchdogConfig, prefix="watchdog.")
         self.latch: CommandLatch[Command] = CommandLatch(self._params.config)
         self._params.on_change(self._reconfigure)
-        self._timer = node.create_timer(1.0 / self._params.config.rate_hz, self._tick)
+        self._timer = node.create_timer(1.0 / self._params.config.rate_hz, self._on_timer)
         node.create_service(Trigger, "~/enable", self._on_enable)
         self._was_safe = True
+        self._acted_s = -math.inf
         self.on_change: Callable[[], None] = lambda: None
         """Called when the safe state begins or ends (e.g. to publish diagnostics)."""
 
@@ -56,9 +63,20 @@ class DriverSafety(Generic[Command]):
             self.latch.latch(reason)
             self._tick()
 
+    def _on_timer(self) -> None:
+        # within a period of the last act the command cannot have gone stale (the timeout
+        # is at least one period, `WatchdogConfig`): the device is fed
+        if self._now_s() - self._acted_s > self._period_s() + PERIOD_TOLERANCE_S:
+            self._tick()
+
+    def _period_s(self) -> float:
+        return 1.0 / self.latch.config.rate_hz
+
     def _tick(self) -> Command | None:
-        command = self.latch.active(self._now_s())
+        now = self._now_s()
+        command = self.latch.active(now)
         self._act(command)
+        self._acted_s = now
         safe = command is None
         if safe != self._was_safe:
             self._was_safe = safe
