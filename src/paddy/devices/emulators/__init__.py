@@ -1,0 +1,1 @@
+"""Device emulators: the tractor's devices in software, speaking their real wire protocols."""
