@@ -12,6 +12,7 @@ resynchronisation), so a good frame hidden behind a false sync is still found.
 
 from __future__ import annotations
 
+import binascii
 import enum
 from collections import Counter
 from dataclasses import dataclass
@@ -26,27 +27,19 @@ MAX_PAYLOAD = 4086
 """Largest DATA section, bytes (a frame is at most 4096 bytes)."""
 
 
-def _kermit_table() -> tuple[int, ...]:
-    table = []
-    for byte in range(256):
-        crc = byte
-        for _ in range(8):
-            crc = (crc >> 1) ^ 0x8408 if crc & 1 else crc >> 1
-        table.append(crc)
-    return tuple(table)
-
-
-_CRC_TABLE = _kermit_table()
+_REVERSED_BITS = bytes(int(f"{b:08b}"[::-1], 2) for b in range(256))
+"""Each byte with its bit order reversed."""
 
 
 def crc16(data: bytes | bytearray | memoryview) -> int:
-    """CRC-16/KERMIT of `data`: reflected polynomial 0x8408, init 0, no final xor
-    (check value of b'123456789': 0x2189)."""
-    crc = 0
-    table = _CRC_TABLE
-    for byte in data:
-        crc = (crc >> 8) ^ table[(crc ^ byte) & 0xFF]
-    return crc
+    """CRC-16/KERMIT of `data`: reflected polynomial 0x8408 (0x1021 LSB first), init 0, no
+    final xor (check value of b'123456789': 0x2189).
+
+    The reflected CRC is the plain (MSB-first) one of the bit-reversed bytes, bit-reversed:
+    `binascii.crc_hqx` computes the plain CRC-16/XMODEM in C.
+    """
+    plain = binascii.crc_hqx(bytes(data).translate(_REVERSED_BITS), 0)
+    return _REVERSED_BITS[plain >> 8] | _REVERSED_BITS[plain & 0xFF] << 8
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,10 +117,8 @@ class FrameDecoder:
                 self.rejected[Rejection.BAD_ETX] += 1
                 pos = start + 1
                 continue
-            body = memoryview(buffer)[start + 2:end - TRAILER_SIZE]
-            crc_ok = crc16(body) == buffer[end - 3] | buffer[end - 2] << 8
-            body.release()
-            if not crc_ok:
+            crc = buffer[end - 3] | buffer[end - 2] << 8
+            if crc16(buffer[start + 2:end - TRAILER_SIZE]) != crc:
                 self.rejected[Rejection.BAD_CRC] += 1
                 pos = start + 1
                 continue
