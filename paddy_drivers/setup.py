@@ -22,6 +22,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cmd_watchdog = paddy_drivers.cmd_watchdog_node:main",
+            "ellipse = paddy_drivers.ellipse_node:main",
         ],
     },
 )

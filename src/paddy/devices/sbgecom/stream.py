@@ -58,8 +58,9 @@ class SbgStream:
     @property
     def rejected(self) -> int:
         """Frames and logs rejected for any reason."""
-        return sum(self.frames.rejected.values()) + self.short_payload + self.unknown_log \
-            + self.bad_ack
+        # by key, not over the Counter's values: another thread may be adding to it
+        framing = sum(self.frames.rejected[r] for r in Rejection)
+        return framing + self.short_payload + self.unknown_log + self.bad_ack
 
     def counts(self) -> dict[str, int]:
         """Accepted frames and logs, bytes in and skipped, and rejections by reason."""
