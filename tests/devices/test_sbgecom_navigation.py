@@ -153,3 +153,24 @@ def test_the_device_clock_wrap_does_not_make_data_stale():
     _epoch(navigator, (1 << 32) - 10_000)
     after_wrap = _epoch(navigator, 40_000, fix_type=None)  # 50 ms later, clock wrapped
     assert after_wrap is not None and after_wrap.rtk is RtkState.FIXED
+
+
+def test_a_nav_epoch_is_placed_only_with_the_attitude_of_its_own_epoch():
+    navigator = Navigator(LEVER_ARM_M, georef=FIELD_FRAME)
+    assert _epoch(navigator, 1_000) is not None
+    # the next epoch's EKF_QUAT was lost: the 50 ms old attitude would turn the lever arm
+    nav = EkfNav(51_000, 0, 0, 0, 0, 0, 0, LAT, LON, 30.0, 25.0, 0, 0, 0, NOMINAL)
+    assert navigator.update(nav) is None and navigator.without_attitude == 1
+
+
+def test_an_imu_sample_waits_for_the_attitude_of_its_epoch_or_goes_without_it():
+    navigator = Navigator(LEVER_ARM_M)
+    quat = EkfQuat(1_000, 1.0, 0.0, 0.0, 0.0, .001, .002, .003, NOMINAL, 0, 0)
+    assert navigator.update(ImuShort.of(1_000, 0x3FF, (0, 0, -9.8), (0, 0, -0.1), 30)) is None
+    paired = navigator.update(quat)
+    assert paired.attitude is not None and paired.angular_velocity == pytest.approx((0, 0, 0.1))
+    assert paired.linear_acceleration == pytest.approx((0, 0, 9.8))  # FLU: +g up at rest
+    # an IMU sample whose attitude never comes goes out without one when the next arrives
+    assert navigator.update(ImuShort.of(6_000, 0x3FF, (0, 0, -9.8), (0, 0, 0), 30)) is None
+    alone = navigator.update(ImuShort.of(11_000, 0x3FF, (0, 0, -9.8), (0, 0, 0), 30))
+    assert alone.time_us == 6_000 and alone.attitude is None

@@ -97,9 +97,11 @@ def test_the_driver_publishes_the_emulated_trajectory_in_ros_conventions(
         assert msg.header.frame_id == "map" and msg.child_frame_id == "base_link"
         assert_on_the_arc(msg)
         assert msg.pose.covariance[0] == pytest.approx(0.01**2, rel=1e-3)  # RTK fixed 1 cm
-    # the fix goes out first, then the odometry of the same epoch, with the same stamp
-    odometry = topics.odometry[-1]
-    fix = next(f for f in reversed(topics.fixes) if f.header.stamp == odometry.header.stamp)
+    # the fix and the odometry of one epoch carry the same stamp
+    fixes = {(f.header.stamp.sec, f.header.stamp.nanosec): f for f in topics.fixes}
+    odometry, fix = next((m, fixes[(m.header.stamp.sec, m.header.stamp.nanosec)])
+                         for m in reversed(topics.odometry)
+                         if (m.header.stamp.sec, m.header.stamp.nanosec) in fixes)
     assert fix.status.status == NavSatStatus.STATUS_GBAS_FIX
     assert fix.position_covariance_type == NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
     # the fix is the INS point: its epoch's rear axle plus the lever arm turned by the yaw

@@ -15,6 +15,7 @@ a `NavigationSolution`, each IMU log into an `ImuSample`.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass
@@ -168,7 +169,7 @@ class Attitude:
 
 @dataclass(frozen=True, slots=True)
 class ImuSample:
-    """One IMU measurement in base_link, with the latest attitude (None before the first)."""
+    """One IMU measurement in base_link, with the attitude of its epoch (None: unknown)."""
 
     time_us: int
     angular_velocity: tuple[float, float, float]
@@ -240,8 +241,10 @@ class Navigator:
     """Latest attitude, IMU sample and GNSS fix; one `NavigationSolution` per EKF_NAV.
 
     `lever_arm_m`: the INS's reporting point in base_link (x, y, z from the rear-axle
-    centre), m. A GNSS fix, attitude or IMU sample older than `timeout_s` (device clock)
-    is not used: no RTK without a fresh fix, no solution without a fresh attitude.
+    centre), m. An EKF_NAV is placed with the attitude (EKF_QUAT, or EKF_EULER) of its own
+    epoch (the same TIME_STAMP; the EKF outputs them together) or not at all: an attitude
+    50 ms old would turn the lever arm by the yaw rate times 50 ms. A GNSS fix or IMU
+    sample older than `timeout_s` (device clock) is not used: no RTK without a fresh fix.
     """
 
     def __init__(self, lever_arm_m: tuple[float, float, float], *,
@@ -252,36 +255,49 @@ class Navigator:
         self.set_georeference(georef)
         self._attitude: Attitude | None = None
         self._imu: ImuSample | None = None
+        self._imu_pending: ImuSample | None = None
+        """The last IMU sample, until the attitude of its epoch comes or the next sample."""
         self._fix: Gps1Pos | None = None
         self.without_attitude = 0
-        """EKF_NAV epochs dropped for want of a fresh attitude."""
+        """EKF_NAV epochs dropped for want of their attitude (rejected, or not output)."""
 
     def set_georeference(self, georef: Georeference | None) -> None:
         """The field's frame (`map`); one without a CRS cannot place lat/lon and is ignored."""
         self.georef = georef if georef is not None and georef.has_crs else None
 
     def update(self, log: Log) -> NavigationSolution | ImuSample | None:
-        """Take one log; a solution for an EKF_NAV, an IMU sample for an IMU log."""
-        if isinstance(log, EkfQuat):
-            r = rotation_of_quaternion(log.q0, log.q1, log.q2, log.q3)
+        """Take one log: a solution for an EKF_NAV; an IMU sample once it has the attitude
+        of its own epoch (whichever of the two came second), or, when the next IMU log
+        comes first, without an orientation (`ImuSample.attitude` None)."""
+        if isinstance(log, EkfQuat | EkfEuler):
+            if isinstance(log, EkfQuat):
+                r = rotation_of_quaternion(log.q0, log.q1, log.q2, log.q3)
+            elif self._attitude is None or self._attitude.time_us != log.time_us:
+                r = rotation_of_euler(log.roll, log.pitch, log.yaw)
+            else:
+                return None  # this epoch's EKF_QUAT gave it already
             self._attitude = Attitude(log.time_us, reframe_attitude(r),
                                       (log.roll_std, log.pitch_std, log.yaw_std),
                                       log.solution_status)
-        elif isinstance(log, EkfEuler):
-            if self._attitude is None or self._attitude.time_us != log.time_us:
-                r = rotation_of_euler(log.roll, log.pitch, log.yaw)
-                self._attitude = Attitude(log.time_us, reframe_attitude(r),
-                                          (log.roll_std, log.pitch_std, log.yaw_std),
-                                          log.solution_status)
-        elif isinstance(log, ImuShort | ImuData):
+            return self._paired_imu()
+        if isinstance(log, ImuShort | ImuData):
             self._imu = ImuSample(log.time_us, flu_from_frd(log.gyro), flu_from_frd(log.accel),
-                                  self._fresh(self._attitude, log.time_us))
-            return self._imu
-        elif isinstance(log, Gps1Pos):
+                                  None)
+            unpaired, self._imu_pending = self._imu_pending, self._imu
+            return self._paired_imu() or unpaired
+        if isinstance(log, Gps1Pos):
             self._fix = log
         elif isinstance(log, EkfNav):
             return self._solution(log)
         return None
+
+    def _paired_imu(self) -> ImuSample | None:
+        """The pending IMU sample with the attitude of its epoch, once that is here."""
+        imu, attitude = self._imu_pending, self._attitude
+        if imu is None or attitude is None or attitude.time_us != imu.time_us:
+            return None
+        self._imu_pending = None
+        return dataclasses.replace(imu, attitude=attitude)
 
     def _fresh(self, item: _Timed | None, time_us: int) -> _Timed | None:
         if item is None or device_dt_s(time_us, item.time_us) > self.timeout_s:
@@ -289,8 +305,8 @@ class Navigator:
         return item
 
     def _solution(self, nav: EkfNav) -> NavigationSolution | None:
-        attitude = self._fresh(self._attitude, nav.time_us)
-        if attitude is None:
+        attitude = self._attitude
+        if attitude is None or attitude.time_us != nav.time_us:
             self.without_attitude += 1
             return None
         fix = self._fresh(self._fix, nav.time_us)
