@@ -277,9 +277,8 @@ class EllipseNode(Node):
         msg.twist.twist.linear = Vector3(x=solution.velocity_body_mps[0],
                                          y=solution.velocity_body_mps[1],
                                          z=solution.velocity_body_mps[2])
-        if solution.angular_velocity is not None:
-            wx, wy, wz = solution.angular_velocity
-            msg.twist.twist.angular = Vector3(x=wx, y=wy, z=wz)
+        wx, wy, wz = solution.angular_velocity
+        msg.twist.twist.angular = Vector3(x=wx, y=wy, z=wz)
         ve, vn, vu = solution.velocity_std_enu_mps
         horizontal = max(ve, vn)
         msg.twist.covariance = _diagonal6(horizontal, horizontal, vu, 0.0, 0.0, 0.0)
@@ -338,6 +337,7 @@ class EllipseNode(Node):
         values.update(rejected=self._stream.rejected, acks_ok=self._acks["ok"],
                       acks_refused=self._acks["refused"],
                       without_attitude=self._navigator.without_attitude,
+                      without_imu=self._navigator.without_imu,
                       rtk=solution.rtk.value if solution else "none",
                       solution_mode=solution.mode.name if solution else "none",
                       solution_valid=str(bool(solution and solution.valid)).lower(),

@@ -174,3 +174,11 @@ def test_an_imu_sample_waits_for_the_attitude_of_its_epoch_or_goes_without_it():
     assert navigator.update(ImuShort.of(6_000, 0x3FF, (0, 0, -9.8), (0, 0, 0), 30)) is None
     alone = navigator.update(ImuShort.of(11_000, 0x3FF, (0, 0, -9.8), (0, 0, 0), 30))
     assert alone.time_us == 6_000 and alone.attitude is None
+
+
+def test_a_nav_epoch_without_a_fresh_imu_sample_is_dropped():
+    navigator = Navigator(LEVER_ARM_M, georef=FIELD_FRAME)
+    quat = EkfQuat(1_000, 1.0, 0.0, 0.0, 0.0, .001, .002, .003, NOMINAL, 0, 0)
+    navigator.update(quat)
+    nav = EkfNav(1_000, 0, 0, 0, 0, 0, 0, LAT, LON, 30.0, 25.0, 0, 0, 0, NOMINAL)
+    assert navigator.update(nav) is None and navigator.without_imu == 1

@@ -212,8 +212,8 @@ class NavigationSolution:
     velocity_body_mps: tuple[float, float, float]
     """Velocity of the rear-axle centre in base_link (x = signed forward speed), m/s."""
     velocity_std_enu_mps: tuple[float, float, float]
-    angular_velocity: tuple[float, float, float] | None
-    """rad/s, base_link; None without a fresh IMU sample."""
+    angular_velocity: tuple[float, float, float]
+    """rad/s, base_link, of the latest IMU sample."""
     pose: MapPose | None
     """The rear-axle centre in `map`; None while the map frame is unknown."""
 
@@ -244,7 +244,8 @@ class Navigator:
     centre), m. An EKF_NAV is placed with the attitude (EKF_QUAT, or EKF_EULER) of its own
     epoch (the same TIME_STAMP; the EKF outputs them together) or not at all: an attitude
     50 ms old would turn the lever arm by the yaw rate times 50 ms. A GNSS fix or IMU
-    sample older than `timeout_s` (device clock) is not used: no RTK without a fresh fix.
+    sample older than `timeout_s` (device clock) is not used: no RTK without a fresh fix,
+    no solution without a fresh IMU sample.
     """
 
     def __init__(self, lever_arm_m: tuple[float, float, float], *,
@@ -260,6 +261,9 @@ class Navigator:
         self._fix: Gps1Pos | None = None
         self.without_attitude = 0
         """EKF_NAV epochs dropped for want of their attitude (rejected, or not output)."""
+        self.without_imu = 0
+        """EKF_NAV epochs dropped for want of a fresh IMU sample (the rear axle's velocity
+        needs the rate)."""
 
     def set_georeference(self, georef: Georeference | None) -> None:
         """The field's frame (`map`); one without a CRS cannot place lat/lon and is ignored."""
@@ -309,14 +313,17 @@ class Navigator:
         if attitude is None or attitude.time_us != nav.time_us:
             self.without_attitude += 1
             return None
-        fix = self._fresh(self._fix, nav.time_us)
         imu = self._fresh(self._imu, nav.time_us)
+        if imu is None:
+            self.without_imu += 1
+            return None
+        fix = self._fresh(self._fix, nav.time_us)
         rotation = attitude.rotation
         lever_enu = rotation @ self.lever_arm_m
         velocity_enu = np.array([nav.velocity_e, nav.velocity_n, -nav.velocity_d])
-        velocity_body = rotation.T @ velocity_enu
-        if imu is not None:  # the rear axle moves as the INS point less omega x lever
-            velocity_body = velocity_body - np.cross(imu.angular_velocity, self.lever_arm_m)
+        # the rear axle moves as the INS point less omega x lever
+        velocity_body = rotation.T @ velocity_enu - np.cross(imu.angular_velocity,
+                                                             self.lever_arm_m)
         pose = None
         if self.georef is not None:
             xy = self.georef.from_lonlat(np.array([nav.longitude_deg]),
@@ -336,6 +343,6 @@ class Navigator:
             velocity_body_mps=(float(velocity_body[0]), float(velocity_body[1]),
                                float(velocity_body[2])),
             velocity_std_enu_mps=(nav.velocity_e_std, nav.velocity_n_std, nav.velocity_d_std),
-            angular_velocity=None if imu is None else imu.angular_velocity,
+            angular_velocity=imu.angular_velocity,
             pose=pose,
         )
