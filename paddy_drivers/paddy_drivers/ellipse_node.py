@@ -95,9 +95,9 @@ class EllipseNodeConfig:
     """IMU_SHORT rate asked for; 200 Hz divided by a whole number."""
     crs: str = ""
     """Projected CRS of the map frame until a route gives one ('' = unknown: no odometry)."""
-    origin_easting: float = 0.0
+    origin_easting: float = field(default=0.0, metadata={"range": (-1e8, 1e8)})
     """Map origin in `crs`, m (with `crs`)."""
-    origin_northing: float = 0.0
+    origin_northing: float = field(default=0.0, metadata={"range": (-1e8, 1e8)})
     """Map origin in `crs`, m (with `crs`)."""
     map_frame: str = "map"
     """Frame of ins/odometry."""

@@ -4,6 +4,7 @@ corrupt frames are counted, never published."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -11,12 +12,16 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import quaternion_to_yaw
+from paddy_drivers.ellipse_node import EllipseNodeConfig
 from paddy_msgs.msg import Route as RouteMsg
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 
 from paddy.devices.emulators.ellipse import Arc, EllipseConfig, EllipseEmulator, PtyEllipse
+from paddy.devices.sbgecom.commands import OutputRate
+from paddy.devices.sbgecom.logs import LogId
 from paddy.devices.sbgecom.navigation import RtkState
+from paddy.errors import ConfigError
 from paddy.geo import Georeference
 from paddy.machine import default_machine
 
@@ -181,3 +186,31 @@ def test_corrupt_frames_are_counted_and_nothing_from_them_is_published(
                       and int(topics.status[-1]["rejected_bad_crc"]) > 10)
     assert device.emulator.corrupted > 10
     assert not graph.failed()
+
+
+# --- the node's config (no graph) --------------------------------------------------------
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"baud": 100_000}, "baud 100000 is not one of the Ellipse's"),
+    ({"nav_rate_hz": 30.0}, "nav_rate_hz 30 Hz is not an Ellipse output rate"),
+    ({"output_port": "F"}, "output_port 'F' is not one of A-E"),
+    ({"crs": "EPSG:4326"}, "crs: CRS 'EPSG:4326'"),
+])
+def test_the_config_refuses_what_the_ellipse_cannot_do(changes, message):
+    with pytest.raises(ConfigError, match=message):
+        EllipseNodeConfig(**changes)
+
+
+@pytest.mark.parametrize("f", [f for f in dataclasses.fields(EllipseNodeConfig)
+                               if "range" in f.metadata], ids=lambda f: f.name)
+def test_both_ends_of_each_parameter_range_build(f):
+    for end in f.metadata["range"]:
+        EllipseNodeConfig(**{f.name: type(getattr(EllipseNodeConfig(), f.name))(end)})
+
+
+def test_the_driver_asks_for_its_logs_at_the_configured_rates():
+    outputs = {conf.msg_id: conf.rate for conf in
+               EllipseNodeConfig(nav_rate_hz=50.0, imu_rate_hz=200.0).outputs()}
+    assert outputs == {LogId.EKF_NAV: OutputRate.HZ_50, LogId.EKF_QUAT: OutputRate.HZ_50,
+                       LogId.EKF_EULER: OutputRate.HZ_50, LogId.IMU_SHORT: OutputRate.HZ_200,
+                       LogId.GPS1_POS: OutputRate.NEW_DATA, LogId.STATUS: OutputRate.HZ_1}

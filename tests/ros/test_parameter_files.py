@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import yaml
 from paddy_bridge.node import parameter_spec
+from paddy_drivers.ellipse_node import EllipseNodeConfig
 from paddy_planner.planner_node import PlannerLimits
 
 from paddy.devices.watchdog import WatchdogConfig
@@ -21,6 +22,7 @@ FILES = [
     # (parameter file, node name, prefix of the configs' parameters, config classes)
     ("paddy_tracker/config/tracker.yaml", "tracker", "", (TrackerConfig,)),
     ("paddy_drivers/config/cmd_watchdog.yaml", "cmd_watchdog", "", (WatchdogConfig,)),
+    ("paddy_drivers/config/ellipse.yaml", "ellipse", "", (EllipseNodeConfig,)),
     ("paddy_planner/config/planner.yaml", "planner", "", (PlanRequest, PlannerLimits)),
     ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", (GnssInsConfig,)),
 ]
