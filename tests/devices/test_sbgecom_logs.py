@@ -118,3 +118,12 @@ def test_any_minimum_payload_reencodes_to_its_bytes(log_id, data):
     log = decode_log(Frame(log_id, LOG_ECOM_0, payload))
     assume(not any(isinstance(v, float) and math.isnan(v) for v in dataclasses.astuple(log)))
     assert log.encode_payload() == payload
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from([*LOG_TYPES, 0, 48, 255]), st.sampled_from([0, 1, 16]),
+                          st.binary(max_size=100)), max_size=12))
+def test_any_valid_frames_are_decoded_or_counted_never_raised(frames):
+    stream = SbgStream()
+    out = stream.feed(b"".join(Frame(i, c, p).encode() for i, c, p in frames))
+    assert len(out) + stream.rejected == len(frames)

@@ -84,6 +84,8 @@ DEFAULT_RATES: dict[LogId, OutputRate] = {
 OUTPUT_ORDER = (LogId.STATUS, LogId.UTC_TIME, LogId.IMU_SHORT, LogId.GPS1_POS, LogId.GPS1_VEL,
                 LogId.GPS1_HDT, LogId.EKF_EULER, LogId.EKF_QUAT, LogId.EKF_NAV)
 """Order of the logs of one instant: the sensors first, the EKF solution last."""
+UTC_STATUS_VALID = 1 | 3 << 1 | 1 << 5 | 2 << 6
+"""UTC_TIME TIME_STATUS: PPS present, clock valid, UTC synchronised, leap seconds known."""
 SBG_INVALID_PARAMETER = 9
 """sbgECom error code the emulator answers a command it cannot carry out with."""
 SOLUTION_NOMINAL = (SolutionMode.NAV_POSITION | ATTITUDE_VALID | HEADING_VALID | VELOCITY_VALID
@@ -162,10 +164,13 @@ class EllipseEmulator:
         return out
 
     def _configure(self, conf: OutputConf) -> int:
-        if conf.msg_class != LOG_ECOM_0 or conf.msg_id not in LogId._value2member_map_:
+        try:
+            log = LogId(conf.msg_id)
+        except ValueError:
+            return SBG_INVALID_PARAMETER
+        if conf.msg_class != LOG_ECOM_0:
             return SBG_INVALID_PARAMETER
         if conf.port == self.config.port:
-            log = LogId(conf.msg_id)
             if conf.rate is OutputRate.DISABLED:
                 self.rates.pop(log, None)
             else:
@@ -231,7 +236,7 @@ class EllipseEmulator:
         roll_ned, pitch_ned, yaw_ned = euler_of_rotation(r_ned)
         builders: dict[LogId, Callable[[], Log]] = {
             LogId.STATUS: lambda: Status(t_us, 0x7F, 0, 0x1F, 0x0F, 0, 0),
-            LogId.UTC_TIME: lambda: UtcTime(t_us, 0b1_0100_1_0111, 2026, 1, 1, 0, 0, 0, 0,
+            LogId.UTC_TIME: lambda: UtcTime(t_us, UTC_STATUS_VALID, 2026, 1, 1, 0, 0, 0, 0,
                                             tow_ms),
             LogId.IMU_SHORT: lambda: ImuShort.of(
                 t_us, 0x3FF, tuple(FRD_FROM_FLU @ accel_flu), tuple(FRD_FROM_FLU @ omega), 35.0),
