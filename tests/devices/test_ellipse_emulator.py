@@ -114,7 +114,7 @@ def test_the_emulator_over_a_pty_is_read_with_pyserial(tmp_path):
         assert stream.rejected == 0
     finally:
         port.close()
-        device.close()
+        device.vanish()
 
 
 def test_a_vanished_pty_fails_the_reader_and_returns_at_the_same_path(tmp_path):
@@ -134,4 +134,4 @@ def test_a_vanished_pty_fails_the_reader_and_returns_at_the_same_path(tmp_path):
         assert SbgStream().feed(port.read(4096))
     finally:
         port.close()
-        device.close()
+        device.vanish()

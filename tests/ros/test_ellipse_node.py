@@ -75,7 +75,7 @@ def ellipse(tmp_path):
     yield start
     for device, streamer in devices:
         streamer.stop()
-        device.close()
+        device.vanish()
 
 
 def assert_on_the_arc(msg: Odometry) -> None:

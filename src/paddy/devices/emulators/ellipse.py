@@ -320,9 +320,6 @@ class PtyEllipse:
                     os.close(fd)
         self._master = self._slave = None
 
-    def close(self) -> None:
-        self.vanish()
-
     def step(self, pose: PoseSample, *, yaw_rate: float = 0.0, roll: float = 0.0,
              pitch: float = 0.0) -> int:
         """One instant: answer the commands received, then write the logs due at

@@ -45,7 +45,7 @@ FRD_FROM_FLU = np.diag([1.0, -1.0, -1.0])
 """Also FLU_FROM_FRD (its own inverse)."""
 _Enum = TypeVar("_Enum", bound=enum.Enum)
 _D = TypeVar("_D")
-_Timed = TypeVar("_Timed", "Attitude", "ImuSample", Gps1Pos)
+_Timed = TypeVar("_Timed", "ImuSample", Gps1Pos)
 DEVICE_CLOCK_WRAP_US = 1 << 32
 """The Ellipse's TIME_STAMP is a u32 of microseconds."""
 
