@@ -20,6 +20,7 @@ NODES = [
     ("paddy_tracker", "tracker", "tracker ready"),
     ("paddy_sim", "simulator", "simulating"),
     ("paddy_drivers", "cmd_watchdog", "watching"),
+    ("paddy_drivers", "ellipse", "Ellipse-D on"),  # its port absent: it waits, reports
 ]
 
 
