@@ -16,7 +16,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>python3-serial</exec_depend>
+  <!-- python-can, cantools and pyserial come from PyPI with paddy's `devices` extra -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "cmd_watchdog = paddy_drivers.cmd_watchdog_node:main",
             "ellipse = paddy_drivers.ellipse_node:main",
+            "eps = paddy_drivers.eps_node:main",
         ],
     },
 )

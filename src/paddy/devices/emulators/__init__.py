@@ -1,1 +1,1 @@
-"""Device emulators: the tractor's devices in software, speaking their real wire protocols."""
+"""Emulated devices that speak the real wire protocols, for tests and hardware-in-the-loop runs."""
