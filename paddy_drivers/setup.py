@@ -22,6 +22,8 @@ setup(
     entry_points={
         "console_scripts": [
             "cmd_watchdog = paddy_drivers.cmd_watchdog_node:main",
+            "ellipse = paddy_drivers.ellipse_node:main",
+            "eps = paddy_drivers.eps_node:main",
             "throttle = paddy_drivers.throttle_node:main",
         ],
     },

@@ -1,2 +1,1 @@
-"""Device emulators: the tractor's devices answering with their real bytes, for tests and
-hardware-in-the-loop runs without the hardware."""
+"""Emulated devices that speak the real wire protocols, for tests and hardware-in-the-loop runs."""
