@@ -9,8 +9,10 @@ import dataclasses
 import pytest
 
 from paddy.devices.can_bus import CanBusConfig
+from paddy.devices.dynamixel.client import BusConfig
 from paddy.devices.emulators.eps_board import EpsBoardConfig
 from paddy.devices.eps.steering import EpsConfig
+from paddy.devices.throttle import ThrottleConfig
 from paddy.devices.watchdog import WatchdogConfig
 from paddy.planning.request import PlanRequest
 from paddy.sim.scenario import SimConfig
@@ -19,7 +21,8 @@ from paddy.sim.vehicle import SOILS, SoilCondition
 from paddy.tracking.tracker import TrackerConfig
 
 CONFIGS = [TrackerConfig(), WatchdogConfig(), GnssInsConfig(), SimConfig(), PlanRequest(),
-           EpsConfig(), CanBusConfig(), EpsBoardConfig(), *SOILS.values()]
+           EpsConfig(), CanBusConfig(), EpsBoardConfig(), BusConfig(), ThrottleConfig(),
+           *SOILS.values()]
 RANGED = [
     pytest.param(config, f, id=f"{type(config).__name__}.{f.name}"
                  + (f"[{config.name}]" if isinstance(config, SoilCondition) else ""))
@@ -39,7 +42,8 @@ def test_a_fields_range_holds_its_default_and_both_ends_build(config, field):
 
 @pytest.mark.parametrize(
     "config", [TrackerConfig, WatchdogConfig, GnssInsConfig, SimConfig, PlanRequest,
-               EpsConfig, CanBusConfig, EpsBoardConfig, SoilCondition])
+               EpsConfig, CanBusConfig, EpsBoardConfig, BusConfig, ThrottleConfig,
+               SoilCondition])
 def test_every_numeric_field_has_a_range(config):
     # left without: the optional fields (None = automatic, NaN over ROS, which no range
     # holds) and tuples of fault intervals; the machine's geometry is no config's field
