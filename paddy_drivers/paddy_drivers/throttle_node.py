@@ -1,7 +1,8 @@
 """throttle: the hand-throttle servo (Dynamixel MX-106R on RS-485) as a ROS node.
 
 Subscribes `cmd_safe` (paddy_msgs/VehicleCommand: `throttle` 0..1; `safe_stop` -> idle) and
-writes the servo's goal at `watchdog.rate_hz`: the command's throttle while fresh, idle (the
+writes the servo's goal on each command and at least at `watchdog.rate_hz`
+(`paddy_drivers.device.DriverSafety`): the command's throttle while fresh, idle (the
 safe state) before the first, once one is older than `watchdog.timeout_s` (latched until
 `~/enable`, std_srvs/Trigger) and after a servo fault. Publishes the servo on `joint_states`
 (sensor_msgs/JointState, joint `throttle_servo`: position rad on the servo's 0..2 pi scale,
@@ -66,7 +67,8 @@ class ThrottleNode(Node):
         self._safety.feed(msg)
 
     def _act(self, command: VehicleCommand | None) -> None:
-        """One cycle at the watchdog's rate: the goal (None or safe_stop: idle), read back."""
+        """One cycle, for each command or at the watchdog's rate without one: the goal (None
+        or safe_stop: idle) written, the servo read back."""
         throttle = None if command is None or command.safe_stop else command.throttle
         reading = self._driver.step(throttle)
         faults = self._faults_of(self._driver.reading)  # the last good one: no flapping
