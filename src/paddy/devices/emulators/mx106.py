@@ -94,6 +94,8 @@ class Mx106:
         self.temperature_c = temperature_c
         self.overload = False
         """An injected overload: load beyond the maximum torque (see `advance`)."""
+        self.goal_writes = 0
+        """Goal positions written (a simulator tells a fresh command by it)."""
         self.clock_s = 0.0
         self._memory = bytearray(self.table.size)
         for name, register in self.table.registers.items():
@@ -114,6 +116,11 @@ class Mx106:
     @property
     def position_rad(self) -> float:
         return self._position_ticks * RAD_PER_TICK
+
+    @property
+    def goal_rad(self) -> float:
+        """The goal position written last, rad."""
+        return self.get("goal_position") * RAD_PER_TICK
 
     @property
     def torque_on(self) -> bool:
@@ -300,6 +307,8 @@ class Mx106:
         if register is self.table["torque_enable"]:
             self._last_instruction_s = self.clock_s
             self._shut_down_on_faults()
+        if register is self.table["goal_position"]:
+            self.goal_writes += 1
 
     def _reboot(self) -> None:
         """P2 REBOOT: RAM back to its power-up values (goal at the present position),
