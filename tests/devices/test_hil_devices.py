@@ -90,7 +90,7 @@ def test_the_drivers_writes_answer_a_period_and_become_the_plants_command(rig):
 
 
 def test_a_board_that_is_not_steering_leaves_the_wheels_held(rig):
-    _, devices, eps, host, throttle, _ = rig
+    _, devices, eps, host, _, _ = rig
     _period(devices, 0)
     host.send(eps.command_frame(None, 0.0))  # no board status yet: not enabled
     command = devices.command(VehicleCommand(steering_rad=0.3))
