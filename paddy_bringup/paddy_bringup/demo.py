@@ -64,7 +64,7 @@ from paddy.tracking.tracker import TrackerConfig
 
 NODES = ("planner", "simulator", "cmd_watchdog", "tracker")
 """The nodes of sim.launch.yaml."""
-TOPICS = ("ins/odometry", "joint_states", "tracking_status")
+TOPICS = ("ins/odometry", "sim/joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
 CHECK_S = 0.02
 """How often (wall clock) the demo's conditions are checked while its executor spins."""
@@ -104,7 +104,7 @@ class DemoClient(Node):
         self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
                                                   qos_profile_sensor_data)
         self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100, raw=True)
-        self.create_subscription(JointState, "joint_states", self._on_joints, 100, raw=True)
+        self.create_subscription(JointState, "sim/joint_states", self._on_joints, 100, raw=True)
         self.create_subscription(TrackingStatus, "tracking_status", self._on_status, 100)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
@@ -117,7 +117,7 @@ class DemoClient(Node):
         self.seen["ins/odometry"] += 1
 
     def _on_joints(self, data: bytes) -> None:
-        self.seen["joint_states"] += 1
+        self.seen["sim/joint_states"] += 1
         if self.recording:
             self.joints.append(data)
 

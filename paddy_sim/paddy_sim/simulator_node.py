@@ -10,7 +10,8 @@ Publishes (as the Ellipse driver does, so the tracker cannot tell them apart)
   ins/imu          sensor_msgs/Imu
 and, from the simulator only,
   sim/ground_truth nav_msgs/Odometry     the true pose
-  joint_states     sensor_msgs/JointState front_wheel_steer (rad), hitch and wings (0/1)
+  sim/joint_states sensor_msgs/JointState front_wheel_steer (rad), hitch and wings (0/1),
+                   true; also on joint_states, as the drivers would, but with `devices`
   /clock           rosgraph_msgs/Clock   when `publish_clock` (run with use_sim_time)
   /diagnostics     diagnostic_msgs/DiagnosticArray (1 Hz): the machine simulated
 Parameters
@@ -19,6 +20,12 @@ Parameters
 Services
   ~/set_rtk_fixed  std_srvs/SetBool  (false: an RTK outage from now on)
   ~/set_dropout    std_srvs/SetBool  (true: no GNSS/INS output from now on)
+
+With `devices` (hardware in the loop, `paddy.sim.hil`) the GNSS/INS goes out as an emulated
+Ellipse-D's bytes on a pseudo-terminal, not as ins/*, and the steering and the throttle the
+plant acts on are what the eps and throttle drivers wrote to the emulated EPS board and
+servo; `cmd` then gives only what no driver carries (direction, hitch, wings), and in
+lockstep a period is answered when the command has come and both devices were written.
 
 Simulated time advances one sensor period per tick; the ticks run at most `rate_factor`
 times faster than real time. In lockstep the command answering a period's sample starts the
@@ -32,7 +39,7 @@ import dataclasses
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from geometry_msgs.msg import Vector3
@@ -52,6 +59,8 @@ from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.machine import ROTARY
 from paddy.signals import PoseSample
+from paddy.signals import VehicleCommand as PlantCommand
+from paddy.sim.hil import HilConfig, HilDevices
 from paddy.sim.plant import Plant
 from paddy.sim.scenario import SimConfig, start_state
 from paddy.sim.sensors import GnssInsConfig
@@ -60,6 +69,11 @@ from paddy.sim.vehicle import SOILS, Soil, VehicleState
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 JOINTS = ["front_wheel_steer", "hitch", "wings"]
 """`joint_states` names: front-wheel angle (rad), hitch and wings (0/1)."""
+HIL_SWITCH_INTERVAL_S = 0.0005
+"""With `devices`, the interpreter's thread switch interval (Python's default is 5 ms)."""
+DEVICE_POLL_S = 0.0005
+"""With `devices`, how often (wall clock) the emulated devices are checked for the drivers'
+writes that answer a period."""
 LOCKSTEP_TIMER_S = 0.01
 """In lockstep, the timer's period at most this short (answers, not the timer, drive the
 ticks; a timer as fast as `rate_factor` would keep a core busy)."""
@@ -94,6 +108,9 @@ class SimulatorNodeConfig:
     runs that agree with the in-process simulation)."""
     answer_timeout_s: float = 0.5
     """In lockstep, wall-clock seconds to wait for that command before simulating on."""
+    devices: bool = field(default=False, metadata={"read_only": True})
+    """Hardware in the loop: the GNSS/INS, steering and throttle through emulated devices
+    (`hil.*` parameters) that the drivers talk to (`paddy.sim.hil`)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.rate_factor) and 0.0 < self.rate_factor <= 1000.0):
@@ -122,6 +139,18 @@ class SimulatorNode(Node):
         self._start_at_route = p.start_at_route
         start = VehicleState(x=p.initial_x, y=p.initial_y, heading=p.initial_yaw)
         self._plant = Plant(self._config.vehicle, sensors, start, seed=p.seed)
+        self._hil: HilDevices | None = None
+        if p.devices:
+            hil = ConfigParameters(self, HilConfig, prefix="hil.").config
+            self._hil = HilDevices(machine, hil, start)
+            # the emulators answer the drivers from this process's threads: within their
+            # reply timeouts only if the executor's thread hands the interpreter over soon
+            sys.setswitchinterval(HIL_SWITCH_INTERVAL_S)
+            self.get_logger().info(
+                f"devices emulated: Ellipse-D at {hil.ellipse_port}, servo at {hil.servo_port}, "
+                f"EPS board on {hil.can.interface} {hil.can.channel}")
+        self._received: tuple[PlantCommand, float, float] | None = None
+        """With devices: (command received, its stamp, wall time) awaiting the devices."""
         self._georef: Georeference | None = None
         self._covariance = {fixed: self._covariances(fixed) for fixed in (True, False)}
         self._lockstep, self._answer_timeout_s = p.lockstep, p.answer_timeout_s
@@ -148,7 +177,9 @@ class SimulatorNode(Node):
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
         self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
-        self._joints = self.create_publisher(JointState, "joint_states", 10)
+        self._joints = [self.create_publisher(JointState, "sim/joint_states", 10)]
+        if self._hil is None:
+            self._joints.append(self.create_publisher(JointState, "joint_states", 10))
         self._clock_pub = (
             self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
         )
@@ -157,6 +188,8 @@ class SimulatorNode(Node):
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
         self.create_timer(timer_s, self._tick)
+        self._device_poll = self.create_timer(DEVICE_POLL_S, self._answer_from_devices)
+        self._device_poll.cancel()
         self.get_logger().info(
             f"simulating a {p.soil.value} paddy at {p.rate_factor:g}x real time, "
             f"GNSS/INS at {sensors.rate_hz:g} Hz"
@@ -165,9 +198,33 @@ class SimulatorNode(Node):
     # --- inputs --------------------------------------------------------------------------
 
     def _on_command(self, msg: VehicleCommand) -> None:
-        command = command_from_msg(msg)
+        if self._hil is None:
+            self._take(command_from_msg(msg), stamp_to_s(msg.header.stamp))
+            return
+        self._received = (command_from_msg(msg), stamp_to_s(msg.header.stamp), time.monotonic())
+        self._answer_from_devices()
+
+    def _answer_from_devices(self) -> None:
+        """With devices: take the command received once the drivers have written both
+        devices for this period (or after `answer_timeout_s`), as the devices have it."""
+        if self._received is None or self._hil is None:
+            self._device_poll.cancel()
+            return
+        command, stamp, since = self._received
+        waiting = self._awaiting is not None and stamp >= self._awaiting[0] - 1e-6
+        if (waiting and not self._hil.answered()
+                and time.monotonic() - since < self._answer_timeout_s):
+            if self._device_poll.is_canceled():
+                self._device_poll.reset()
+            return
+        self._device_poll.cancel()
+        self._received = None
+        self._take(self._hil.command(command), stamp)
+
+    def _take(self, command: PlantCommand, stamp_s: float) -> None:
+        """A command for the plant, answering the period's sample if its stamp is that one's."""
         awaiting = self._awaiting
-        answer = awaiting is not None and stamp_to_s(msg.header.stamp) >= awaiting[0] - 1e-6
+        answer = awaiting is not None and stamp_s >= awaiting[0] - 1e-6
         if self._route_start is not None and not command.safe_stop:
             # the drive begins: the plant starts afresh here, as `simulate` starts it with
             # the tracker, so the two draw the same noise from the seed (this period dropped)
@@ -188,6 +245,8 @@ class SimulatorNode(Node):
         self._georef = (
             Georeference(msg.origin_easting, msg.origin_northing, msg.crs) if msg.crs else None
         )
+        if self._hil is not None and self._georef is not None:
+            self._hil.set_georeference(self._georef)
         if not self._start_at_route:
             return
         try:
@@ -246,15 +305,19 @@ class SimulatorNode(Node):
             self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(
                 int(self._plant.now_s * 1e9), 1_000_000_000)
             self._clock_pub.publish(self._clock_msg)
-        if sample is not None:
+        if self._hil is not None:
+            self._hil.sense(truth, sample, self._plant.sensor_config.period_s)
+        elif sample is not None:
             self._publish_sample(sample)
         if self._truth.get_subscription_count():
             self._publish_odometry(self._truth, self._truth_msg, truth.t, truth.x, truth.y,
                                    truth.heading, truth.speed)
-        if self._joints.get_subscription_count():
+        joints = [p for p in self._joints if p.get_subscription_count()]
+        if joints:
             self._stamp(self._joint_msg.header, truth.t)
             self._joint_msg.position = [truth.steer, float(truth.hitch), float(truth.wings)]
-            self._joints.publish(self._joint_msg)
+            for publisher in joints:
+                publisher.publish(self._joint_msg)
         # Pace at rate_factor on average; a late tick may catch up by one period.
         self._next_tick_wall = max(self._next_tick_wall + self._wall_period_s,
                                    now - self._wall_period_s)
@@ -298,6 +361,11 @@ class SimulatorNode(Node):
         msg.twist.twist.linear.x = speed
         msg.twist.twist.angular.z = self._plant.state.yaw_rate
         publisher.publish(msg)
+
+    def destroy_node(self) -> None:
+        if self._hil is not None:
+            self._hil.close()  # the emulated devices unplugged
+        super().destroy_node()
 
     def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
         """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""

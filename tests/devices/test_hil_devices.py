@@ -35,8 +35,10 @@ def rig(tmp_path):
     channel = f"hil-test-{next(_channels)}"
     config = HilConfig(ellipse_port=str(tmp_path / "ellipse"),
                        servo_port=str(tmp_path / "throttle"),
-                       can=CanBusConfig(interface="virtual", channel=channel))
-    with HilDevices(machine, FIELD_FRAME, config, VehicleState(steer=0.1)) as devices:
+                       can=CanBusConfig(interface="virtual", channel=channel),
+                       crs=FIELD_FRAME.crs, origin_easting=FIELD_FRAME.origin_e,
+                       origin_northing=FIELD_FRAME.origin_n)
+    with HilDevices(machine, config, VehicleState(steer=0.1)) as devices:
         eps = EpsSteering(EpsConfig(), machine)
         host = open_bus(CanBusConfig(interface="virtual", channel=channel),
                         bitrate_bps=500_000, can_filters=eps.protocol.status.can_filters)

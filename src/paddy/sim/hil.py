@@ -49,6 +49,13 @@ class HilConfig:
     servo_protocol: int = field(default=1, metadata={"range": (1, 2), "read_only": True})
     """Dynamixel protocol the emulated servo speaks (1: as shipped)."""
     servo_id: int = field(default=1, metadata={"range": (0, 252), "read_only": True})
+    crs: str = field(default="EPSG:5186", metadata={"read_only": True})
+    """Projected CRS of the map frame until a route gives one (the Ellipse speaks latitude
+    and longitude; the ellipse driver must be given the same frame)."""
+    origin_easting: float = field(default=200_000.0, metadata={"range": (-1e8, 1e8)})
+    """Map origin in `crs`, m (by default the projection's own: 38 N, 127 E)."""
+    origin_northing: float = field(default=600_000.0, metadata={"range": (-1e8, 1e8)})
+    """Map origin in `crs`, m."""
     can: CanBusConfig = field(default_factory=lambda: CanBusConfig(
         interface="udp_multicast", channel=HIL_CAN_GROUP))
     """The EPS board's bus (udp_multicast: the eps driver runs in another process)."""
@@ -56,12 +63,12 @@ class HilConfig:
 
 class HilDevices:
     """The Ellipse-D, the EPS board and the throttle servo of `machine`, emulated; positions
-    in the map frame of `georef` (it needs a CRS: the Ellipse speaks latitude and longitude).
-    A context manager: `close()` unplugs them."""
+    in the map frame of `config` until `set_georeference`. A context manager: `close()`
+    unplugs them."""
 
-    def __init__(self, machine: Machine, georef: Georeference, config: HilConfig,
-                 start: VehicleState) -> None:
+    def __init__(self, machine: Machine, config: HilConfig, start: VehicleState) -> None:
         self.machine = machine
+        georef = Georeference(config.origin_easting, config.origin_northing, config.crs)
         for port in (config.ellipse_port, config.servo_port):
             Path(port).parent.mkdir(parents=True, exist_ok=True)
         self.ellipse = PtyEllipse(EllipseEmulator(georef, machine.ins.lever_arm_m),
@@ -85,6 +92,10 @@ class HilDevices:
         self.servo.stop()
         self.ellipse.vanish()
         self._bus.shutdown()
+
+    def set_georeference(self, georef: Georeference) -> None:
+        """The map frame from now on (a route's; it must have a CRS)."""
+        self.ellipse.emulator.georef = georef
 
     def sense(self, truth: VehicleState, sample: PoseSample | None, period_s: float) -> None:
         """One sensor period begins: the devices move on by `period_s` (the board measuring
