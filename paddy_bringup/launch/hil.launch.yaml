@@ -57,6 +57,7 @@ launch:
     - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "true"}
     - {name: port, value: "$(var device_dir)/ellipse"}
+    - {name: time_reference, value: "ins_utc"}  # the emulated UTC is the simulated clock
     - {name: crs, value: "$(var crs)"}
     - {name: origin_easting, value: "$(var origin_easting)"}
     - {name: origin_northing, value: "$(var origin_northing)"}

@@ -27,7 +27,7 @@ import random
 import signal
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,8 +62,6 @@ from paddy.sim.vehicle import SOILS, Soil, VehicleConfig, VehicleState
 from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
 
-NODES = ("planner", "simulator", "cmd_watchdog", "tracker")
-"""The nodes of sim.launch.yaml."""
 TOPICS = ("ins/odometry", "sim/joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
 CHECK_S = 0.02
@@ -88,8 +86,10 @@ def say(text: str) -> None:
 class DemoClient(Node):
     """Talks to the graph like the tablet would, and records what the tractor did."""
 
-    def __init__(self) -> None:
+    def __init__(self, nodes: Sequence[str]) -> None:
         super().__init__("paddy_demo")
+        self.nodes = tuple(nodes)
+        """The graph's nodes (those of the launch file)."""
         self.seen = dict.fromkeys(TOPICS, 0)
         self.status: TrackingStatus | None = None
         self.recording = False
@@ -234,10 +234,10 @@ class DemoClient(Node):
     # --- the run -------------------------------------------------------------------------
 
     def wait_for_graph(self) -> None:
-        if not self.spin_until(lambda: set(NODES) <= self.node_names(), 60.0):
-            raise PaddyError(f"nodes missing: {sorted(set(NODES) - self.node_names())}")
+        if not self.spin_until(lambda: set(self.nodes) <= self.node_names(), 60.0):
+            raise PaddyError(f"nodes missing: {sorted(set(self.nodes) - self.node_names())}")
         say(f"nodes see each other: {', '.join(sorted(self.node_names()))}")
-        for node in NODES:
+        for node in self.nodes:
             self.spin_until(lambda node=node: bool(self.publishing(node)), 10.0)
             say(f"  {node:12s} publishes {', '.join(self.publishing(node))}")
         talking = self.spin_until(lambda: all(self.seen.values()), 30.0)
@@ -261,6 +261,19 @@ class DemoClient(Node):
             raise PaddyError("the simulator did not place the tractor at the route's start")
         return route
 
+    def enable_drivers(self) -> None:
+        """Enable every driver that waits to be (`~/enable`, std_srvs/Trigger): as the
+        operator does before the tractor may move (a driver's watchdog latches its safe
+        state at start-up and whenever commands stop)."""
+        for node in self.nodes:
+            name = f"/{node}/enable"
+            if name not in dict(self.get_service_names_and_types()):
+                continue
+            response = self.call(self.create_client(Trigger, name), Trigger.Request())
+            if not response.success:
+                raise PaddyError(f"{node} could not be enabled: {response.message}")
+            say(f"  {node}: {response.message}")
+
     def drive(self, route: Route, drive: Drive) -> float:
         """Start the tracker and record until the route ends; returns the wall time, s.
 
@@ -269,6 +282,7 @@ class DemoClient(Node):
         slower machine takes longer but keeps progressing. With `max_time_s` it ends after
         that much simulated time.
         """
+        self.enable_drivers()
         self.recording = True
         started = self.call(self.start, Trigger.Request())
         if not started.success:
@@ -315,6 +329,11 @@ class Drive:
     """Most simulated seconds per wall-clock second (the lockstep graph runs slower)."""
     soil: Soil = Soil.WET
     seed: int = 0
+    launch: str = "sim.launch.yaml"
+    """The launch file of paddy_bringup that starts the graph (hil.launch.yaml: with the
+    drivers and emulated devices)."""
+    launch_args: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    """Launch arguments besides rate_factor, soil and seed."""
     stall_s: float = 120.0
     """Give up after this many wall-clock seconds without progress."""
     timeout_s: float | None = None
@@ -329,20 +348,21 @@ class Drive:
 
 def graph_run(drive: Drive) -> SimResult:
     """Steps 1-5 in the node graph; the recorded run as a `SimResult`."""
-    description = load(resolve("paddy_bringup", "sim.launch.yaml"), {
+    description = load(resolve("paddy_bringup", drive.launch), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
-        "seed": str(drive.seed),
+        "seed": str(drive.seed), **drive.launch_args,
     })
+    nodes = [node.name for node in description.nodes]
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
     drive.logs.mkdir(parents=True, exist_ok=True)
-    say(f"starting {', '.join(NODES)} (ROS_DOMAIN_ID {domain}, "
+    say(f"starting {', '.join(nodes)} (ROS_DOMAIN_ID {domain}, "
         f"{drive.rate_factor:g}x real time)")
     graph = Graph(description, env={"ROS_DOMAIN_ID": str(domain)}, log_dir=drive.logs)
     codes: dict[str, int] = {}
     client: DemoClient | None = None
     try:
         rclpy.init(domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
-        client = DemoClient()
+        client = DemoClient(nodes)
         client.wait_for_graph()
         route = client.plan(PlanCoverage.Request(
             field=field_to_msg(drive.field), operation=drive.operation, pattern=drive.pattern,

@@ -13,5 +13,6 @@ ellipse:
     crs: ""                   # map frame until a route gives it ("" = wait for the route)
     origin_easting: 0.0
     origin_northing: 0.0
+    time_reference: ros       # stamps: ros (reception) or ins_utc (the epoch's UTC from the INS)
     map_frame: map
     fix_frame: gnss

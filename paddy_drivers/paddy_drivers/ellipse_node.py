@@ -25,7 +25,10 @@ Parameters
 A reader thread owns the port (`paddy.devices.link.DeviceLink`: reopened every `retry_s`
 after it vanishes), decodes (`paddy.devices.sbgecom`) and publishes; the executor only
 serves the route, parameters and diagnostics. Nothing is published from a rejected frame,
-and a stamp is the node's clock when the frame's last byte was read.
+and a stamp is, with `time_reference` ros, the node's clock when the frame's last byte was
+read, or, with ins_utc, the UTC of the measurement epoch (the device clock mapped through the
+Ellipse's UTC_TIME: right when the ROS clock is UTC, chrony-synced to the GNSS, or is the
+simulated clock the emulated Ellipse keeps); nothing goes out before the first valid UTC.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ import time
 from dataclasses import dataclass, field
 
 import serial
+from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Vector3
 from nav_msgs.msg import Odometry
@@ -65,6 +69,8 @@ BAUD_RATES = (4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 """The Ellipse's serial rates (DEVICES.md sec. 2.1)."""
 READ_WAIT_S = 0.02
 """Longest a read waits for the first byte (the reader's reaction time to a stop)."""
+TIME_REFERENCES = ("ros", "ins_utc")
+"""How the messages are stamped (`EllipseNodeConfig.time_reference`)."""
 SILENT_FAULT_S = 1.0
 """Connected but no byte for this long: reported as a fault (a dropout)."""
 
@@ -99,6 +105,9 @@ class EllipseNodeConfig:
     """Map origin in `crs`, m (with `crs`)."""
     origin_northing: float = field(default=0.0, metadata={"range": (-1e8, 1e8)})
     """Map origin in `crs`, m (with `crs`)."""
+    time_reference: str = "ros"
+    """Stamps: 'ros' (the node's clock at reception) or 'ins_utc' (the epoch's UTC from
+    the Ellipse's UTC_TIME)."""
     map_frame: str = "map"
     """Frame of ins/odometry."""
     fix_frame: str = "gnss"
@@ -108,6 +117,9 @@ class EllipseNodeConfig:
         require_numbers(self, "", positive=("retry_s", "frame_timeout_s", "stale_s"))
         if self.baud not in BAUD_RATES:
             raise ConfigError(f"baud {self.baud} is not one of the Ellipse's {BAUD_RATES}")
+        if self.time_reference not in TIME_REFERENCES:
+            raise ConfigError(f"time_reference {self.time_reference!r} is not one of "
+                              f"{', '.join(TIME_REFERENCES)}")
         if self.output_port not in OutputPort.__members__:
             raise ConfigError(f"output_port {self.output_port!r} is not one of A-E")
         for name in ("nav_rate_hz", "imu_rate_hz"):
@@ -124,7 +136,7 @@ class EllipseNodeConfig:
         nav, imu = output_rate(self.nav_rate_hz), output_rate(self.imu_rate_hz)
         rates = {LogId.EKF_NAV: nav, LogId.EKF_QUAT: nav, LogId.EKF_EULER: nav,
                  LogId.IMU_SHORT: imu, LogId.GPS1_POS: OutputRate.NEW_DATA,
-                 LogId.STATUS: OutputRate.HZ_1}
+                 LogId.STATUS: OutputRate.HZ_1, LogId.UTC_TIME: OutputRate.HZ_1}
         return [OutputConf(port, LOG_ECOM_0, log, rate) for log, rate in rates.items()]
 
 
@@ -156,7 +168,7 @@ class EllipseNode(Node):
         self._acks = {"ok": 0, "refused": 0}
         self._last: NavigationSolution | None = None
         self._last_byte_s = time.monotonic()
-        self._published = {"odometry": 0, "nav_sat_fix": 0, "imu": 0}
+        self._published = {"odometry": 0, "nav_sat_fix": 0, "imu": 0, "without_utc": 0}
         self._status_key: tuple | None = None
 
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
@@ -243,13 +255,24 @@ class EllipseNode(Node):
 
     # --- outputs ---------------------------------------------------------------------------
 
-    def _stamped(self, frame_id: str) -> Header:
-        return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
+    def _stamped(self, frame_id: str, time_us: int) -> Header | None:
+        """The header of the epoch `time_us` (device clock); None while the INS's UTC is
+        not known yet (time_reference ins_utc)."""
+        if self._config.time_reference == "ros":
+            return Header(stamp=self.get_clock().now().to_msg(), frame_id=frame_id)
+        unix_s = self._navigator.unix_time_s(time_us)
+        if unix_s is None:
+            self._published["without_utc"] += 1
+            return None
+        sec, nanosec = divmod(round(unix_s * 1e9), 1_000_000_000)
+        return Header(stamp=TimeMsg(sec=sec, nanosec=nanosec), frame_id=frame_id)
 
     def _publish_solution(self, solution: NavigationSolution) -> None:
         # the fix first: the tracker takes the RTK state of its pose from the latest fix
         self._last = solution
-        header = self._stamped(self._config.fix_frame)
+        header = self._stamped(self._config.fix_frame, solution.time_us)
+        if header is None:
+            return
         fix = NavSatFix(header=header, latitude=solution.latitude_deg,
                         longitude=solution.longitude_deg, altitude=solution.altitude_m,
                         position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN)
@@ -285,7 +308,10 @@ class EllipseNode(Node):
         return msg
 
     def _publish_imu(self, sample: ImuSample) -> None:
-        msg = Imu(header=self._stamped("base_link"))
+        header = self._stamped("base_link", sample.time_us)
+        if header is None:
+            return
+        msg = Imu(header=header)
         wx, wy, wz = sample.angular_velocity
         ax, ay, az = sample.linear_acceleration
         msg.angular_velocity = Vector3(x=wx, y=wy, z=wz)

@@ -294,9 +294,12 @@ class SimulatorNode(Node):
         if self._awaiting is not None:
             if now - self._awaiting[1] < self._answer_timeout_s:
                 return
+            missing = ""
+            if self._hil is not None and self._received is not None:
+                missing = f" (not written: {', '.join(self._hil.unanswered())})"
             self.get_logger().warning(
                 f"no command answered the pose of t = {self._awaiting[0]:.2f} s within "
-                f"{self._answer_timeout_s} s; simulating on", throttle_duration_sec=5.0,
+                f"{self._answer_timeout_s} s{missing}; simulating on", throttle_duration_sec=5.0,
             )
             self._awaiting = None
             self._plant.act()

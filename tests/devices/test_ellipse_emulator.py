@@ -9,9 +9,16 @@ import pytest
 import serial
 from sbgecom_samples import FIELD_FRAME, LEVER_ARM_M
 
-from paddy.devices.emulators.ellipse import Arc, EllipseConfig, EllipseEmulator, PtyEllipse
+from paddy.devices.emulators.ellipse import (
+    UTC_STATUS_VALID,
+    Arc,
+    EllipseConfig,
+    EllipseEmulator,
+    PtyEllipse,
+    utc_time,
+)
 from paddy.devices.sbgecom.commands import CMD_0, Ack, OutputConf, OutputPort, OutputRate
-from paddy.devices.sbgecom.logs import LOG_ECOM_0, EkfNav, ImuShort, LogId
+from paddy.devices.sbgecom.logs import LOG_ECOM_0, EkfNav, ImuShort, LogId, UtcTime
 from paddy.devices.sbgecom.navigation import NavigationSolution, Navigator, RtkState
 from paddy.devices.sbgecom.stream import SbgStream
 
@@ -135,3 +142,27 @@ def test_a_vanished_pty_fails_the_reader_and_returns_at_the_same_path(tmp_path):
     finally:
         port.close()
         device.vanish()
+
+
+@pytest.mark.parametrize("utc_zero_s", [0.0, 1_797_000_000.25])
+def test_the_epochs_utc_comes_from_the_utc_time_log(utc_zero_s):
+    emulator = EllipseEmulator(FIELD_FRAME, LEVER_ARM_M, EllipseConfig(utc_zero_s=utc_zero_s))
+    navigator = Navigator(LEVER_ARM_M, georef=FIELD_FRAME)
+    epochs = [s for s in (navigator.update(log) for log in SbgStream().feed(_drive(emulator, 3.0)))
+              if isinstance(s, NavigationSolution)]
+    assert len(epochs) == 60
+    for solution in epochs:
+        assert navigator.unix_time_s(solution.time_us) == pytest.approx(
+            utc_zero_s + solution.time_us * 1e-6, abs=1e-6)
+
+
+def test_no_utc_is_known_before_a_valid_utc_time():
+    navigator = Navigator(LEVER_ARM_M, georef=FIELD_FRAME)
+    assert navigator.unix_time_s(1_000) is None
+    navigator.update(UtcTime(1_000, 0, 2026, 1, 1, 0, 0, 0, 0, 0))  # clock not valid
+    assert navigator.unix_time_s(1_000) is None
+    navigator.update(UtcTime(1_000, UTC_STATUS_VALID, 2026, 13, 1, 0, 0, 0, 0, 0))
+    assert navigator.unix_time_s(1_000) is None  # no date: ignored, never a crash
+    navigator.update(utc_time(1_000, 10.0, 0))
+    assert navigator.unix_time_s(2_001_000) == pytest.approx(12.0)
+    assert navigator.unix_time_s(500) == pytest.approx(10.0 - 500e-6)  # just before it

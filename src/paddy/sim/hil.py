@@ -34,6 +34,8 @@ from paddy.sim.vehicle import VehicleState
 
 HIL_CAN_GROUP = "239.74.163.2"
 """IPv4 multicast group of the emulated CAN bus (python-can's udp_multicast)."""
+DEVICES = ("EPS board", "throttle servo")
+"""The devices a period's answer writes."""
 BOARD_STEP_S = 0.005
 """Step of the EPS board within one sensor period (its status goes out at its own rate)."""
 
@@ -114,10 +116,15 @@ class HilDevices:
         with self.servo.lock:
             return self.servo.servo.goal_writes
 
+    def unanswered(self) -> list[str]:
+        """The devices not written since the period began ('EPS board', 'throttle servo')."""
+        self.board.advance(0.0)  # takes the frames received
+        written = (self.board.commands > self._marks[0], self._goal_writes() > self._marks[1])
+        return [name for name, done in zip(DEVICES, written, strict=True) if not done]
+
     def answered(self) -> bool:
         """Whether both the EPS board and the servo were written since the period began."""
-        self.board.advance(0.0)  # takes the frames received
-        return self.board.commands > self._marks[0] and self._goal_writes() > self._marks[1]
+        return not self.unanswered()
 
     def command(self, received: VehicleCommand) -> VehicleCommand:
         """`received` with the steering and the speed the devices were given: the board's

@@ -18,6 +18,7 @@ unplugged USB adapter does). A simulator drives it one pose at a time with `step
 from __future__ import annotations
 
 import contextlib
+import datetime
 import errno
 import math
 import os
@@ -114,7 +115,20 @@ class EllipseConfig:
     """Chance that a frame has one bit of its DATA flipped."""
     garbage_probability: float = 0.0
     """Chance that 1-31 random bytes go out before a frame."""
+    utc_zero_s: float = 0.0
+    """Unix time (UTC) at the pose stamps' zero: 0 puts the emulated UTC on the
+    simulator's clock (ROS time under use_sim_time), so that a driver stamping with the
+    INS's UTC stamps in simulated time."""
     seed: int = 0
+
+
+def utc_time(time_us: int, unix_s: float, tow_ms: int) -> UtcTime:
+    """The UTC_TIME log of device time `time_us` at Unix time `unix_s` (valid, synced)."""
+    whole = math.floor(unix_s)
+    utc = datetime.datetime.fromtimestamp(whole, tz=datetime.UTC)
+    nanosecond = min(round((unix_s - whole) * 1e9), 999_999_999)
+    return UtcTime(time_us, UTC_STATUS_VALID, utc.year, utc.month, utc.day, utc.hour,
+                   utc.minute, utc.second, nanosecond, tow_ms)
 
 
 class EllipseEmulator:
@@ -236,8 +250,7 @@ class EllipseEmulator:
         roll_ned, pitch_ned, yaw_ned = euler_of_rotation(r_ned)
         builders: dict[LogId, Callable[[], Log]] = {
             LogId.STATUS: lambda: Status(t_us, 0x7F, 0, 0x1F, 0x0F, 0, 0),
-            LogId.UTC_TIME: lambda: UtcTime(t_us, UTC_STATUS_VALID, 2026, 1, 1, 0, 0, 0, 0,
-                                            tow_ms),
+            LogId.UTC_TIME: lambda: utc_time(t_us, self.config.utc_zero_s + pose.stamp_s, tow_ms),
             LogId.IMU_SHORT: lambda: ImuShort.of(
                 t_us, 0x3FF, tuple(FRD_FROM_FLU @ accel_flu), tuple(FRD_FROM_FLU @ omega), 35.0),
             LogId.GPS1_POS: lambda: Gps1Pos(

@@ -12,6 +12,7 @@ X forward, Y right, Z down (FRD).
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import enum
 import struct
 from dataclasses import dataclass
@@ -148,6 +149,28 @@ class UtcTime(Log):
     second: int
     nanosecond: int
     gps_tow_ms: int
+
+
+CLOCK_STATE_VALID = 3
+"""UTC_TIME TIME_STATUS bits 1-4: the device clock steered to the PPS, valid."""
+UTC_SYNCHRONISED = 1 << 5
+"""UTC_TIME TIME_STATUS bit 5: UTC accurate (synchronised with a PPS)."""
+
+
+def utc_valid(time_status: int) -> bool:
+    """Whether a UTC_TIME's TIME_STATUS gives a usable UTC (clock valid, UTC synchronised)."""
+    return (time_status >> 1) & 0xF == CLOCK_STATE_VALID and bool(time_status & UTC_SYNCHRONISED)
+
+
+def unix_time_of(log: UtcTime) -> float | None:
+    """The UTC of a UTC_TIME log as Unix time, s (a leap second counted as the next); None
+    when its fields are no date."""
+    try:
+        midnight = datetime.datetime(log.year, log.month, log.day, tzinfo=datetime.UTC)
+    except ValueError:
+        return None
+    return (midnight.timestamp() + 3600 * log.hour + 60 * log.minute + log.second
+            + 1e-9 * log.nanosecond)
 
 
 @dataclass(frozen=True, slots=True)

@@ -37,6 +37,9 @@ from paddy.devices.sbgecom.logs import (
     ImuShort,
     Log,
     SolutionMode,
+    UtcTime,
+    unix_time_of,
+    utc_valid,
 )
 from paddy.geo import Georeference
 
@@ -264,6 +267,18 @@ class Navigator:
         self.without_imu = 0
         """EKF_NAV epochs dropped for want of a fresh IMU sample (the rear axle's velocity
         needs the rate)."""
+        self._utc: tuple[int, float] | None = None
+        """(device TIME_STAMP, its Unix time) of the last valid UTC_TIME."""
+
+    def unix_time_s(self, time_us: int) -> float | None:
+        """Unix time (UTC, s) of the device TIME_STAMP `time_us`, from the last valid
+        UTC_TIME (clock valid, UTC synchronised; sec. 2.4); None before one."""
+        if self._utc is None:
+            return None
+        reference_us, reference_s = self._utc
+        ahead_s = device_dt_s(time_us, reference_us)
+        behind_s = device_dt_s(reference_us, time_us)
+        return reference_s + (ahead_s if ahead_s <= behind_s else -behind_s)
 
     def set_georeference(self, georef: Georeference | None) -> None:
         """The field's frame (`map`); one without a CRS cannot place lat/lon and is ignored."""
@@ -291,6 +306,10 @@ class Navigator:
             return self._paired_imu() or unpaired
         if isinstance(log, Gps1Pos):
             self._fix = log
+        elif isinstance(log, UtcTime):
+            unix_s = unix_time_of(log) if utc_valid(log.time_status) else None
+            if unix_s is not None:
+                self._utc = (log.time_us, unix_s)
         elif isinstance(log, EkfNav):
             return self._solution(log)
         return None
