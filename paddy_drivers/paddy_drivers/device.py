@@ -44,7 +44,7 @@ class DriverSafety(Generic[Command]):
         self._timer = node.create_timer(1.0 / self._params.config.rate_hz, self._on_timer)
         node.create_service(Trigger, "~/enable", self._on_enable)
         self._was_safe = True
-        self._acted_s = -math.inf
+        self._fed_s = -math.inf
         self.on_change: Callable[[], None] = lambda: None
         """Called when the safe state begins or ends (e.g. to publish diagnostics)."""
 
@@ -54,7 +54,9 @@ class DriverSafety(Generic[Command]):
     def feed(self, command: Command) -> Command | None:
         """A command arrived: note it, and act on it at once (no added latency); returns
         what was acted on (None: the safe state holds)."""
-        self.latch.feed(command, self._now_s())
+        now = self._now_s()
+        self.latch.feed(command, now)
+        self._fed_s = now
         return self._tick()
 
     def fault(self, reason: str) -> None:
@@ -64,19 +66,17 @@ class DriverSafety(Generic[Command]):
             self._tick()
 
     def _on_timer(self) -> None:
-        # within a period of the last act the command cannot have gone stale (the timeout
-        # is at least one period, `WatchdogConfig`): the device is fed
-        if self._now_s() - self._acted_s > self._period_s() + PERIOD_TOLERANCE_S:
+        # within a period of the last command acted on, it cannot have gone stale (the
+        # timeout is at least one period, `WatchdogConfig`): the device is fed
+        if self._now_s() - self._fed_s > self._period_s() + PERIOD_TOLERANCE_S:
             self._tick()
 
     def _period_s(self) -> float:
         return 1.0 / self.latch.config.rate_hz
 
     def _tick(self) -> Command | None:
-        now = self._now_s()
-        command = self.latch.active(now)
+        command = self.latch.active(self._now_s())
         self._act(command)
-        self._acted_s = now
         safe = command is None
         if safe != self._was_safe:
             self._was_safe = safe

@@ -22,6 +22,8 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "coverage": ("paddy.bench.coverage", "traffic-intensity raster against exact swept areas"),
     "fields": ("paddy.bench.fields", "tillage X and C on a seeded corpus of realistic outlines"),
     "graph": ("paddy.bench.graph", "the lockstep node graph against the in-process loop"),
+    "drivers": ("paddy.bench.drivers", "the hardware drivers: decoding, fuzzing, latency, "
+                "watchdog, reconnection, hardware in the loop"),
 }
 """Benchmark name -> (module, one-line help)."""
 
@@ -37,14 +39,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     module = importlib.import_module(args._bench_module)
-    rows = module.run(args)
+    rows = module.run(args)  # rows, or one object of figures
     if args.json:
         json.dump(rows, sys.stdout, indent=1)
         sys.stdout.write("\n")
     else:
         machine = platform.processor() or platform.machine()
         print(f"# {args.benchmark} on {platform.node()} ({machine})")
-        for row in rows:
+        for row in [rows] if isinstance(rows, dict) else rows:
             print("  ".join(f"{k}={v}" for k, v in row.items()))
     # a benchmark that reports wrong results among its rows names its exit status
     return module.exit_status(rows) if hasattr(module, "exit_status") else 0
