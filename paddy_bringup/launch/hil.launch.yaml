@@ -73,6 +73,9 @@ launch:
     - {name: can.interface, value: "udp_multicast"}
     - {name: can.channel, value: "$(var can_group)"}
     - {name: can.udp_port, value: "$(var can_udp_port)"}
+    # the emulated board reports once per simulated period, in a burst, and the driver may
+    # see it before or after that period's /clock: allow some periods
+    - {name: eps.status_timeout_periods, value: "10.0"}
 
 - node:
     pkg: paddy_drivers
@@ -85,7 +88,7 @@ launch:
     - {name: bus.port, value: "$(var device_dir)/throttle"}
     # the emulated servo answers from the simulator's process, which shares the CPU with
     # the graph: a reply may come later than a real servo's
-    - {name: bus.reply_timeout_ms, value: "100.0"}
+    - {name: bus.reply_timeout_ms, value: "200.0"}
 
 - node:
     pkg: paddy_drivers
