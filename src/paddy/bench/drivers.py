@@ -37,18 +37,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--field", default="default", help=f"the loop's field: {FIELD_SPEC_HELP}")
     parser.add_argument("--hil-time-s", type=float, default=300.0, metavar="S",
                         help="simulated seconds of the hardware-in-the-loop drive")
+    parser.add_argument("--fuzz-bytes", type=int, default=FUZZ_BYTES, metavar="N",
+                        help="bytes fed to each decoder (the target: at least 1 MB)")
+    parser.add_argument("--stream-s", type=float, default=60.0, metavar="S",
+                        help="seconds of the 200 Hz Ellipse stream the throughput is timed on")
 
 
 def run(args: argparse.Namespace) -> dict:
-    if not args.hil_time_s > 0.0:
-        raise PaddyError(f"--hil-time-s must be positive, got {args.hil_time_s}")
+    for name in ("hil_time_s", "fuzz_bytes", "stream_s"):
+        if not getattr(args, name) > 0:
+            raise PaddyError(f"--{name.replace('_', '-')} must be positive, got "
+                             f"{getattr(args, name)}")
     try:
         from paddy_drivers import bench as drivers
     except ImportError as exc:
         raise PaddyError(f"the drivers bench needs ROS 2 and the colcon overlay (run it "
                          f"under scripts/env.sh): {exc}") from exc
-    row: dict = dict(decoder_throughput())
-    row.update(fuzz(args.seed))
+    row: dict = dict(decoder_throughput(seconds=args.stream_s))
+    row.update(fuzz(args.seed, args.fuzz_bytes))
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))
     row.update(drivers.ellipse_latency(domain))
     row.update(drivers.throttle_watchdog(domain))
@@ -57,13 +63,13 @@ def run(args: argparse.Namespace) -> dict:
     return row
 
 
-def fuzz(seed: int) -> dict[str, int]:
-    """The three decoders fuzzed with FUZZ_BYTES each; totals and each decoder's. A crash
+def fuzz(seed: int, n_bytes: int = FUZZ_BYTES) -> dict[str, int]:
+    """The three decoders fuzzed with `n_bytes` each; totals and each decoder's. A crash
     is an exception, a Dynamixel packet accepted that does not re-encode to its bytes, or
     a corrupted EPS frame that yielded a value."""
-    sbg = decoder_fuzz(n_bytes=FUZZ_BYTES, seed=seed)
-    dxl = codec_fuzz(n_bytes=FUZZ_BYTES, seed=seed)
-    eps = fuzz_eps(FUZZ_BYTES, seed=seed)
+    sbg = decoder_fuzz(n_bytes=n_bytes, seed=seed)
+    dxl = codec_fuzz(n_bytes=n_bytes, seed=seed)
+    eps = fuzz_eps(n_bytes, seed=seed)
     parts = {
         "sbg": (sbg["fuzz_bytes"], sbg["fuzz_rejected_frames"], sbg["fuzz_crashes"]),
         "dxl": (dxl["dxl_fuzz_bytes"], dxl["dxl_fuzz_rejected_frames"],
