@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,9 @@ EXECUTABLES = [
     ("paddy_tracker", "tracker"),
     ("paddy_sim", "simulator"),
     ("paddy_drivers", "cmd_watchdog"),
+    ("paddy_drivers", "ellipse"),
+    ("paddy_drivers", "eps"),
+    ("paddy_drivers", "throttle"),
     ("paddy_bringup", "launch"),
     ("paddy_bringup", "demo"),
 ]
@@ -38,6 +42,43 @@ def test_the_sim_launch_file_starts_the_four_nodes_with_their_parameter_files():
     assert Path(params_file).name == "simulator.yaml" and Path(params_file).is_file()
     for node in description.nodes:
         assert Path(node.command()[0]).is_file()
+
+
+@pytest.mark.parametrize(("launch_file", "nodes"), [
+    ("tractor.launch.yaml", {"planner", "ellipse", "eps", "throttle", "cmd_watchdog", "tracker"}),
+    ("hil.launch.yaml", {"planner", "simulator", "ellipse", "eps", "throttle", "cmd_watchdog",
+                         "tracker"}),
+])
+def test_the_driver_launch_files_start_their_nodes_with_their_parameter_files(launch_file,
+                                                                              nodes):
+    description = load(resolve("paddy_bringup", launch_file))
+    assert {node.name for node in description.nodes} == nodes
+    for node in description.nodes:
+        params_file = node.ros_args[node.ros_args.index("--params-file") + 1]
+        assert Path(params_file).name == f"{node.executable}.yaml" and Path(params_file).is_file()
+        assert Path(node.command()[0]).is_file()
+
+
+def test_the_tractor_graph_without_its_devices_starts_reports_them_down_and_stops_cleanly(
+        start_graph, tmp_path):
+    description = load(resolve("paddy_bringup", "tractor.launch.yaml"), {
+        "ellipse_port": str(tmp_path / "ttyUSB0"), "throttle_port": str(tmp_path / "ttyUSB1"),
+        "can_interface": "udp_multicast", "can_channel": "239.74.163.9",
+    })
+    graph = start_graph(*description.nodes)
+    ready = {"ellipse": "Ellipse-D on", "eps": "EPS on", "throttle": "throttle servo 1 on",
+             "tracker": "tracker ready", "planner": "planner ready", "cmd_watchdog": "watching"}
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and not all(
+            text in graph.logs[name].read_text() for name, text in ready.items()):
+        time.sleep(0.2)
+    time.sleep(1.5)  # the drivers try their devices
+    logs = {name: path.read_text() for name, path in graph.logs.items()}
+    for name, text in ready.items():
+        assert text in logs[name], logs[name]
+    assert "servo down" in logs["throttle"]  # no servo on that port, and it says so
+    assert not any("refused" in log or "Traceback" in log for log in logs.values()), logs
+    assert set(graph.stop().values()) == {0}
 
 
 def test_unknown_launch_arguments_are_refused_by_name():

@@ -12,7 +12,9 @@ from paddy_bridge.node import parameter_spec
 from paddy_drivers.ellipse_node import EllipseNodeConfig
 from paddy_planner.planner_node import PlannerLimits
 
+from paddy.devices.can_bus import CanBusConfig
 from paddy.devices.dynamixel.client import BusConfig
+from paddy.devices.eps.steering import EpsConfig
 from paddy.devices.watchdog import WatchdogConfig
 from paddy.planning.request import PlanRequest
 from paddy.sim.sensors import GnssInsConfig
@@ -26,6 +28,9 @@ FILES = [
     ("paddy_drivers/config/ellipse.yaml", "ellipse", "", (EllipseNodeConfig,)),
     ("paddy_drivers/config/throttle.yaml", "throttle", "bus.", (BusConfig,)),
     ("paddy_drivers/config/throttle.yaml", "throttle", "watchdog.", (WatchdogConfig,)),
+    ("paddy_drivers/config/eps.yaml", "eps", "can.", (CanBusConfig,)),
+    ("paddy_drivers/config/eps.yaml", "eps", "eps.", (EpsConfig,)),
+    ("paddy_drivers/config/eps.yaml", "eps", "watchdog.", (WatchdogConfig,)),
     ("paddy_planner/config/planner.yaml", "planner", "", (PlanRequest, PlannerLimits)),
     ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", (GnssInsConfig,)),
 ]
@@ -41,7 +46,8 @@ def _flat(tree: dict, prefix: str = "") -> dict:
     return out
 
 
-@pytest.mark.parametrize(("path", "node", "prefix", "configs"), FILES, ids=[f[1] for f in FILES])
+@pytest.mark.parametrize(("path", "node", "prefix", "configs"), FILES,
+                         ids=[f"{f[1]}-{f[2] or 'all'}" for f in FILES])
 def test_parameter_file_values_are_the_core_defaults(path, node, prefix, configs):
     values = _flat(yaml.safe_load((ROOT / path).read_text())[node]["ros__parameters"])
     defaults = {

@@ -22,6 +22,7 @@ NODES = [
     ("paddy_drivers", "cmd_watchdog", "watching"),
     ("paddy_drivers", "ellipse", "Ellipse-D on"),  # its port absent: it waits, reports
     ("paddy_drivers", "throttle", "servo down"),  # no servo on /dev/ttyUSB0: still serving
+    ("paddy_drivers", "eps", "EPS on"),  # no SocketCAN here: it retries, reports, serves
 ]
 
 
