@@ -129,7 +129,7 @@ def ellipse_latency(domain_id: int, *, epochs: int = 400) -> dict[str, float]:
                 if bench.spin_until(lambda: bool(arrivals), 1.0):
                     latencies.append(1e3 * (arrivals[0] - written))
                 bench.spin_until(lambda: False, 0.005)  # between epochs
-        device.vanish()
+        device.unplug()
     if len(latencies) < epochs:
         raise PaddyError(f"{epochs - len(latencies)} of {epochs} epochs gave no odometry")
     return {"latency_p50_ms": round(statistics.median(latencies), 3),
@@ -207,17 +207,17 @@ def ellipse_reconnect(domain_id: int, *, away_s: tuple[float, ...] = (0.3, 1.3, 
                 if not bench.spin_until(lambda: bool(arrivals), 20.0):
                     raise PaddyError("the ellipse driver published no odometry in 20 s")
                 for away in away_s:
-                    device.vanish()
+                    device.unplug()
                     bench.spin_until(lambda: False, away)
                     arrivals.clear()
                     back = time.monotonic()
-                    device.reappear()
+                    device.plug()
                     if not bench.spin_until(lambda: bool(arrivals), 20.0):
                         raise PaddyError("the ellipse driver did not come back in 20 s")
                     back_s.append(arrivals[0] - back)
             finally:
                 streamer.stop()
-        device.vanish()
+        device.unplug()
     return {"reconnect_s": round(max(back_s), 3),
             "reconnect_mean_s": round(statistics.fmean(back_s), 3),
             "reconnect_retry_s": EllipseNodeConfig().retry_s}

@@ -121,27 +121,27 @@ def test_the_emulator_over_a_pty_is_read_with_pyserial(tmp_path):
         assert stream.rejected == 0
     finally:
         port.close()
-        device.vanish()
+        device.unplug()
 
 
 def test_a_vanished_pty_fails_the_reader_and_returns_at_the_same_path(tmp_path):
     device = PtyEllipse(EllipseEmulator(FIELD_FRAME, LEVER_ARM_M), tmp_path / "ellipse")
     port = serial.Serial(str(device.path), 115200, timeout=0.2)
-    device.vanish()
+    device.unplug()
     assert not device.path.exists()
     assert device.step(ARC(0.0)[0]) == 0
     with pytest.raises(serial.SerialException):
         for _ in range(3):
             port.read(1)
     port.close()
-    device.reappear()
+    device.plug()
     port = serial.Serial(str(device.path), 115200, timeout=0.5)
     try:
         device.step(ARC(10.0)[0])
         assert SbgStream().feed(port.read(4096))
     finally:
         port.close()
-        device.vanish()
+        device.unplug()
 
 
 @pytest.mark.parametrize("utc_zero_s", [0.0, 1_797_000_000.25])

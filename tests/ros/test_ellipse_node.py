@@ -75,7 +75,7 @@ def ellipse(tmp_path):
     yield start
     for device, streamer in devices:
         streamer.stop()
-        device.vanish()
+        device.unplug()
 
 
 def assert_on_the_arc(msg: Odometry) -> None:
@@ -122,7 +122,8 @@ def test_the_driver_publishes_the_emulated_trajectory_in_ros_conventions(
     assert imu.linear_acceleration.z == pytest.approx(9.80665, abs=1e-4)  # FLU: +g at rest
     assert imu.linear_acceleration.y == pytest.approx(ARC.speed * ARC.yaw_rate, abs=1e-4)
     assert imu.orientation_covariance[0] > 0.0
-    assert spin_until(client, lambda: any(s.get("acks_ok") == "6" for s in topics.status))
+    asked = str(len(EllipseNodeConfig().outputs()))  # every OUTPUT_CONF acknowledged
+    assert spin_until(client, lambda: any(s.get("acks_ok") == asked for s in topics.status))
     assert topics.status[-1]["rtk"] == "fixed" and topics.status[-1]["rejected"] == "0"
     assert not graph.failed()
 
@@ -158,12 +159,12 @@ def test_the_driver_reconnects_after_the_terminal_vanishes_and_returns(
                                     params={"port": str(device.path), "retry_s": 0.2}
                                     | MAP_PARAMS))
     assert spin_until(client, lambda: len(topics.odometry) >= 5)
-    device.vanish()
+    device.unplug()
     assert spin_until(client, lambda: bool(topics.status)
                       and topics.status[-1]["connected"] == "false")
     assert topics.status[-1]["level"] == "2"  # ERROR: device down
     topics.odometry.clear()
-    device.reappear()
+    device.plug()
     assert spin_until(client, lambda: len(topics.odometry) >= 5)
     for msg in topics.odometry:
         assert_on_the_arc(msg)
@@ -213,4 +214,5 @@ def test_the_driver_asks_for_its_logs_at_the_configured_rates():
                EllipseNodeConfig(nav_rate_hz=50.0, imu_rate_hz=200.0).outputs()}
     assert outputs == {LogId.EKF_NAV: OutputRate.HZ_50, LogId.EKF_QUAT: OutputRate.HZ_50,
                        LogId.EKF_EULER: OutputRate.HZ_50, LogId.IMU_SHORT: OutputRate.HZ_200,
-                       LogId.GPS1_POS: OutputRate.NEW_DATA, LogId.STATUS: OutputRate.HZ_1}
+                       LogId.GPS1_POS: OutputRate.NEW_DATA, LogId.STATUS: OutputRate.HZ_1,
+                       LogId.UTC_TIME: OutputRate.HZ_1}

@@ -92,7 +92,7 @@ class HilDevices:
 
     def close(self) -> None:
         self.servo.stop()
-        self.ellipse.vanish()
+        self.ellipse.unplug()
         self._bus.shutdown()
 
     def set_georeference(self, georef: Georeference) -> None:

@@ -10,7 +10,7 @@ state (`rtk`), a dropout (`dropout`: nothing written) and corruption (bit flips 
 DATA, garbage bytes between frames), drawn from a seeded generator and counted.
 
 `PtyEllipse` puts it behind a pseudo-terminal the driver opens by path (a symlink it owns,
-so that `vanish()` and `reappear()` replace the terminal under the same name, as an
+so that `unplug()` and `plug()` replace the terminal under the same name, as an
 unplugged USB adapter does). A simulator drives it one pose at a time with `step`;
 `stream` runs a trajectory from a thread in real time.
 """
@@ -299,13 +299,13 @@ class PtyEllipse:
         self._lock = threading.Lock()
         self.dropped_bytes = 0
         """Bytes not written because nobody read them (the terminal's buffer was full)."""
-        self.reappear()
+        self.plug()
 
     @property
     def present(self) -> bool:
         return self._master is not None
 
-    def reappear(self) -> None:
+    def plug(self) -> None:
         """A new pseudo-terminal at `path` (the device plugged in again)."""
         with self._lock:
             self._close()
@@ -319,7 +319,7 @@ class PtyEllipse:
             tmp.replace(self.path)
             self._master, self._slave = master, slave
 
-    def vanish(self) -> None:
+    def unplug(self) -> None:
         """The device is unplugged: the terminal closes and `path` disappears."""
         with self._lock:
             self._close()
