@@ -44,6 +44,8 @@ BENCH_FRAME = Georeference(200_000.0, 600_000.0, "EPSG:5186")
 """The map frame of the Ellipse figures."""
 EPOCH_S = 0.05
 """The Ellipse's navigation period (20 Hz)."""
+TRAJECTORY = Arc(x=5.0, y=5.0, yaw=0.3, speed=1.1, yaw_rate=0.05)
+"""What the emulated Ellipse measures: a slow turn, in `BENCH_FRAME`."""
 
 
 class _Bench:
@@ -92,6 +94,25 @@ def _ellipse_params(port: Path) -> dict[str, object]:
             "origin_northing": BENCH_FRAME.origin_n}
 
 
+@contextlib.contextmanager
+def _ellipse(domain_id: int) -> Iterator[tuple[PtyEllipse, _Bench, list[float]]]:
+    """The emulated Ellipse on a pseudo-terminal, the ellipse driver reading it, and the
+    arrival times (monotonic) of its odometry here."""
+    machine = default_machine()
+    with tempfile.TemporaryDirectory(prefix="paddy-bench-pty-") as ports:
+        path = Path(ports) / "ellipse"
+        device = PtyEllipse(EllipseEmulator(BENCH_FRAME, machine.ins.lever_arm_m), path)
+        arrivals: list[float] = []
+        try:
+            with _driver("ellipse", domain_id, **_ellipse_params(path)) as bench:
+                bench.node.create_subscription(Odometry, "ins/odometry",
+                                               lambda _: arrivals.append(time.monotonic()),
+                                               qos_profile_sensor_data)
+                yield device, bench, arrivals
+        finally:
+            device.unplug()
+
+
 def _percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     return ordered[min(int(q * len(ordered)), len(ordered) - 1)]
@@ -99,37 +120,27 @@ def _percentile(values: list[float], q: float) -> float:
 
 def ellipse_latency(domain_id: int, *, epochs: int = 400) -> dict[str, float]:
     """p50/p99 (ms) from an epoch's last byte to its odometry here, over `epochs`."""
-    machine = default_machine()
-    trajectory = Arc(x=5.0, y=5.0, yaw=0.3, speed=1.1, yaw_rate=0.05)
-    with tempfile.TemporaryDirectory(prefix="paddy-bench-pty-") as ports:
-        path = Path(ports) / "ellipse"
-        device = PtyEllipse(EllipseEmulator(BENCH_FRAME, machine.ins.lever_arm_m), path)
-        arrivals: list[float] = []
-        with _driver("ellipse", domain_id, **_ellipse_params(path)) as bench:
-            bench.node.create_subscription(Odometry, "ins/odometry",
-                                           lambda _: arrivals.append(time.monotonic()),
-                                           qos_profile_sensor_data)
-            k = 0
+    with _ellipse(domain_id) as (device, bench, arrivals):
+        k = 0
 
-            def epoch() -> float:
-                nonlocal k
-                pose, yaw_rate = trajectory(k * EPOCH_S)
-                k += 1
-                device.step(pose, yaw_rate=yaw_rate)
-                return time.monotonic()
+        def epoch() -> float:
+            nonlocal k
+            pose, yaw_rate = TRAJECTORY(k * EPOCH_S)
+            k += 1
+            device.step(pose, yaw_rate=yaw_rate)
+            return time.monotonic()
 
-            while not arrivals:  # until the driver has opened the port and the frame is known
-                epoch()
-                if not bench.spin_until(lambda: bool(arrivals), EPOCH_S) and k > 400:
-                    raise PaddyError("the ellipse driver published no odometry in 20 s")
-            latencies = []
-            for _ in range(epochs):
-                arrivals.clear()
-                written = epoch()
-                if bench.spin_until(lambda: bool(arrivals), 1.0):
-                    latencies.append(1e3 * (arrivals[0] - written))
-                bench.spin_until(lambda: False, 0.005)  # between epochs
-        device.unplug()
+        while not arrivals:  # until the driver has opened the port and the frame is known
+            epoch()
+            if not bench.spin_until(lambda: bool(arrivals), EPOCH_S) and k > 400:
+                raise PaddyError("the ellipse driver published no odometry in 20 s")
+        latencies = []
+        for _ in range(epochs):
+            arrivals.clear()
+            written = epoch()
+            if bench.spin_until(lambda: bool(arrivals), 1.0):
+                latencies.append(1e3 * (arrivals[0] - written))
+            bench.spin_until(lambda: False, 0.005)  # between epochs
     if len(latencies) < epochs:
         raise PaddyError(f"{epochs - len(latencies)} of {epochs} epochs gave no odometry")
     return {"latency_p50_ms": round(statistics.median(latencies), 3),
@@ -191,33 +202,23 @@ def ellipse_reconnect(domain_id: int, *, away_s: tuple[float, ...] = (0.3, 1.3, 
                       ) -> dict[str, float]:
     """Seconds from the pseudo-terminal coming back, after it vanished for each of `away_s`,
     to the driver's next odometry (the worst and the mean), and the driver's retry period."""
-    machine = default_machine()
-    trajectory = Arc(x=5.0, y=5.0, yaw=0.3, speed=1.1, yaw_rate=0.05)
-    with tempfile.TemporaryDirectory(prefix="paddy-bench-pty-") as ports:
-        path = Path(ports) / "ellipse"
-        device = PtyEllipse(EllipseEmulator(BENCH_FRAME, machine.ins.lever_arm_m), path)
-        arrivals: list[float] = []
-        back_s = []
-        with _driver("ellipse", domain_id, **_ellipse_params(path)) as bench:
-            bench.node.create_subscription(Odometry, "ins/odometry",
-                                           lambda _: arrivals.append(time.monotonic()),
-                                           qos_profile_sensor_data)
-            streamer = device.stream(trajectory)
-            try:
+    back_s = []
+    with _ellipse(domain_id) as (device, bench, arrivals):
+        streamer = device.stream(TRAJECTORY)
+        try:
+            if not bench.spin_until(lambda: bool(arrivals), 20.0):
+                raise PaddyError("the ellipse driver published no odometry in 20 s")
+            for away in away_s:
+                device.unplug()
+                bench.spin_until(lambda: False, away)
+                arrivals.clear()
+                back = time.monotonic()
+                device.plug()
                 if not bench.spin_until(lambda: bool(arrivals), 20.0):
-                    raise PaddyError("the ellipse driver published no odometry in 20 s")
-                for away in away_s:
-                    device.unplug()
-                    bench.spin_until(lambda: False, away)
-                    arrivals.clear()
-                    back = time.monotonic()
-                    device.plug()
-                    if not bench.spin_until(lambda: bool(arrivals), 20.0):
-                        raise PaddyError("the ellipse driver did not come back in 20 s")
-                    back_s.append(arrivals[0] - back)
-            finally:
-                streamer.stop()
-        device.unplug()
+                    raise PaddyError("the ellipse driver did not come back in 20 s")
+                back_s.append(arrivals[0] - back)
+        finally:
+            streamer.stop()
     return {"reconnect_s": round(max(back_s), 3),
             "reconnect_mean_s": round(statistics.fmean(back_s), 3),
             "reconnect_retry_s": EllipseNodeConfig().retry_s}
