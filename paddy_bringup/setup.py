@@ -23,6 +23,7 @@ setup(
     entry_points={
         "console_scripts": [
             "launch = paddy_bringup.launcher:main",
+            "container = paddy_bringup.container:main",
             "demo = paddy_bringup.demo:main",
         ],
     },

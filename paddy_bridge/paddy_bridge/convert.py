@@ -170,12 +170,12 @@ def machine_status(machine: Machine, *, node: str, source: str) -> DiagnosticSta
 
 # --- tracking ------------------------------------------------------------------------------
 
-def command_to_msg(command: VehicleCommand, *, header: Header) -> VehicleCommandMsg:
-    return VehicleCommandMsg(
-        header=header, steering_angle=command.steering_rad, speed=command.speed_mps,
-        throttle=command.throttle, direction=command.direction, hitch_down=command.hitch,
-        wings_unfolded=command.wings, safe_stop=command.safe_stop,
-    )
+def fill_command_msg(msg: VehicleCommandMsg, command: VehicleCommand) -> None:
+    """Write `command` into `msg` (its header left as it is): a publisher reuses one message."""
+    msg.steering_angle, msg.speed, msg.throttle = (
+        command.steering_rad, command.speed_mps, command.throttle)
+    msg.direction, msg.hitch_down, msg.wings_unfolded, msg.safe_stop = (
+        command.direction, command.hitch, command.wings, command.safe_stop)
 
 
 def command_from_msg(msg: VehicleCommandMsg) -> VehicleCommand:
@@ -186,15 +186,19 @@ def command_from_msg(msg: VehicleCommandMsg) -> VehicleCommand:
     )
 
 
-def status_to_msg(status: TrackerStatus, *, header: Header) -> TrackingStatus:
-    return TrackingStatus(
-        header=header, state=int(status.state), reason=status.reason,
-        lateral_error=status.lateral_error_m, heading_error=status.heading_error_rad,
-        lookahead=status.lookahead_m, waypoint_index=status.waypoint_index,
-        waypoint_count=status.waypoint_count,
-        segment=0 if status.segment is None else status.segment.code,
-        sideslip_front=status.sideslip_front_rad, sideslip_rear=status.sideslip_rear_rad,
-    )
+def fill_status_msg(msg: TrackingStatus, status: TrackerStatus) -> None:
+    """Write `status` into `msg` (its header left as it is): a publisher reuses one message."""
+    msg.state, msg.reason = int(status.state), status.reason
+    msg.lateral_error, msg.heading_error = status.lateral_error_m, status.heading_error_rad
+    msg.lookahead = status.lookahead_m
+    msg.waypoint_index, msg.waypoint_count = status.waypoint_index, status.waypoint_count
+    msg.segment = 0 if status.segment is None else status.segment.code
+    msg.sideslip_front, msg.sideslip_rear = status.sideslip_front_rad, status.sideslip_rear_rad
+
+
+def set_stamp(header: Header, stamp_ns: int) -> None:
+    """Stamp `header` with `stamp_ns` (integer nanoseconds)."""
+    header.stamp.sec, header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
 
 
 def stamp_to_s(stamp: Time) -> float:

@@ -24,7 +24,7 @@ import sys
 import threading
 import types
 import typing
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import cache
 from typing import Any
 
@@ -397,7 +397,9 @@ class NodeMachine:
 
 
 SPIN_CHECK_S = 0.2
-"""At most this long between two checks whether the context was shut down (SIGINT, SIGTERM)."""
+"""At most this long between two checks whether a signal (SIGINT, SIGTERM) or a shutdown of
+the context asked the nodes to stop (a wall-clock timer of the executor: a spin with a
+timeout would not end while callbacks keep coming, as they do in a composed lockstep loop)."""
 SHUTDOWN_WAIT_S = 0.5
 """How long `run` waits for the callbacks of a multi-threaded executor to end at shutdown."""
 SHUTDOWN_EXIT_S = 0.9
@@ -430,29 +432,49 @@ def run(
     node_class: Callable[[], Node], args: list[str] | None = None, *,
     executor: Callable[[Node], Executor] | None = None,
 ) -> int:
-    """The standard rclpy main(): spin until SIGINT/SIGTERM or shutdown, then clean up; exit 0.
-    `executor(node)` gives the executor to spin (default: `executor_for`); the callbacks of
-    one given here still running get `SHUTDOWN_WAIT_S` to end after the node is destroyed.
+    """The standard rclpy main() of one node (`run_nodes`); `executor(node)` gives the
+    executor to spin (default: `executor_for`)."""
+    spinner = None if executor is None else (lambda nodes: executor(nodes[0]))
+    return run_nodes([node_class], args, executor=spinner)
+
+
+def run_nodes(
+    node_classes: Sequence[Callable[[], Node]], args: list[str] | None = None, *,
+    executor: Callable[[Sequence[Node]], Executor] | None = None,
+) -> int:
+    """rclpy's main() for the nodes of one process, all spun by one executor: until
+    SIGINT/SIGTERM or shutdown, then clean up; exit 0. `executor(nodes)` gives the executor
+    (default: `executor_for`); the callbacks of one given here still running get
+    `SHUTDOWN_WAIT_S` to end after the nodes are destroyed.
 
     A signal only asks the loop to stop (`StopRequest`): rclpy's own handlers would raise
     KeyboardInterrupt wherever the main thread is, inside a callback too, before the context
-    is shut down, and the node would end with the exception instead of cleanly."""
+    is shut down, and a node would end with the exception instead of cleanly."""
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = StopRequest()
-    node = None
+    nodes: list[Node] = []
     spinner: Executor | None = None
     try:
-        node = node_class()
-        spinner = executor_for(node.context) if executor is None else executor(node)
-        spinner.add_node(node)
-        while rclpy.ok(context=node.context) and not stop.requested:
-            spin_for(spinner, SPIN_CHECK_S)
+        for node_class in node_classes:
+            nodes.append(node_class())
+        context = nodes[0].context
+        stopped = Future()
+
+        def check() -> None:
+            if (stop.requested or not rclpy.ok(context=context)) and not stopped.done():
+                stopped.set_result(None)
+
+        nodes[0].create_timer(SPIN_CHECK_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        spinner = executor_for(context) if executor is None else executor(nodes)
+        for node in nodes:
+            spinner.add_node(node)
+        spinner.spin_until_future_complete(stopped)
     except ExternalShutdownException:
         pass
     finally:
         if executor is not None:
             _exit_after(SHUTDOWN_EXIT_S)
-        if node is not None:
+        for node in reversed(nodes):
             node.get_logger().info("shutting down")
             node.destroy_node()
         if spinner is not None:
@@ -461,9 +483,26 @@ def run(
     return 0
 
 
+class NodeMain:
+    """A node's console-script entry point (`main = NodeMain(TrackerNode)`): calling it runs
+    the node in a process of its own (`run`). `node_class` (constructed with rclpy's `Node`
+    keyword arguments, e.g. cli_args) lets `paddy_bringup.container` run the node with others
+    in one process, which it does only for a node spun by the default executor (`executor`
+    None)."""
+
+    def __init__(
+        self, node_class: Callable[..., Node], *,
+        executor: Callable[[Node], Executor] | None = None,
+    ) -> None:
+        self.node_class, self.executor = node_class, executor
+
+    def __call__(self, args: list[str] | None = None) -> int:
+        return run(self.node_class, args, executor=self.executor)
+
+
 class StopRequest:
-    """SIGINT and SIGTERM noted, not raised: `requested` turns true and the spin loop ends
-    within `SPIN_CHECK_S`."""
+    """SIGINT and SIGTERM noted, not raised: `requested` turns true and `run_nodes` stops
+    spinning within `SPIN_CHECK_S`."""
 
     def __init__(self) -> None:
         self.requested = False

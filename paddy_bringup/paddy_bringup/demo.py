@@ -321,6 +321,18 @@ class Drive:
     """Wall-clock limit of the graph's drive (None: none)."""
     max_time_s: float | None = None
     """End both runs after this much simulated time (None: at the end of the route)."""
+    composed: bool = True
+    """Run the lockstep loop's nodes in one process (`sim_composed.launch.yaml`) rather than
+    each node in its own (`sim.launch.yaml`)."""
+
+    @property
+    def launch_file(self) -> str:
+        return "sim_composed.launch.yaml" if self.composed else "sim.launch.yaml"
+
+    @property
+    def mode(self) -> str:
+        """How the graph runs, as the demo and the bench say it: composed or processes."""
+        return "composed" if self.composed else "processes"
 
     @property
     def vehicle(self) -> VehicleConfig:
@@ -329,13 +341,13 @@ class Drive:
 
 def graph_run(drive: Drive) -> SimResult:
     """Steps 1-5 in the node graph; the recorded run as a `SimResult`."""
-    description = load(resolve("paddy_bringup", "sim.launch.yaml"), {
+    description = load(resolve("paddy_bringup", drive.launch_file), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
         "seed": str(drive.seed),
     })
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
     drive.logs.mkdir(parents=True, exist_ok=True)
-    say(f"starting {', '.join(NODES)} (ROS_DOMAIN_ID {domain}, "
+    say(f"starting {', '.join(NODES)} from {drive.launch_file} (ROS_DOMAIN_ID {domain}, "
         f"{drive.rate_factor:g}x real time)")
     graph = Graph(description, env={"ROS_DOMAIN_ID": str(domain)}, log_dir=drive.logs)
     codes: dict[str, int] = {}

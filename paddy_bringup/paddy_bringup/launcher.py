@@ -140,7 +140,7 @@ def _node(body: Mapping, variables: Mapping[str, str]) -> NodeAction:
             ros_args += ["-p", f"{param['name']}:={sub(param['value'])}"]
     for remap in body.get("remap", []):
         ros_args += ["-r", f"{sub(remap['from'])}:={sub(remap['to'])}"]
-    extra = tuple(sub(a) for a in str(body.get("args", "")).split())
+    extra = tuple(sub(body.get("args", "")).split())  # substituted, then split
     return NodeAction(body["pkg"], body["exec"], name, tuple(ros_args), extra)
 
 

@@ -1,9 +1,10 @@
 """cmd_watchdog: passes `cmd` on to `cmd_safe` while fresh, the safe state once stale.
 
 Subscribes `cmd` (paddy_msgs/VehicleCommand); publishes each command on `cmd_safe` as it
-comes, repeats it (or, stale, the safe state) at `rate_hz` when none came within the last
-period (one that came a whole period ago, as the tracker's answers do in lockstep with
-/clock, counts as within it), and a `/diagnostics` status at 1 Hz and on every change (OK
+comes, serialized as it came off the wire (passed on without a conversion), repeats it (or,
+stale, the safe state) at `rate_hz` when none came within the last period (one that came a
+whole period ago, as the tracker's answers do in lockstep with /clock, counts as within
+it), and a `/diagnostics` status at 1 Hz and on every change (OK
 fresh, ERROR stale, with the age), with the machine it was given (parameter machine_file,
 `paddy_bridge.node.NodeMachine`).
 The safe state is speed 0, NEUTRAL, steering held at the last commanded angle (NaN,
@@ -14,11 +15,13 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from paddy_bridge.node import ConfigParameters, NodeMachine, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Header
 
 from paddy.devices.watchdog import CommandWatchdog, WatchdogConfig
@@ -42,15 +45,17 @@ def safe_command(last: VehicleCommand | None) -> VehicleCommand:
 
 
 class CommandWatchdogNode(Node):
-    def __init__(self) -> None:
-        super().__init__("cmd_watchdog")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("cmd_watchdog", **kwargs)
         self._machine = NodeMachine(self)
         self._params = ConfigParameters(self, WatchdogConfig)
-        self._watchdog: CommandWatchdog[VehicleCommand] = CommandWatchdog(self._params.config)
+        self._watchdog: CommandWatchdog[bytes] = CommandWatchdog(self._params.config)
+        """Fed the commands serialized, as they come."""
         self._params.on_change(self._reconfigure)
         self._out = self.create_publisher(VehicleCommand, "cmd_safe", 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10)
+        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10, raw=True)
         self._timer = self.create_timer(1.0 / self._params.config.rate_hz, self._tick)
         self.create_timer(1.0, self._publish_diagnostics)
         self._was_stale = True
@@ -66,10 +71,11 @@ class CommandWatchdogNode(Node):
         self._watchdog.config = config
         self._timer.timer_period_ns = int(1e9 / config.rate_hz)
 
-    def _on_command(self, msg: VehicleCommand) -> None:
-        """Pass a new command on at once (no added latency); the timer repeats or replaces it."""
-        self._watchdog.feed(msg, self._now_s())
-        self._out.publish(msg)
+    def _on_command(self, data: bytes) -> None:
+        """Pass a new command (serialized) on at once, unconverted (no added latency); the
+        timer repeats or replaces it."""
+        self._watchdog.feed(data, self._now_s())
+        self._out.publish(data)
         self._note(stale=False)
 
     def _tick(self) -> None:
@@ -80,7 +86,8 @@ class CommandWatchdogNode(Node):
         if not stale and self._watchdog.age_s(now) <= period_s + PERIOD_TOLERANCE_S:
             return  # passed on within this period already: the actuators are fed
         if stale or last is None:
-            command = safe_command(last)
+            command = safe_command(
+                None if last is None else deserialize_message(last, VehicleCommand))
             command.header.stamp = self.get_clock().now().to_msg()
         else:
             command = last
@@ -112,8 +119,8 @@ class CommandWatchdogNode(Node):
         self._diagnostics.publish(DiagnosticArray(header=header, status=[status]))
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(CommandWatchdogNode, args)
+main = NodeMain(CommandWatchdogNode)
+"""The `cmd_watchdog` executable."""
 
 
 if __name__ == "__main__":

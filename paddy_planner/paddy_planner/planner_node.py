@@ -37,6 +37,7 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass, field
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
@@ -47,7 +48,7 @@ from paddy_bridge.convert import (
     route_to_msg,
     route_to_path,
 )
-from paddy_bridge.node import ConfigParameters, NodeMachine, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import FieldBoundary
 from paddy_msgs.msg import Route as RouteMsg
@@ -145,8 +146,9 @@ ERROR_CODES = {
 
 
 class PlannerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("planner")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("planner", **kwargs)
         self._machine = NodeMachine(self)
         self._defaults = ConfigParameters(self, PlanRequest)
         self._limits = ConfigParameters(self, PlannerLimits)
@@ -358,9 +360,10 @@ class PlannerNode(Node):
                                 values=values)
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(PlannerNode, args,
-               executor=lambda node: MultiThreadedExecutor(num_threads=node.executor_threads))
+main = NodeMain(
+    PlannerNode, executor=lambda node: MultiThreadedExecutor(num_threads=node.executor_threads)
+)
+"""The `planner` executable (its own multi-threaded executor: a process of its own)."""
 
 
 if __name__ == "__main__":

@@ -33,12 +33,13 @@ import math
 import sys
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
-from paddy_bridge.node import ConfigParameters, NodeMachine, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
@@ -104,8 +105,9 @@ class SimulatorNodeConfig:
 class SimulatorNode(Node):
     """Steps a `paddy.sim.plant.Plant` once per sensor period and publishes what it gives."""
 
-    def __init__(self) -> None:
-        super().__init__("simulator")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("simulator", **kwargs)
         self._machine = NodeMachine(self)
         machine = self._machine.machine
         p = ConfigParameters(self, SimulatorNodeConfig).config
@@ -308,8 +310,8 @@ class SimulatorNode(Node):
         return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(SimulatorNode, args)
+main = NodeMain(SimulatorNode)
+"""The `simulator` executable."""
 
 
 if __name__ == "__main__":

@@ -23,12 +23,18 @@ then enters SAFE_STOP); while poses come (20 Hz) it steps on them alone, once ea
 from __future__ import annotations
 
 import sys
+from typing import Any
 
-from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import command_to_msg, pose_from_odometry, route_from_msg, status_to_msg
-from paddy_bridge.node import ConfigParameters, NodeMachine, run
+from paddy_bridge.convert import (
+    fill_command_msg,
+    fill_status_msg,
+    pose_from_odometry,
+    route_from_msg,
+    set_stamp,
+)
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
@@ -48,15 +54,10 @@ WATCH_S = 0.1
 restarts it, so while poses come (in lockstep, one per /clock period) it never fires."""
 
 
-def map_header(stamp_ns: int) -> Header:
-    """A `map`-frame header stamped `stamp_ns` (ns on the node's clock)."""
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return Header(stamp=TimeMsg(sec=sec, nanosec=nanosec), frame_id="map")
-
-
 class TrackerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("tracker")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("tracker", **kwargs)
         self._machine = NodeMachine(self)
         self._params = ConfigParameters(self, TrackerConfig)
         self._params.on_change(self._reconfigure)
@@ -66,6 +67,9 @@ class TrackerNode(Node):
         self._rtk_fixed = False
         self._pending_config: TrackerConfig | None = None
         self._last_status: TrackerStatus | None = None
+        # one message of each kind, refilled every step (publishing copies it out)
+        self._cmd_msg = VehicleCommand(header=Header(frame_id="map"))
+        self._status_msg = TrackingStatus(header=Header(frame_id="map"))
         self._cmd = self.create_publisher(VehicleCommand, "cmd", 10)
         self._status = self.create_publisher(TrackingStatus, "tracking_status", 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -156,9 +160,12 @@ class TrackerNode(Node):
         if status.state != before:
             self.get_logger().info(f"{before.name} -> {status.state.name} {status.reason}")
         # The command answers this pose: stamped with the pose's time (VehicleCommand.msg).
-        answered = round(self._pose.stamp_s * 1e9)
-        self._cmd.publish(command_to_msg(command, header=map_header(answered)))
-        self._status.publish(status_to_msg(status, header=map_header(now_ns)))
+        set_stamp(self._cmd_msg.header, round(self._pose.stamp_s * 1e9))
+        fill_command_msg(self._cmd_msg, command)
+        self._cmd.publish(self._cmd_msg)
+        set_stamp(self._status_msg.header, now_ns)
+        fill_status_msg(self._status_msg, status)
+        self._status.publish(self._status_msg)
         self._last_status = status
 
     def _publish_diagnostics(self) -> None:
@@ -178,8 +185,8 @@ class TrackerNode(Node):
         self._diagnostics.publish(DiagnosticArray(header=header, status=[diag]))
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(TrackerNode, args)
+main = NodeMain(TrackerNode)
+"""The `tracker` executable."""
 
 
 if __name__ == "__main__":

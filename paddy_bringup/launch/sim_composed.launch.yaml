@@ -1,0 +1,30 @@
+# The graph of sim.launch.yaml with its lockstep loop composed: the planner as a process of
+# its own (it spins a multi-threaded executor), the simulator, command watchdog and tracker,
+# with the names, parameters and remaps sim.launch.yaml gives them, as three nodes of one
+# process (paddy_bringup's container, one executor; their messages still go through the rmw).
+# Here:               install/paddy_bringup/lib/paddy_bringup/launch paddy_bringup sim_composed.launch.yaml
+# On a Jazzy install: ros2 launch paddy_bringup sim_composed.launch.yaml rate_factor:=10.0
+launch:
+- arg: {name: rate_factor, default: "1.0"}
+- arg: {name: use_sim_time, default: "true"}
+- arg: {name: soil, default: "wet"}
+- arg: {name: seed, default: "0"}
+- arg: {name: machine_file, default: "$(find-pkg-share paddy_bringup)/config/machine.yaml"}
+
+- node:
+    pkg: paddy_planner
+    exec: planner
+    name: planner
+    param:
+    - {from: "$(find-pkg-share paddy_planner)/config/planner.yaml"}
+    - {name: machine_file, value: "$(var machine_file)"}
+
+- node:
+    pkg: paddy_bringup
+    exec: container
+    name: lockstep
+    args: >-
+      $(find-pkg-share paddy_bringup)/launch/sim.launch.yaml
+      rate_factor:=$(var rate_factor) use_sim_time:=$(var use_sim_time) soil:=$(var soil)
+      seed:=$(var seed) machine_file:=$(var machine_file)
+      --nodes simulator cmd_watchdog tracker
