@@ -398,8 +398,9 @@ class NodeMachine:
 
 SPIN_CHECK_S = 0.2
 """At most this long between two checks whether a signal (SIGINT, SIGTERM) or a shutdown of
-the context asked the nodes to stop (a wall-clock timer of the executor: a spin with a
-timeout would not end while callbacks keep coming, as they do in a composed lockstep loop)."""
+the context asked the nodes to stop: each turn of `run_nodes`' spin ends on its timeout or,
+while callbacks keep coming (the events executor's timeout then never ends it, as in a
+composed lockstep loop), on a wall-clock timer of its own."""
 SHUTDOWN_WAIT_S = 0.5
 """How long `run` waits for the callbacks of a multi-threaded executor to end at shutdown."""
 SHUTDOWN_EXIT_S = 0.9
@@ -458,17 +459,19 @@ def run_nodes(
         for node_class in node_classes:
             nodes.append(node_class())
         context = nodes[0].context
-        stopped = Future()
+        turn = Future()
 
-        def check() -> None:
-            if (stop.requested or not rclpy.ok(context=context)) and not stopped.done():
-                stopped.set_result(None)
+        def end_turn() -> None:
+            turn.set_result(None)
 
-        nodes[0].create_timer(SPIN_CHECK_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        nodes[0].create_timer(SPIN_CHECK_S, end_turn,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         spinner = executor_for(context) if executor is None else executor(nodes)
         for node in nodes:
             spinner.add_node(node)
-        spinner.spin_until_future_complete(stopped)
+        while rclpy.ok(context=context) and not stop.requested:
+            turn = Future()  # a fresh one each turn: the executor keeps a callback on it
+            spinner.spin_until_future_complete(turn, timeout_sec=SPIN_CHECK_S)
     except ExternalShutdownException:
         pass
     finally:

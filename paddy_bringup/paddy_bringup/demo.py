@@ -1,6 +1,8 @@
 """The demo: plan the default field and drive it in the node graph, at a rate factor.
 
-1. Starts `sim.launch.yaml` (planner, simulator, command watchdog, tracker) as processes.
+1. Starts the graph: the planner, and the lockstep loop (simulator, command watchdog,
+   tracker) composed in one process (`sim_composed.launch.yaml`), or with `--processes`
+   each node in its own (`sim.launch.yaml`).
 2. Waits until the nodes see each other and their topics flow, and says so.
 3. Asks the planner for the complete route (coverage, plus entry and exit when the field has
    an entrance), waits for the tracker to take it, and starts the tracker.
@@ -63,7 +65,7 @@ from paddy.tracking.records import TrackerState
 from paddy.tracking.tracker import TrackerConfig
 
 NODES = ("planner", "simulator", "cmd_watchdog", "tracker")
-"""The nodes of sim.launch.yaml."""
+"""The nodes of the graph (of either launch file)."""
 TOPICS = ("ins/odometry", "joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
 CHECK_S = 0.02
@@ -404,6 +406,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="give up after this many wall-clock seconds without progress")
     parser.add_argument("--timeout-s", type=float, default=None,
                         help="wall-clock limit of the drive (default: none, see --stall-s)")
+    parser.add_argument("--processes", action="store_true",
+                        help="each node of the graph in its own process (default: the "
+                             "lockstep loop composed in one)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
     args = parser.parse_args(argv)
     if not args.stall_s > 0.0 or (args.timeout_s is not None and not args.timeout_s > 0.0):
@@ -419,7 +424,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             field=load_field(args.field), logs=args.out / "logs", operation=args.operation,
             pattern=args.pattern, entry_exit=not args.no_entry_exit,
             rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
-            stall_s=args.stall_s, timeout_s=args.timeout_s,
+            stall_s=args.stall_s, timeout_s=args.timeout_s, composed=not args.processes,
         )
         graph = graph_run(drive)
         say("driving the same route in process, same seed, for comparison")

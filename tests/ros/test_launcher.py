@@ -17,6 +17,7 @@ EXECUTABLES = [
     ("paddy_sim", "simulator"),
     ("paddy_drivers", "cmd_watchdog"),
     ("paddy_bringup", "launch"),
+    ("paddy_bringup", "container"),
     ("paddy_bringup", "demo"),
 ]
 

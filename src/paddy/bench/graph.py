@@ -1,7 +1,9 @@
 """`paddy bench graph --json`: the lockstep node graph against the in-process loop.
 
-The demo's graph (`paddy_bringup`'s `sim.launch.yaml`: planner, simulator in lockstep with
-/clock, command watchdog, tracker) plans the field and drives it; then
+The demo's graph (planner, simulator in lockstep with /clock, command watchdog, tracker)
+plans the field and drives it, by default with the lockstep loop composed in one process
+(`sim_composed.launch.yaml`), with `--processes` each node in its own (`sim.launch.yaml`);
+`graph_mode` says which (composed, processes). Then
 `paddy.sim.scenario.simulate` drives the same route with the same seed and soil. One row:
 both real-time factors (simulated seconds per wall-clock second of the drive) and their
 `ratio` (graph / in process), and both runs' lateral RMSE and boundary violations, which
@@ -33,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-time-s", type=float, default=None, metavar="S",
                         help="end both runs after this much simulated time (default: the "
                              "whole route)")
+    parser.add_argument("--processes", action="store_true",
+                        help="each node of the graph in its own process (default: the "
+                             "lockstep loop composed in one)")
 
 
 def run(args: argparse.Namespace) -> list[dict]:
@@ -49,7 +54,7 @@ def run(args: argparse.Namespace) -> list[dict]:
         drive = Drive(
             field=load_field(args.field), logs=Path(logs), operation=args.operation,
             pattern=args.pattern, rate_factor=args.rate_factor, soil=Soil(args.soil),
-            seed=args.seed, max_time_s=args.max_time_s,
+            seed=args.seed, max_time_s=args.max_time_s, composed=not args.processes,
         )
         graph_result = graph_run(drive)
     graph = graph_result.metrics()
@@ -62,6 +67,7 @@ def run(args: argparse.Namespace) -> list[dict]:
         "seed": args.seed,
         "soil": args.soil,
         "time_s": graph["time_s"],
+        "graph_mode": drive.mode,
         "graph_realtime_factor": graph["realtime_factor"],
         "in_process_realtime_factor": in_process["realtime_factor"],
         "ratio": graph["realtime_factor"] / in_process["realtime_factor"],
