@@ -6,12 +6,14 @@
 2. Waits until the nodes see each other and their topics flow, and says so.
 3. Asks the planner for the complete route (coverage, plus entry and exit when the field has
    an entrance), waits for the tracker to take it, and starts the tracker.
-   Waits for the simulator to place the tractor at the route's start.
+   Waits for the simulator to place the tractor at the route's start, and starts the same
+   route driven in process with the same seed, for comparison, in a process of its own at
+   the lowest CPU priority (`Comparison`).
 4. Records the simulator's ground truth and the tracker's status until the route ends (the
    ground truth and joint states as they come off the wire, serialized, as a bag records
    them: the recorder takes no part in the lockstep loop, and is read after the drive).
-5. Stops the graph (SIGINT; every node must exit 0), drives the same route in process with
-   the same seed for comparison, and writes into `--out`: `route.csv`, `trajectory.csv`,
+5. Stops the graph (SIGINT; every node must exit 0), waits for the in-process run, and
+   writes into `--out`: `route.csv`, `trajectory.csv`,
    `metrics.json` (`graph` and `in_process`), `report.png` and the nodes' `logs/`.
 Both runs step the same `paddy.sim.plant.Plant` from the same seed, so their figures agree
 (`paddy bench graph` shows both side by side). Ctrl-C or SIGTERM stops the graph and exits
@@ -24,6 +26,8 @@ import argparse
 import contextlib
 import dataclasses
 import math
+import multiprocessing
+import multiprocessing.pool
 import os
 import random
 import signal
@@ -341,8 +345,9 @@ class Drive:
         return dataclasses.replace(SimConfig().vehicle, soil=SOILS[self.soil])
 
 
-def graph_run(drive: Drive) -> SimResult:
-    """Steps 1-5 in the node graph; the recorded run as a `SimResult`."""
+def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> SimResult:
+    """Steps 1-5 in the node graph; the recorded run as a `SimResult`. `on_route(route)` is
+    called with the planned route before the drive begins."""
     description = load(resolve("paddy_bringup", drive.launch_file), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
         "seed": str(drive.seed),
@@ -363,6 +368,8 @@ def graph_run(drive: Drive) -> SimResult:
             plan_entry_exit=drive.entry_exit and drive.field.entrance is not None,
             seed=drive.seed,
         ), dataclasses.replace(SimConfig(), vehicle=drive.vehicle))
+        if on_route is not None:
+            on_route(route)
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time")
         wall = client.drive(route, drive)
@@ -381,6 +388,43 @@ def graph_run(drive: Drive) -> SimResult:
         step_cpu_s=np.zeros(0), wall_s=wall, final_state=final,
         reason=client.status.reason, vehicle_config=drive.vehicle, field=drive.field,
     )
+
+
+class Comparison:
+    """The in-process run of `in_process_run`, driven in a process of its own while the graph
+    drives (`start`), at the lowest CPU priority (nice 19), so that the graph, which keeps
+    about one core busy, loses next to nothing to it on two cores. Its realtime_factor is
+    then that of a shared machine; `paddy bench graph` runs the two one after the other."""
+
+    def __init__(self, drive: Drive) -> None:
+        self._drive = drive
+        self._pool: multiprocessing.pool.Pool | None = None
+        self._metrics: multiprocessing.pool.AsyncResult | None = None
+
+    def start(self, route: Route) -> None:
+        say("driving the same route in process, same seed, for comparison (nice 19, meanwhile)")
+        self._pool = multiprocessing.get_context("spawn").Pool(1, initializer=_low_priority)
+        self._metrics = self._pool.apply_async(in_process_metrics, (self._drive, route))
+
+    def metrics(self) -> dict:
+        """The in-process run's metrics, once it has ended."""
+        assert self._metrics is not None, "start() first"
+        return self._metrics.get()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+
+
+def _low_priority() -> None:
+    """A comparison worker: nice 19; Ctrl-C is for the demo, which ends the worker."""
+    os.nice(19)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def in_process_metrics(drive: Drive, route: Route) -> dict:
+    return in_process_run(drive, route).metrics()
 
 
 def in_process_run(drive: Drive, route: Route) -> SimResult:
@@ -426,16 +470,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
             stall_s=args.stall_s, timeout_s=args.timeout_s, composed=not args.processes,
         )
-        graph = graph_run(drive)
-        say("driving the same route in process, same seed, for comparison")
-        in_process = in_process_run(drive, graph.route)
+        comparison = Comparison(drive)
+        try:
+            graph = graph_run(drive, on_route=comparison.start)
+            say("waiting for the in-process run")
+            in_process = comparison.metrics()
+        finally:
+            comparison.close()
     except (PaddyError, LaunchError) as exc:
         say(f"error: {exc}")
         return 1
     except KeyboardInterrupt:
         say("interrupted; the graph is stopped")
         return 130
-    metrics = {"graph": graph.metrics(), "in_process": in_process.metrics()}
+    metrics = {"graph": graph.metrics(), "in_process": in_process}
     title = f"{drive.field.name}: graph run, {drive.soil.value} soil"
     write_outputs(args.out, graph, metrics, title=title)
     for key in COMPARED:
