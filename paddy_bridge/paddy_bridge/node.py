@@ -43,12 +43,18 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from std_msgs.msg import Header
 
 from paddy.errors import ConfigError, PaddyError
 from paddy.machine import DEFAULT_MACHINE_FILE, Implement, Machine, load_machine
+
+RECORDED = QoSProfile(depth=1000)
+"""QoS of what a recorder takes from the lockstep loop (ground truth, joint states, tracking
+status; reliable, the last 1000 kept on both sides): a recorder may fall 50 s of simulated
+time behind (at 20 Hz) without losing a message, and never holds the loop up."""
 
 
 @cache

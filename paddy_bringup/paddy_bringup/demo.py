@@ -42,7 +42,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
-from paddy_bridge.node import executor_for, spin_for
+from paddy_bridge.node import RECORDED, executor_for, spin_for
 from paddy_bringup.launcher import Graph, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
@@ -109,9 +109,10 @@ class DemoClient(Node):
         """(stamp, then the tracker's columns of TRAJECTORY_COLUMNS) of each status."""
         self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
                                                   qos_profile_sensor_data)
-        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100, raw=True)
-        self.create_subscription(JointState, "joint_states", self._on_joints, 100, raw=True)
-        self.create_subscription(TrackingStatus, "tracking_status", self._on_status, 100)
+        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, RECORDED,
+                                 raw=True)
+        self.create_subscription(JointState, "joint_states", self._on_joints, RECORDED, raw=True)
+        self.create_subscription(TrackingStatus, "tracking_status", self._on_status, RECORDED)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
         self._executor = executor_for(self.context)

@@ -39,7 +39,7 @@ import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
-from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
+from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
@@ -149,8 +149,8 @@ class SimulatorNode(Node):
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
-        self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
-        self._joints = self.create_publisher(JointState, "joint_states", 10)
+        self._truth = self.create_publisher(Odometry, "sim/ground_truth", RECORDED)
+        self._joints = self.create_publisher(JointState, "joint_states", RECORDED)
         self._clock_pub = (
             self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
         )

@@ -34,7 +34,7 @@ from paddy_bridge.convert import (
     route_from_msg,
     set_stamp,
 )
-from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
+from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
@@ -71,7 +71,7 @@ class TrackerNode(Node):
         self._cmd_msg = VehicleCommand(header=Header(frame_id="map"))
         self._status_msg = TrackingStatus(header=Header(frame_id="map"))
         self._cmd = self.create_publisher(VehicleCommand, "cmd", 10)
-        self._status = self.create_publisher(TrackingStatus, "tracking_status", 10)
+        self._status = self.create_publisher(TrackingStatus, "tracking_status", RECORDED)
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         sensor = qos_profile_sensor_data
