@@ -23,9 +23,12 @@ FIGURES = {
 }
 
 
-def test_the_graph_bench_prints_both_runs_side_by_side(domain_id, capfd):
-    assert main(["bench", "graph", "--json", "--max-time-s", "20", "--seed", "2"]) == 0
+@pytest.mark.parametrize(("flags", "mode"), [([], "composed"), (["--processes"], "processes")],
+                         ids=["composed", "processes"])
+def test_the_graph_bench_prints_both_runs_side_by_side(domain_id, capfd, flags, mode):
+    assert main(["bench", "graph", "--json", "--max-time-s", "20", "--seed", "2", *flags]) == 0
     (row,) = json.loads(capfd.readouterr().out)
+    assert row["graph_mode"] == mode
     for key, kind in FIGURES.items():
         assert isinstance(row[key], numbers.Real) and not isinstance(row[key], bool), key
         assert kind is float or isinstance(row[key], int), key
