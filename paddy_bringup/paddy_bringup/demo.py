@@ -1,15 +1,19 @@
 """The demo: plan the default field and drive it in the node graph, at a rate factor.
 
-1. Starts `sim.launch.yaml` (planner, simulator, command watchdog, tracker) as processes.
+1. Starts the graph: the planner, and the lockstep loop (simulator, command watchdog,
+   tracker) composed in one process (`sim_composed.launch.yaml`), or with `--processes`
+   each node in its own (`sim.launch.yaml`).
 2. Waits until the nodes see each other and their topics flow, and says so.
 3. Asks the planner for the complete route (coverage, plus entry and exit when the field has
    an entrance), waits for the tracker to take it, and starts the tracker.
-   Waits for the simulator to place the tractor at the route's start.
+   Waits for the simulator to place the tractor at the route's start, and starts the same
+   route driven in process with the same seed, for comparison, in a process of its own at
+   the lowest CPU priority (`Comparison`).
 4. Records the simulator's ground truth and the tracker's status until the route ends (the
    ground truth and joint states as they come off the wire, serialized, as a bag records
    them: the recorder takes no part in the lockstep loop, and is read after the drive).
-5. Stops the graph (SIGINT; every node must exit 0), drives the same route in process with
-   the same seed for comparison, and writes into `--out`: `route.csv`, `trajectory.csv`,
+5. Stops the graph (SIGINT; every node must exit 0), waits for the in-process run, and
+   writes into `--out`: `route.csv`, `trajectory.csv`,
    `metrics.json` (`graph` and `in_process`), `report.png` and the nodes' `logs/`.
 Both runs step the same `paddy.sim.plant.Plant` from the same seed, so their figures agree
 (`paddy bench graph` shows both side by side). Ctrl-C or SIGTERM stops the graph and exits
@@ -22,6 +26,8 @@ import argparse
 import contextlib
 import dataclasses
 import math
+import multiprocessing
+import multiprocessing.pool
 import os
 import random
 import signal
@@ -36,8 +42,8 @@ import rclpy
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
-from paddy_bridge.node import executor_for, spin_for
-from paddy_bringup.launcher import Graph, LaunchError, load, resolve
+from paddy_bridge.node import RECORDED, executor_for, spin_for
+from paddy_bringup.launcher import Graph, LaunchDescription, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
 from rclpy.node import Node
@@ -103,9 +109,11 @@ class DemoClient(Node):
         """(stamp, then the tracker's columns of TRAJECTORY_COLUMNS) of each status."""
         self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
                                                   qos_profile_sensor_data)
-        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, 100, raw=True)
-        self.create_subscription(JointState, "sim/joint_states", self._on_joints, 100, raw=True)
-        self.create_subscription(TrackingStatus, "tracking_status", self._on_status, 100)
+        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, RECORDED,
+                                 raw=True)
+        self.create_subscription(JointState, "sim/joint_states", self._on_joints, RECORDED,
+                                 raw=True)
+        self.create_subscription(TrackingStatus, "tracking_status", self._on_status, RECORDED)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
         self._executor = executor_for(self.context)
@@ -329,9 +337,9 @@ class Drive:
     """Most simulated seconds per wall-clock second (the lockstep graph runs slower)."""
     soil: Soil = Soil.WET
     seed: int = 0
-    launch: str = "sim.launch.yaml"
-    """The launch file of paddy_bringup that starts the graph (hil.launch.yaml: with the
-    drivers and emulated devices)."""
+    launch: str | None = None
+    """A launch file of paddy_bringup to start the graph with instead of the simulator's
+    (`composed`): hil.launch.yaml runs the drivers against emulated devices."""
     launch_args: Mapping[str, str] = dataclasses.field(default_factory=dict)
     """Launch arguments besides rate_factor, soil and seed."""
     stall_s: float = 120.0
@@ -340,22 +348,50 @@ class Drive:
     """Wall-clock limit of the graph's drive (None: none)."""
     max_time_s: float | None = None
     """End both runs after this much simulated time (None: at the end of the route)."""
+    composed: bool = True
+    """Run the lockstep loop's nodes in one process (`sim_composed.launch.yaml`) rather than
+    each node in its own (`sim.launch.yaml`)."""
+
+    @property
+    def launch_file(self) -> str:
+        if self.launch is not None:
+            return self.launch
+        return "sim_composed.launch.yaml" if self.composed else "sim.launch.yaml"
+
+    @property
+    def mode(self) -> str:
+        """How the graph runs, as the demo and the bench say it: composed or processes."""
+        return "composed" if self.composed and self.launch is None else "processes"
 
     @property
     def vehicle(self) -> VehicleConfig:
         return dataclasses.replace(SimConfig().vehicle, soil=SOILS[self.soil])
 
 
-def graph_run(drive: Drive) -> SimResult:
-    """Steps 1-5 in the node graph; the recorded run as a `SimResult`."""
-    description = load(resolve("paddy_bringup", drive.launch), {
+def ros_nodes(description: LaunchDescription) -> list[str]:
+    """The ROS nodes a launch description starts: its nodes' names, a container's own
+    (`--nodes NAME ...`, `paddy_bringup.container`) in place of its process name."""
+    names: list[str] = []
+    for node in description.nodes:
+        if (node.pkg, node.executable) == ("paddy_bringup", "container"):
+            args = list(node.extra_args)
+            names += args[args.index("--nodes") + 1:]
+        else:
+            names.append(node.name)
+    return names
+
+
+def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> SimResult:
+    """Steps 1-5 in the node graph; the recorded run as a `SimResult`. `on_route(route)` is
+    called with the planned route before the drive begins."""
+    description = load(resolve("paddy_bringup", drive.launch_file), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
         "seed": str(drive.seed), **drive.launch_args,
     })
-    nodes = [node.name for node in description.nodes]
+    nodes = ros_nodes(description)
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
     drive.logs.mkdir(parents=True, exist_ok=True)
-    say(f"starting {', '.join(nodes)} (ROS_DOMAIN_ID {domain}, "
+    say(f"starting {', '.join(nodes)} from {drive.launch_file} (ROS_DOMAIN_ID {domain}, "
         f"{drive.rate_factor:g}x real time)")
     graph = Graph(description, env={"ROS_DOMAIN_ID": str(domain)}, log_dir=drive.logs)
     codes: dict[str, int] = {}
@@ -369,6 +405,8 @@ def graph_run(drive: Drive) -> SimResult:
             plan_entry_exit=drive.entry_exit and drive.field.entrance is not None,
             seed=drive.seed,
         ), dataclasses.replace(SimConfig(), vehicle=drive.vehicle))
+        if on_route is not None:
+            on_route(route)
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time")
         wall = client.drive(route, drive)
@@ -387,6 +425,43 @@ def graph_run(drive: Drive) -> SimResult:
         step_cpu_s=np.zeros(0), wall_s=wall, final_state=final,
         reason=client.status.reason, vehicle_config=drive.vehicle, field=drive.field,
     )
+
+
+class Comparison:
+    """The in-process run of `in_process_run`, driven in a process of its own while the graph
+    drives (`start`), at the lowest CPU priority (nice 19), so that the graph, which keeps
+    about one core busy, loses next to nothing to it on two cores. Its realtime_factor is
+    then that of a shared machine; `paddy bench graph` runs the two one after the other."""
+
+    def __init__(self, drive: Drive) -> None:
+        self._drive = drive
+        self._pool: multiprocessing.pool.Pool | None = None
+        self._metrics: multiprocessing.pool.AsyncResult | None = None
+
+    def start(self, route: Route) -> None:
+        say("driving the same route in process, same seed, for comparison (nice 19, meanwhile)")
+        self._pool = multiprocessing.get_context("spawn").Pool(1, initializer=_low_priority)
+        self._metrics = self._pool.apply_async(in_process_metrics, (self._drive, route))
+
+    def metrics(self) -> dict:
+        """The in-process run's metrics, once it has ended."""
+        assert self._metrics is not None, "start() first"
+        return self._metrics.get()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+
+
+def _low_priority() -> None:
+    """A comparison worker: nice 19; Ctrl-C is for the demo, which ends the worker."""
+    os.nice(19)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def in_process_metrics(drive: Drive, route: Route) -> dict:
+    return in_process_run(drive, route).metrics()
 
 
 def in_process_run(drive: Drive, route: Route) -> SimResult:
@@ -412,6 +487,9 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="give up after this many wall-clock seconds without progress")
     parser.add_argument("--timeout-s", type=float, default=None,
                         help="wall-clock limit of the drive (default: none, see --stall-s)")
+    parser.add_argument("--processes", action="store_true",
+                        help="each node of the graph in its own process (default: the "
+                             "lockstep loop composed in one)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
     args = parser.parse_args(argv)
     if not args.stall_s > 0.0 or (args.timeout_s is not None and not args.timeout_s > 0.0):
@@ -427,18 +505,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             field=load_field(args.field), logs=args.out / "logs", operation=args.operation,
             pattern=args.pattern, entry_exit=not args.no_entry_exit,
             rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
-            stall_s=args.stall_s, timeout_s=args.timeout_s,
+            stall_s=args.stall_s, timeout_s=args.timeout_s, composed=not args.processes,
         )
-        graph = graph_run(drive)
-        say("driving the same route in process, same seed, for comparison")
-        in_process = in_process_run(drive, graph.route)
+        comparison = Comparison(drive)
+        try:
+            graph = graph_run(drive, on_route=comparison.start)
+            say("waiting for the in-process run")
+            in_process = comparison.metrics()
+        finally:
+            comparison.close()
     except (PaddyError, LaunchError) as exc:
         say(f"error: {exc}")
         return 1
     except KeyboardInterrupt:
         say("interrupted; the graph is stopped")
         return 130
-    metrics = {"graph": graph.metrics(), "in_process": in_process.metrics()}
+    metrics = {"graph": graph.metrics(), "in_process": in_process}
     title = f"{drive.field.name}: graph run, {drive.soil.value} soil"
     write_outputs(args.out, graph, metrics, title=title)
     for key in COMPARED:

@@ -37,13 +37,14 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import serial
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.node import ConfigParameters, NodeMachine, StatusPublisher, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain, StatusPublisher
 from paddy_msgs.msg import Route as RouteMsg
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
@@ -153,8 +154,9 @@ def output_rate(hz: float, name: str = "rate") -> OutputRate:
 class EllipseNode(Node):
     """Reads the Ellipse on `port` from a thread and publishes what it decodes."""
 
-    def __init__(self) -> None:
-        super().__init__("ellipse")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("ellipse", **kwargs)
         self._machine = NodeMachine(self)
         self._config: EllipseNodeConfig = ConfigParameters(self, EllipseNodeConfig).config
         config = self._config
@@ -414,8 +416,8 @@ def _diagonal6(*sigmas: float) -> list[float]:
     return out
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(EllipseNode, args)
+main = NodeMain(EllipseNode)
+"""The `ellipse` executable."""
 
 
 if __name__ == "__main__":

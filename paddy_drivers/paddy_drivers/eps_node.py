@@ -19,10 +19,11 @@ from __future__ import annotations
 
 import sys
 import threading
+from typing import Any
 
 import can
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from paddy_bridge.node import ConfigParameters, NodeMachine, StatusPublisher, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain, StatusPublisher
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
@@ -42,7 +43,8 @@ SEND_TIMEOUT_S = 0.01
 
 
 class EpsNode(Node):
-    def __init__(self, **kwargs: object) -> None:
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
         super().__init__("eps", **kwargs)
         self._machine = NodeMachine(self).machine
         self._bus_config: CanBusConfig = ConfigParameters(self, CanBusConfig, prefix="can.").config
@@ -225,8 +227,8 @@ class EpsNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(EpsNode, args)
+main = NodeMain(EpsNode)
+"""The `eps` executable."""
 
 
 if __name__ == "__main__":

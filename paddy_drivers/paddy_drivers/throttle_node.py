@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from paddy_bridge.node import ConfigParameters, NodeMachine, StatusPublisher, run
+from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain, StatusPublisher
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -34,8 +35,9 @@ JOINT = "throttle_servo"
 
 
 class ThrottleNode(Node):
-    def __init__(self) -> None:
-        super().__init__("throttle")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("throttle", **kwargs)
         self._throttle = NodeMachine(self).machine.throttle
         self._params = ConfigParameters(self, ThrottleConfig)
         self._driver = ThrottleDriver(self._params.config, self._throttle)
@@ -137,8 +139,8 @@ class ThrottleNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(ThrottleNode, args)
+main = NodeMain(ThrottleNode)
+"""The `throttle` executable."""
 
 
 if __name__ == "__main__":

@@ -40,12 +40,13 @@ import math
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
-from paddy_bridge.node import ConfigParameters, NodeMachine, run
+from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
@@ -121,8 +122,9 @@ class SimulatorNodeConfig:
 class SimulatorNode(Node):
     """Steps a `paddy.sim.plant.Plant` once per sensor period and publishes what it gives."""
 
-    def __init__(self) -> None:
-        super().__init__("simulator")
+    def __init__(self, **kwargs: Any) -> None:
+        """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
+        super().__init__("simulator", **kwargs)
         self._machine = NodeMachine(self)
         machine = self._machine.machine
         p = ConfigParameters(self, SimulatorNodeConfig).config
@@ -176,8 +178,8 @@ class SimulatorNode(Node):
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
         self._imu = self.create_publisher(Imu, "ins/imu", qos_profile_sensor_data)
-        self._truth = self.create_publisher(Odometry, "sim/ground_truth", 10)
-        self._joints = [self.create_publisher(JointState, "sim/joint_states", 10)]
+        self._truth = self.create_publisher(Odometry, "sim/ground_truth", RECORDED)
+        self._joints = [self.create_publisher(JointState, "sim/joint_states", RECORDED)]
         if self._hil is None:
             self._joints.append(self.create_publisher(JointState, "joint_states", 10))
         self._clock_pub = (
@@ -379,8 +381,8 @@ class SimulatorNode(Node):
         return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
 
 
-def main(args: list[str] | None = None) -> int:
-    return run(SimulatorNode, args)
+main = NodeMain(SimulatorNode)
+"""The `simulator` executable."""
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ EXECUTABLES = [
     ("paddy_drivers", "eps"),
     ("paddy_drivers", "throttle"),
     ("paddy_bringup", "launch"),
+    ("paddy_bringup", "container"),
     ("paddy_bringup", "demo"),
 ]
 
