@@ -8,7 +8,8 @@ manoeuvre checks work on the rear-axle poses (N, 3) of legs and path pieces.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pytest
@@ -89,3 +90,15 @@ def assert_arcs_at_least(paths: Sequence[np.ndarray], radius_m: float) -> None:
         if len(path) > 2:
             radius = float(arc_radii(np.asarray(path)[:, :2]).min())
             assert radius >= radius_m - TOLERANCE_M, f"path {k}: radius {radius:.3f} m < R"
+
+
+def eventually(condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+    """Poll `condition` every 10 ms until it holds or `timeout_s` of wall time passes (a
+    device emulator or a node in another thread or process changes what it looks at);
+    returns the condition."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.01)
+    return condition()

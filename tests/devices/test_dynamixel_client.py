@@ -5,9 +5,9 @@ counted and reported in one line, never a crash, never a wrong value."""
 from __future__ import annotations
 
 import math
-import time
 
 import pytest
+from checkers import eventually
 
 from paddy.devices.dynamixel.client import (
     BusConfig,
@@ -21,16 +21,6 @@ from paddy.devices.dynamixel.packet import Protocol
 from paddy.errors import ConfigError
 
 
-def until(condition, timeout_s: float = 5.0) -> bool:
-    """Poll `condition` (the emulator runs in real time in its own thread)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.01)
-    return condition()
-
-
 def test_open_pings_and_checks_the_model(client, servo):
     assert client.ping() == {Protocol.ONE: 320, Protocol.TWO: 321}[servo.servo.protocol]
 
@@ -38,7 +28,7 @@ def test_open_pings_and_checks_the_model(client, servo):
 def test_a_goal_moves_the_servo_and_the_state_reads_it_back(client, servo):
     client.write("torque_enable", 1)
     client.write("goal_position", 3000)
-    assert until(lambda: not client.read_state().moving)
+    assert eventually(lambda: not client.read_state().moving)
     state = client.read_state()
     assert state.position_rad == pytest.approx(3000 * RAD_PER_TICK, abs=RAD_PER_TICK)
     assert state.goal_rad == pytest.approx(3000 * RAD_PER_TICK)
@@ -60,7 +50,7 @@ def test_a_refused_write_is_a_one_line_servo_error(client, servo):
 def test_overload_turns_the_torque_off_and_is_reported(client, servo):
     client.write("torque_enable", 1)
     servo.servo.overload = True
-    assert until(lambda: not client.read_state().torque_on)
+    assert eventually(lambda: not client.read_state().torque_on)
     state = client.read_state()
     assert state.hardware_errors == HardwareError.OVERLOAD
     assert state.errors == "overload"
@@ -68,7 +58,7 @@ def test_overload_turns_the_torque_off_and_is_reported(client, servo):
 
 def test_overheating_above_the_temperature_limit_is_reported(client, servo):
     servo.servo.temperature_c = 85.0  # limit 80 deg C
-    assert until(lambda: client.read_state().temperature_c == 85.0)
+    assert eventually(lambda: client.read_state().temperature_c == 85.0)
     assert client.read_state().hardware_errors == HardwareError.OVERHEATING
 
 
@@ -78,7 +68,7 @@ def test_p2_hardware_error_stays_latched_until_reboot(start_servo, bus_of):
     client.open()
     client.write("torque_enable", 1)
     servo.servo.overload = True
-    assert until(lambda: not client.read_state().torque_on)
+    assert eventually(lambda: not client.read_state().torque_on)
     servo.servo.overload = False
     assert client.read_state().hardware_errors == HardwareError.OVERLOAD  # latched
     with pytest.raises(ServoError, match="refused: result fail"):

@@ -9,12 +9,13 @@ import itertools
 import math
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import can
 import pytest
 import rclpy
+from checkers import eventually
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from paddy_drivers.eps_node import JOINT, EpsNode
 from paddy_msgs.msg import VehicleCommand
@@ -36,13 +37,6 @@ _channels = itertools.count()
 COMMAND_PERIOD_S = 0.05
 
 
-def wait_for(condition: Callable[[], bool], timeout_s: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.01)
-    return condition()
 
 
 @dataclass
@@ -70,7 +64,7 @@ class EpsGraph:
         client = self.client.create_client(Trigger, "/eps/enable")
         assert client.wait_for_service(timeout_sec=5.0)
         future = client.call_async(Trigger.Request())
-        assert wait_for(future.done)
+        assert eventually(future.done)
         return future.result()
 
 
@@ -122,7 +116,7 @@ def eps_graph(request, domain_id: int) -> Iterator[EpsGraph]:
 
 def steered_to(graph: EpsGraph, angle_deg: float) -> bool:
     graph.angle_rad = math.radians(angle_deg)
-    return wait_for(lambda: bool(graph.angles)
+    return eventually(lambda: bool(graph.angles)
                     and graph.angles[-1][1] == pytest.approx(math.radians(angle_deg), abs=1e-3))
 
 
@@ -135,14 +129,14 @@ def test_a_command_turns_the_wheels_at_the_eps_rate_limit(eps_graph):
     rate = default_machine().eps.steer_rate_rad_s  # 40 deg/s
     assert (a1 - a0) / (t1 - t0) == pytest.approx(rate, rel=0.25)
     assert eps_graph.board.state is EpsState.ACTIVE
-    assert wait_for(lambda: eps_graph.status() is not None
+    assert eventually(lambda: eps_graph.status() is not None
                     and eps_graph.status().level == DiagnosticStatus.OK)
 
 
 def test_stale_commands_hold_the_last_angle_latched_until_enabled(eps_graph):
     assert steered_to(eps_graph, 8.0)
     eps_graph.angle_rad = None  # the commands stop
-    assert wait_for(lambda: eps_graph.value("latched") == "true")
+    assert eventually(lambda: eps_graph.value("latched") == "true")
     time.sleep(0.5)  # twice the board's own command timeout: the node keeps it steering
     assert eps_graph.board.state is EpsState.ACTIVE
     assert eps_graph.board.target_rad == pytest.approx(math.radians(8.0), abs=1e-3)
@@ -158,7 +152,7 @@ def test_stale_commands_hold_the_last_angle_latched_until_enabled(eps_graph):
 def test_stale_commands_release_the_steering_latched_until_enabled(eps_graph):
     assert steered_to(eps_graph, 8.0)
     eps_graph.angle_rad = None
-    assert wait_for(lambda: eps_graph.board.state is EpsState.READY)  # motor free
+    assert eventually(lambda: eps_graph.board.state is EpsState.READY)  # motor free
     eps_graph.angle_rad = math.radians(3.0)
     time.sleep(0.3)
     assert eps_graph.board.state is EpsState.READY
@@ -169,7 +163,7 @@ def test_stale_commands_release_the_steering_latched_until_enabled(eps_graph):
 def test_enable_is_refused_while_commands_are_stale(eps_graph):
     assert steered_to(eps_graph, 1.0)
     eps_graph.angle_rad = None
-    assert wait_for(lambda: eps_graph.value("latched") == "true")
+    assert eventually(lambda: eps_graph.value("latched") == "true")
     response = eps_graph.enable()
     assert not response.success and "no fresh command" in response.message
 
@@ -177,17 +171,17 @@ def test_enable_is_refused_while_commands_are_stale(eps_graph):
 def test_a_silent_board_is_reported_and_latches_the_safe_state(eps_graph):
     assert steered_to(eps_graph, 4.0)
     eps_graph.board.inject(silent=True)
-    assert wait_for(lambda: eps_graph.status() is not None
+    assert eventually(lambda: eps_graph.status() is not None
                     and eps_graph.status().level == DiagnosticStatus.ERROR
                     and "board status stale" in eps_graph.status().message)
-    assert wait_for(lambda: bool(eps_graph.faults)
+    assert eventually(lambda: bool(eps_graph.faults)
                     and "board status stale" in eps_graph.faults[-1].message)
     angles, faults = len(eps_graph.angles), len(eps_graph.faults)
     time.sleep(0.3)
     assert len(eps_graph.angles) == angles  # no angle published without a status
     assert len(eps_graph.faults) == faults  # the faults published once, on their change
     eps_graph.board.inject()  # it speaks again: reported OK, motion latched until enabled
-    assert wait_for(lambda: eps_graph.faults[-1].level == DiagnosticStatus.OK)
+    assert eventually(lambda: eps_graph.faults[-1].level == DiagnosticStatus.OK)
     assert eps_graph.value("latched") == "true"
     assert eps_graph.enable().success
 
@@ -200,7 +194,7 @@ def test_a_failed_bus_is_reopened_by_itself(eps_graph):
         raise can.CanOperationError("Network is down [Error Code 100]")
 
     bus.recv = fail
-    assert wait_for(lambda: eps_graph.value("connects") == "2"
+    assert eventually(lambda: eps_graph.value("connects") == "2"
                     and eps_graph.value("losses") == "1")
     eps_graph.angles.clear()
-    assert wait_for(lambda: len(eps_graph.angles) > 5)  # the angle flows again
+    assert eventually(lambda: len(eps_graph.angles) > 5)  # the angle flows again
