@@ -215,7 +215,9 @@ def test_values_beyond_a_signal_are_clamped_to_its_range(host_and_board):
 ))
 def test_arbitrary_payloads_never_raise_and_yield_only_what_passes_both_checks(frames):
     """Payloads of 0-8 bytes on both ids, some with their checksum byte made right: a value
-    comes out exactly when the checksum is right and the counter follows the last good one."""
+    comes out only when the checksum is right, the counter follows the last good one and the
+    frame is one the encoder makes (it round-trips: no reserved bit set, no value out of
+    range); a frame refused for its layout does not move the counter on."""
     receiver = EpsProtocol()
     last_counter: dict[str, int | None] = {"status": None, "command": None}
     for which, payload, fix_checksum in frames:
@@ -230,10 +232,14 @@ def test_arbitrary_payloads_never_raise_and_yield_only_what_passes_both_checks(f
         in_sequence = checksum_right and previous is not None and counter == (previous + 1) % 16
         try:
             decode(frame(message.frame_id, bytes(data)))
-        except RejectedFrameError:
-            assert not in_sequence
+        except RejectedFrameError as exc:
+            assert not in_sequence or exc.reason is Reject.LAYOUT
+            if exc.reason is Reject.LAYOUT:
+                continue
         else:
             assert in_sequence
+            signals = message.message.decode(bytes(data), decode_choices=False)
+            assert message.payload(signals, counter) == bytes(data)  # round trip
         if checksum_right:
             last_counter[which] = counter
 

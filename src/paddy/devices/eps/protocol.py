@@ -73,6 +73,9 @@ class Reject(enum.StrEnum):
     """The checksum byte does not match the CRC of the frame."""
     COUNTER = "counter"
     """The counter is not the one after the previous frame's (repeated or skipped)."""
+    LAYOUT = "layout"
+    """Bits set outside the DBC's signals, or a value outside its signal's range: the frame
+    is not one the encoder makes."""
     SYNC = "sync"
     """Good, but the first of a sequence: nothing to check its counter against."""
 
@@ -124,11 +127,17 @@ class ProtectedMessage:
         """A frame of these physical values (clamped to each signal's DBC range), with the
         next counter value and the checksum."""
         self._sent_counter = (self._sent_counter + 1) % self.counter_modulo
+        data = self.payload(signals, self._sent_counter)
+        return can.Message(arbitration_id=self.frame_id, is_extended_id=False, data=data)
+
+    def payload(self, signals: dict[str, float], counter: int) -> bytes:
+        """The payload of these physical values (clamped to their ranges) with `counter`
+        and the checksum; the sending state is left as it is."""
         values = {s.name: _clamped(s, signals.get(s.name, 0.0)) for s in self.message.signals}
-        values[COUNTER_SIGNAL], values[CHECKSUM_SIGNAL] = self._sent_counter, 0
+        values[COUNTER_SIGNAL], values[CHECKSUM_SIGNAL] = counter, 0
         data = bytearray(self.message.encode(values))
         data[self._checksum_byte] = self.checksum(bytes(data))
-        return can.Message(arbitration_id=self.frame_id, is_extended_id=False, data=data)
+        return bytes(data)
 
     def decode(self, frame: can.Message) -> dict[str, Any]:
         """The physical values of a frame on this id; RejectedFrameError when it yields none."""
@@ -146,6 +155,10 @@ class ProtectedMessage:
                                                  f"{expected:#04x}")
         values = self.message.decode(data, decode_choices=False)
         counter = int(values[COUNTER_SIGNAL])
+        if self.payload(values, counter) != data:
+            raise RejectedFrameError(Reject.LAYOUT, f"{self.name} {data.hex()} is not a frame "
+                                                    "the encoder makes (reserved bits or a "
+                                                    "value out of range)")
         previous, self._received_counter = self._received_counter, counter
         if previous is None:
             raise RejectedFrameError(Reject.SYNC, f"{self.name} counter {counter} starts the "
