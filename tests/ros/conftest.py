@@ -8,10 +8,12 @@ executables, exactly as `ros2 run` would find them.
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import can
 import pytest
 import rclpy
 from paddy_bringup.launcher import Graph, LaunchDescription, NodeAction
@@ -19,6 +21,31 @@ from rclpy.context import Context
 from rclpy.node import Node
 
 pytestmark = pytest.mark.ros
+MULTICAST = "224.0.0.0/4"
+"""IPv4 multicast, which the emulated CAN bus between processes uses."""
+
+
+def _multicast_works() -> bool:
+    from paddy.sim.hil import HIL_CAN_GROUP
+
+    try:
+        bus = can.Bus(interface="udp_multicast", channel=HIL_CAN_GROUP, port=45999)
+    except can.CanInitializationError:
+        return False
+    bus.shutdown()
+    return True
+
+
+@pytest.fixture(scope="session")
+def can_between_processes() -> None:
+    """The emulated CAN bus between processes (python-can's udp_multicast) needs a route for
+    multicast; a machine without a default route has none, so the test adds one on loopback
+    (as root, `ip route add 224.0.0.0/4 dev lo`)."""
+    if not _multicast_works() and os.geteuid() == 0:
+        subprocess.run(["ip", "route", "add", MULTICAST, "dev", "lo"], check=False,
+                       capture_output=True)
+    assert _multicast_works(), (f"no route for IPv4 multicast ({MULTICAST}): the emulated "
+                                "CAN bus between processes cannot open")
 
 
 @pytest.fixture(scope="module")

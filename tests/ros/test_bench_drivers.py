@@ -17,6 +17,7 @@ CONTRACT = ("sbg_frames_per_s", "sbg_mb_per_s", "latency_p50_ms", "latency_p99_m
             "hil_lateral_rmse_m", "direct_lateral_rmse_m")
 
 
+@pytest.mark.usefixtures("can_between_processes")
 def test_the_drivers_bench_prints_one_object_with_the_contracts_figures(domain_id, capfd):
     assert main(["bench", "drivers", "--json", "--fuzz-bytes", "20000", "--stream-s", "2",
                  "--hil-time-s", "20"]) == 0

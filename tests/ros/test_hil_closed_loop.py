@@ -18,6 +18,7 @@ DRIVE_S = 150.0
 """Simulated seconds: the entry path and the first tracks of the default field."""
 
 
+@pytest.mark.usefixtures("can_between_processes")
 def test_the_loop_through_the_drivers_tracks_as_the_direct_simulation(domain_id, tmp_path):
     drive = Drive(
         field=load_field("default"), logs=tmp_path / "logs", launch="hil.launch.yaml",
