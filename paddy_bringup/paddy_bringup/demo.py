@@ -273,9 +273,10 @@ class DemoClient(Node):
         """Enable every driver that waits to be (`~/enable`, std_srvs/Trigger): as the
         operator does before the tractor may move (a driver's watchdog latches its safe
         state at start-up and whenever commands stop)."""
+        services = dict(self.get_service_names_and_types())
         for node in self.nodes:
             name = f"/{node}/enable"
-            if name not in dict(self.get_service_names_and_types()):
+            if name not in services:
                 continue
             response = self.call(self.create_client(Trigger, name), Trigger.Request())
             if not response.success:

@@ -82,8 +82,7 @@ class CommandWatchdogNode(Node):
         now = self._now_s()
         stale = self._watchdog.is_stale(now)
         last = self._watchdog.last
-        period_s = 1.0 / self._watchdog.config.rate_hz
-        if not stale and self._watchdog.age_s(now) <= period_s + PERIOD_TOLERANCE_S:
+        if not stale and self._watchdog.fed_within_period(now):
             return  # passed on within this period already: the actuators are fed
         if stale or last is None:
             command = safe_command(

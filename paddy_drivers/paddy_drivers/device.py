@@ -14,7 +14,6 @@ use_sim_time). `device_status` builds the one `/diagnostics` status a driver pub
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping
 from typing import Generic, TypeVar
 
@@ -27,9 +26,6 @@ from paddy.devices.link import DeviceLink
 from paddy.devices.watchdog import CommandLatch, WatchdogConfig
 
 Command = TypeVar("Command")
-PERIOD_TOLERANCE_S = 1e-6
-"""An act this much older than one period still counts as within it (the clock's
-nanoseconds read as float seconds)."""
 
 
 class DriverSafety(Generic[Command]):
@@ -44,7 +40,6 @@ class DriverSafety(Generic[Command]):
         self._timer = node.create_timer(1.0 / self._params.config.rate_hz, self._on_timer)
         node.create_service(Trigger, "~/enable", self._on_enable)
         self._was_safe = True
-        self._fed_s = -math.inf
         self.on_change: Callable[[], None] = lambda: None
         """Called when the safe state begins or ends (e.g. to publish diagnostics)."""
 
@@ -54,9 +49,7 @@ class DriverSafety(Generic[Command]):
     def feed(self, command: Command) -> Command | None:
         """A command arrived: note it, and act on it at once (no added latency); returns
         what was acted on (None: the safe state holds)."""
-        now = self._now_s()
-        self.latch.feed(command, now)
-        self._fed_s = now
+        self.latch.feed(command, self._now_s())
         return self._tick()
 
     def fault(self, reason: str) -> None:
@@ -66,13 +59,8 @@ class DriverSafety(Generic[Command]):
             self._tick()
 
     def _on_timer(self) -> None:
-        # within a period of the last command acted on, it cannot have gone stale (the
-        # timeout is at least one period, `WatchdogConfig`): the device is fed
-        if self._now_s() - self._fed_s > self._period_s() + PERIOD_TOLERANCE_S:
+        if not self.latch.fed_within_period(self._now_s()):
             self._tick()
-
-    def _period_s(self) -> float:
-        return 1.0 / self.latch.config.rate_hz
 
     def _tick(self) -> Command | None:
         command = self.latch.active(self._now_s())

@@ -213,8 +213,7 @@ class SimulatorNode(Node):
             self._device_poll.cancel()
             return
         command, stamp, since = self._received
-        waiting = self._awaiting is not None and stamp >= self._awaiting[0] - 1e-6
-        if (waiting and not self._hil.answered()
+        if (self._answers(stamp) and not self._hil.answered()
                 and time.monotonic() - since < self._answer_timeout_s):
             if self._device_poll.is_canceled():
                 self._device_poll.reset()
@@ -223,10 +222,14 @@ class SimulatorNode(Node):
         self._received = None
         self._take(self._hil.command(command), stamp)
 
+    def _answers(self, stamp_s: float) -> bool:
+        """Whether a command stamped `stamp_s` answers the sample awaiting its command."""
+        return self._awaiting is not None and stamp_s >= self._awaiting[0] - 1e-6
+
     def _take(self, command: PlantCommand, stamp_s: float) -> None:
         """A command for the plant, answering the period's sample if its stamp is that one's."""
         awaiting = self._awaiting
-        answer = awaiting is not None and stamp_s >= awaiting[0] - 1e-6
+        answer = self._answers(stamp_s)
         if self._route_start is not None and not command.safe_stop:
             # the drive begins: the plant starts afresh here, as `simulate` starts it with
             # the tracker, so the two draw the same noise from the seed (this period dropped)

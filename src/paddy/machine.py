@@ -201,16 +201,20 @@ class Throttle:
 
     def throttle_for(self, speed_mps: float) -> float:
         """Throttle 0..1 for a ground speed (m/s), clamped."""
-        return min(max(speed_mps / self.full_speed_mps, 0.0), 1.0)
+        return _unit(speed_mps / self.full_speed_mps)
 
     def position_rad(self, throttle: float) -> float:
         """Servo position (rad) for a throttle 0..1 (clamped to it)."""
-        return self.idle_rad + min(max(throttle, 0.0), 1.0) * (self.full_rad - self.idle_rad)
+        return self.idle_rad + _unit(throttle) * (self.full_rad - self.idle_rad)
 
     def throttle_at(self, position_rad: float) -> float:
         """Throttle 0..1 of a servo position (rad), clamped."""
-        value = (position_rad - self.idle_rad) / (self.full_rad - self.idle_rad)
-        return min(max(value, 0.0), 1.0)
+        return _unit((position_rad - self.idle_rad) / (self.full_rad - self.idle_rad))
+
+
+def _unit(value: float) -> float:
+    """`value` clamped to 0..1."""
+    return min(max(value, 0.0), 1.0)
 
 
 @dataclass(frozen=True, kw_only=True)

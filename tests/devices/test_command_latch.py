@@ -47,3 +47,11 @@ def test_a_device_fault_latches_it_too():
     guard.latch("EPS over-current")
     assert guard.active(0.1) is None and guard.reason == "EPS over-current"
     assert guard.enable(0.1)[0] and guard.active(0.1) == "a"
+
+
+def test_a_command_a_whole_period_ago_still_feeds_the_actuators():
+    guard = latch()  # 20 Hz: a 50 ms period
+    assert not guard.fed_within_period(0.0)  # nothing yet
+    guard.feed("a", 1.0)
+    assert guard.fed_within_period(1.0) and guard.fed_within_period(1.05)
+    assert not guard.fed_within_period(1.0501)

@@ -16,6 +16,9 @@ from typing import Generic, TypeVar
 from paddy.errors import ConfigError, require_numbers
 
 Command = TypeVar("Command")
+PERIOD_TOLERANCE_S = 1e-6
+"""A command this much older than one period still counts as within it (the clock's
+nanoseconds read as float seconds)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -57,6 +60,12 @@ class CommandWatchdog(Generic[Command]):
     def is_stale(self, now_s: float) -> bool:
         return self.age_s(now_s) > self.config.timeout_s
 
+    def fed_within_period(self, now_s: float) -> bool:
+        """Whether a command arrived within the last period of `rate_hz` (one a whole period
+        ago, as commands answering /clock in lockstep do, counts): the actuators are fed and
+        need not be written again; it cannot be stale (the timeout is at least a period)."""
+        return self.age_s(now_s) <= 1.0 / self.config.rate_hz + PERIOD_TOLERANCE_S
+
 
 class CommandLatch(Generic[Command]):
     """A driver's own watchdog (issue 12; DEVICES.md sec. 5.2): the actuator acts only on a
@@ -87,6 +96,9 @@ class CommandLatch(Generic[Command]):
 
     def age_s(self, now_s: float) -> float:
         return self._watchdog.age_s(now_s)
+
+    def fed_within_period(self, now_s: float) -> bool:
+        return self._watchdog.fed_within_period(now_s)
 
     def active(self, now_s: float) -> Command | None:
         """The command to act on at `now_s`, or None for the safe state."""

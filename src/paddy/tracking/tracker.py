@@ -344,7 +344,7 @@ class Tracker:
         self._command = VehicleCommand(
             steering_rad=steer,
             speed_mps=target_speed,
-            throttle=self._throttle(target_speed),
+            throttle=self.machine.throttle.throttle_for(target_speed),
             direction=REVERSE if reverse else FORWARD,
             hitch=hitch,
             wings=wings,
@@ -397,9 +397,6 @@ class Tracker:
         self._command = replace(self._command, speed_mps=0.0, throttle=0.0)
         self._status = self._report(lateral, heading, self._status.lookahead_m, (0.0, 0.0))
         return self._command, self._status
-
-    def _throttle(self, speed_mps: float) -> float:
-        return self.machine.throttle.throttle_for(speed_mps)
 
     def _report(
         self,
