@@ -15,6 +15,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import enum
+import faulthandler
 import inspect
 import itertools
 import math
@@ -413,6 +414,10 @@ SHUTDOWN_EXIT_S = 0.9
 """With a multi-threaded executor, the process ends this long after shutdown began even if a
 callback thread still blocks (the interpreter would otherwise wait for it at exit): a node
 asked to stop never keeps running."""
+SHUTDOWN_LIMIT_S = 5.0
+"""Any process ends this long after shutdown began, whatever blocks its clean-up (a device
+call, the middleware's teardown); it then prints every thread's stack to stderr, to say what
+blocked. Within the 10 s a launcher gives a node between SIGINT and SIGKILL."""
 
 
 def executor_for(context: Context | None = None) -> Executor:
@@ -483,6 +488,7 @@ def run_nodes(
     finally:
         if executor is not None:
             _exit_after(SHUTDOWN_EXIT_S)
+        _exit_after(SHUTDOWN_LIMIT_S, report=True)
         for node in reversed(nodes):
             node.get_logger().info("shutting down")
             node.destroy_node()
@@ -522,10 +528,15 @@ class StopRequest:
         self.requested = True
 
 
-def _exit_after(seconds: float) -> None:
-    """End the process with status 0 in `seconds` unless it has ended by then."""
+def _exit_after(seconds: float, *, report: bool = False) -> None:
+    """End the process with status 0 in `seconds` unless it has ended by then; `report`: say
+    so on stderr, with the stack of every thread."""
 
     def leave() -> None:
+        if report:
+            sys.stderr.write(f"shutdown took over {seconds:g} s; ending the process. Threads:\n")
+            sys.stderr.flush()
+            faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(0)

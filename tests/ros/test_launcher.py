@@ -79,7 +79,9 @@ def test_the_tractor_graph_without_its_devices_starts_reports_them_down_and_stop
         assert text in logs[name], logs[name]
     assert "servo down" in logs["throttle"]  # no servo on that port, and it says so
     assert not any("refused" in log or "Traceback" in log for log in logs.values()), logs
-    assert set(graph.stop().values()) == {0}
+    codes = graph.stop()
+    assert codes == dict.fromkeys(codes, 0), {name: graph.logs[name].read_text()[-2000:]
+                                              for name, code in codes.items() if code}
 
 
 def test_unknown_launch_arguments_are_refused_by_name():
