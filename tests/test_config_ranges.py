@@ -8,6 +8,8 @@ import dataclasses
 
 import pytest
 
+from paddy.bag.playback import PlayerConfig
+from paddy.bag.recording import RecorderConfig
 from paddy.devices.can_bus import CanBusConfig
 from paddy.devices.dynamixel.client import BusConfig
 from paddy.devices.emulators.eps_board import EpsBoardConfig
@@ -22,7 +24,7 @@ from paddy.tracking.tracker import TrackerConfig
 
 CONFIGS = [TrackerConfig(), WatchdogConfig(), GnssInsConfig(), SimConfig(), PlanRequest(),
            EpsConfig(), CanBusConfig(), EpsBoardConfig(), BusConfig(), ThrottleConfig(),
-           *SOILS.values()]
+           PlayerConfig(), RecorderConfig(), *SOILS.values()]
 RANGED = [
     pytest.param(config, f, id=f"{type(config).__name__}.{f.name}"
                  + (f"[{config.name}]" if isinstance(config, SoilCondition) else ""))
@@ -43,7 +45,7 @@ def test_a_fields_range_holds_its_default_and_both_ends_build(config, field):
 @pytest.mark.parametrize(
     "config", [TrackerConfig, WatchdogConfig, GnssInsConfig, SimConfig, PlanRequest,
                EpsConfig, CanBusConfig, EpsBoardConfig, BusConfig, ThrottleConfig,
-               SoilCondition])
+               SoilCondition, PlayerConfig, RecorderConfig])
 def test_every_numeric_field_has_a_range(config):
     # left without: the optional fields (None = automatic, NaN over ROS, which no range
     # holds) and tuples of fault intervals; the machine's geometry is no config's field

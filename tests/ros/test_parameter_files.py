@@ -12,6 +12,8 @@ from paddy_bridge.node import parameter_spec
 from paddy_drivers.ellipse_node import EllipseNodeConfig
 from paddy_planner.planner_node import PlannerLimits
 
+from paddy.bag.playback import PlayerConfig
+from paddy.bag.recording import RecorderConfig
 from paddy.devices.can_bus import CanBusConfig
 from paddy.devices.dynamixel.client import BusConfig
 from paddy.devices.eps.steering import EpsConfig
@@ -33,6 +35,8 @@ FILES = [
     ("paddy_drivers/config/eps.yaml", "eps", "watchdog.", (WatchdogConfig,)),
     ("paddy_planner/config/planner.yaml", "planner", "", (PlanRequest, PlannerLimits)),
     ("paddy_sim/config/simulator.yaml", "simulator", "gnss.", (GnssInsConfig,)),
+    ("paddy_bag/config/recorder.yaml", "recorder", "", (RecorderConfig,)),
+    ("paddy_bag/config/player.yaml", "player", "", (PlayerConfig,)),
 ]
 
 

@@ -21,20 +21,21 @@ RawMessage = tuple[str, int, bytes]
 
 @dataclass(frozen=True, kw_only=True)
 class PlayerConfig:
-    bag: str = ""
+    bag: str = field(default="", metadata={"read_only": True})
     """The bag to replay: its folder (or its metadata.yaml)."""
     topics: tuple[str, ...] = ()
     """Topics to replay; empty: all of the bag's."""
-    rate: float = field(default=1.0, metadata={"range": (0.01, 1000.0)})
+    rate: float = field(default=1.0, metadata={"range": (0.01, 1000.0), "read_only": True})
     """Replay speed, times real time (10: ten times faster than recorded)."""
-    clock: bool = False
+    clock: bool = field(default=False, metadata={"read_only": True})
     """Publish /clock (rosgraph_msgs/Clock) from the bag's log times, for a graph on sim
     time."""
-    clock_hz: float = field(default=40.0, metadata={"range": (1.0, 1000.0)})
+    clock_hz: float = field(default=40.0, metadata={"range": (1.0, 1000.0), "read_only": True})
     """How often /clock is published (wall clock), with `clock`."""
-    start_delay_s: float = field(default=0.0, metadata={"range": (0.0, 3600.0)})
+    start_delay_s: float = field(default=0.0, metadata={"range": (0.0, 3600.0), "read_only": True})
     """Wall time between start-up and the first message, for subscribers to connect."""
-    progress_period_s: float = field(default=5.0, metadata={"range": (0.1, 3600.0)})
+    progress_period_s: float = field(default=5.0,
+                                     metadata={"range": (0.1, 3600.0), "read_only": True})
     """How often (wall clock) the progress line is logged."""
 
     def __post_init__(self) -> None:

@@ -38,26 +38,28 @@ def default_bag_name(now: datetime) -> str:
 class RecorderConfig:
     topics: tuple[str, ...] = ()
     """Topics to record (absolute names); empty: every topic of the graph."""
-    exclude: str = ""
+    exclude: str = field(default="", metadata={"read_only": True})
     """Regular expression: topics in whose name it is found are not recorded ("": none)."""
-    bag: str = ""
+    bag: str = field(default="", metadata={"read_only": True})
     """The bag's folder, which must not exist yet; "": rosbag2_YYYY_MM_DD-HH_MM_SS (local
     time at start) in the working directory."""
-    split_size_mb: float = field(default=0.0, metadata={"range": (0.0, 1e6)})
+    split_size_mb: float = field(default=0.0, metadata={"range": (0.0, 1e6), "read_only": True})
     """Start a new file once the current one holds this many MiB (0: never)."""
-    split_duration_s: float = field(default=0.0, metadata={"range": (0.0, 1e6)})
+    split_duration_s: float = field(default=0.0, metadata={"range": (0.0, 1e6), "read_only": True})
     """Start a new file once the current one spans this long in log time (0: never)."""
-    chunk_kb: int = field(default=1024, metadata={"range": (1, 1 << 20)})
+    chunk_kb: int = field(default=1024, metadata={"range": (1, 1 << 20), "read_only": True})
     """Chunk size (KiB of messages): a chunk is compressed and written to disk, with an
     fsync, when it holds this much, so a crash loses at most one chunk."""
-    chunk_s: float = field(default=1.0, metadata={"range": (0.01, 3600.0)})
+    chunk_s: float = field(default=1.0, metadata={"range": (0.01, 3600.0), "read_only": True})
     """A chunk is written to disk at the latest this long (log time) after its first
     message, however little it holds."""
-    compression: Compression = Compression.ZSTD
+    compression: Compression = field(default=Compression.ZSTD, metadata={"read_only": True})
     """Chunk compression: zstd, lz4 or none."""
-    discovery_period_s: float = field(default=1.0, metadata={"range": (0.05, 3600.0)})
+    discovery_period_s: float = field(default=1.0,
+                                      metadata={"range": (0.05, 3600.0), "read_only": True})
     """How often (wall clock) the graph is searched for topics not recorded yet."""
-    progress_period_s: float = field(default=5.0, metadata={"range": (0.1, 3600.0)})
+    progress_period_s: float = field(default=5.0,
+                                     metadata={"range": (0.1, 3600.0), "read_only": True})
     """How often (wall clock) the progress line is logged."""
 
     def __post_init__(self) -> None:
