@@ -139,8 +139,9 @@ def open_bag(path: str | Path) -> Bag:
     storage = sorted(p.name for p in folder.iterdir() if p.suffix in STORAGE_SUFFIXES)
     if not (folder / METADATA_FILE).is_file():
         if storage:
-            raise BagError(f"bag {folder} was not closed (no {METADATA_FILE} beside "
-                           f"{', '.join(storage)}): rebuild it with `paddy bag recover {folder}`")
+            files = ", ".join(storage) if len(storage) <= 3 else f"{len(storage)} storage files"
+            raise BagError(f"bag {folder} was not closed (no {METADATA_FILE} beside {files}): "
+                           f"rebuild it with `paddy bag recover {folder}`")
         raise BagError(f"{folder} is not a bag: no {METADATA_FILE} and no .mcap or .db3 files")
     try:
         reader = AnyReader([folder], default_typestore=get_typestore(Stores.ROS2_JAZZY))
