@@ -1,20 +1,24 @@
-"""What the recorder records and how it lays the bag out (`paddy_bag.recorder_node`).
+"""What the recorder records, how it lays the bag out, and how it writes without waiting
+for the disk (`paddy_bag.recorder_node`).
 
 Topics: those listed (all the graph has when none are), less those the `exclude` regular
 expression finds in their name; topics that appear later are recorded from then on. The
 bag's folder, its split into files and its chunks are options of
-`paddy.bag.writer.BagWriter`.
+`paddy.bag.writer.BagWriter`, which `BackgroundWriter` drives from a thread of its own.
 """
 
 from __future__ import annotations
 
 import enum
+import queue
 import re
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
+from paddy.bag.writer import BagTopic, BagWriter
 from paddy.errors import ConfigError
 
 MIB = 1 << 20
@@ -51,7 +55,7 @@ class RecorderConfig:
     """Chunk size (KiB of messages): a chunk is compressed and written to disk, with an
     fsync, when it holds this much, so a crash loses at most one chunk."""
     chunk_s: float = field(default=1.0, metadata={"range": (0.01, 3600.0), "read_only": True})
-    """A chunk is written to disk at the latest this long (log time) after its first
+    """A chunk is written to disk at the latest about this long (wall clock) after its first
     message, however little it holds."""
     compression: Compression = field(default=Compression.ZSTD, metadata={"read_only": True})
     """Chunk compression: zstd, lz4 or none."""
@@ -83,3 +87,89 @@ class RecorderConfig:
             "chunk_bytes": self.chunk_kb * KIB, "chunk_s": self.chunk_s,
             "compression": self.compression.value,
         }
+
+
+STATS_EVERY = 1000
+"""`BackgroundWriter.bytes_written` is brought up to date after this many messages (and
+whenever the queue runs empty)."""
+
+
+class BackgroundWriter:
+    """A `BagWriter` fed through a queue and written from a thread of its own, so that what
+    receives the messages never waits for the disk: closing a chunk (compressing it,
+    writing and fsync'ing it) takes up to ~150 ms, in which a 1 kHz topic brings 150
+    messages. `flush_check_s`: how often, while no message comes, the open chunk's age is
+    checked (`BagWriter.flush_if_old`). A message the writer refuses (disk full) is
+    dropped, counted, and the reason kept in `error`."""
+
+    def __init__(self, writer: BagWriter, *, flush_check_s: float) -> None:
+        self.writer = writer
+        self.messages = 0
+        """Messages written."""
+        self.dropped = 0
+        """Messages the writer refused."""
+        self.bytes_written = 0
+        """Bytes of the bag's files on disk (brought up to date every `STATS_EVERY` messages
+        and when idle)."""
+        self.error = ""
+        """Why the writer last refused a message ('' while it has not)."""
+        self._queue: queue.SimpleQueue[tuple[str, int, bytes] | None] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._flush_check_s = flush_check_s
+        self._thread = threading.Thread(target=self._run, name="bag writer", daemon=True)
+        self._thread.start()
+
+    @property
+    def backlog(self) -> int:
+        """Messages received and not yet written."""
+        return self._queue.qsize()
+
+    def add_topic(self, topic: BagTopic) -> None:
+        """`BagWriter.add_topic`, at once (BagError when the type is unknown)."""
+        with self._lock:
+            self.writer.add_topic(topic)
+
+    def write(self, topic: str, log_time_ns: int, data: bytes) -> None:
+        """Queue one message of a topic added before (never blocks)."""
+        self._queue.put((topic, log_time_ns, data))
+
+    def close(self) -> None:
+        """Write what is queued, then close the bag (`BagWriter.close`)."""
+        self._queue.put(None)
+        self._thread.join()
+        self.writer.close()
+        self._take_bytes()
+
+    def _run(self) -> None:
+        while True:
+            try:
+                item = self._queue.get(timeout=self._flush_check_s)
+            except queue.Empty:
+                self._guarded(self.writer.flush_if_old)
+                self._update_bytes()
+                continue
+            if item is None:
+                return
+            if self._guarded(self.writer.write, *item):
+                self.messages += 1
+            else:
+                self.dropped += 1
+            if self.messages % STATS_EVERY == 0 or self._queue.empty():
+                self._update_bytes()
+
+    def _guarded(self, call: Any, *args: Any) -> bool:
+        """`call(*args)`; False, with the reason in `error`, when it raises: whatever goes
+        wrong, the thread goes on writing the messages that follow."""
+        with self._lock:
+            try:
+                call(*args)
+            except Exception as exc:  # the thread's boundary: reported, never its end
+                self.error = str(exc) or type(exc).__name__
+                return False
+        return True
+
+    def _update_bytes(self) -> None:
+        self._guarded(self._take_bytes)
+
+    def _take_bytes(self) -> None:
+        self.bytes_written = self.writer.bytes_written

@@ -117,7 +117,8 @@ class BagWriter:
     @property
     def bytes_written(self) -> int:
         """Bytes of the bag's files on disk so far (the open chunk not counted)."""
-        return sum(f.stream.tell() for f in self._files)
+        return sum(f.path.stat().st_size if f.stream.closed else f.stream.tell()
+                   for f in self._files)
 
     @property
     def current_file(self) -> Path | None:
