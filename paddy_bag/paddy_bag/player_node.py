@@ -74,7 +74,7 @@ class PlayerNode(Node):
         if not self._outputs:
             self._fail(BagError(f"bag {self._bag.path}: no topic to play here"))
         self._total = sum(self._bag.topics[t].count for t in self._outputs)
-        timing = PlaybackTiming(self._bag.start_ns, self._bag.end_ns,
+        timing = PlaybackTiming(self._bag.start_ns, self._bag.end_ns - 1,  # after the last
                                 time.monotonic_ns() + round(config.start_delay_s * 1e9),
                                 config.rate)
         try:
