@@ -74,17 +74,23 @@ def test_the_player_replays_the_selected_topics_in_order_with_a_clock_at_the_rat
     assert "played 31/31 messages (100 %)" in text and "bag played" in text
 
 
-def test_a_recorder_recording_the_replay_gets_the_same_messages(client, start_graph, bag,
-                                                                 tmp_path):
+RATE, CLOCK_HZ = 5.0, 100.0
+TICK_NS = round(RATE / CLOCK_HZ * S)
+"""Bag time between two /clock messages of the replay recorded."""
+
+
+def test_a_recorder_on_sim_time_recording_the_replay_gets_the_same_messages_at_their_times(
+        client, start_graph, bag, tmp_path):
     counts = RecorderCounts(client)
     replayed = tmp_path / "replayed"
     recording = start_graph(node_action("paddy_bag", "recorder", params={
-        "bag": str(replayed), "discovery_period_s": 0.2,
+        "bag": str(replayed), "discovery_period_s": 0.2, "use_sim_time": "true",
         "topics": "[/numbers, /words, /status]"}))
-    playing = start_graph(player(bag, rate=5.0))
+    playing = start_graph(player(bag, rate=RATE, clock="true", clock_hz=CLOCK_HZ))
     assert ended(playing, "player") == 0, playing.logs["player"].read_text()
     with open_bag(bag) as source:
         expected = {t: [r.message.data for r in source.records([t])] for t in source.topics}
+        times = [t for _, t, _ in source.raw(["/numbers"])]
     assert spin_until(client, lambda: counts.reached({t: len(m) for t, m in expected.items()}),
                       20.0), counts.values
     assert recording.stop() == {"recorder": 0}, recording.logs["recorder"].read_text()
@@ -92,6 +98,10 @@ def test_a_recorder_recording_the_replay_gets_the_same_messages(client, start_gr
     with open_bag(replayed) as copy:  # the same contents (DDS pads the CDR to 4 bytes)
         assert {t: [r.message.data for r in copy.records([t])] for t in copy.topics} == expected
         assert copy.topics["/status"].offered_qos[0].durability.name == "TRANSIENT_LOCAL"
+        # logged on the replay's /clock: at its bag time, to a tick (and the timer's jitter)
+        copied = [t for _, t, _ in copy.raw(["/numbers"])]
+    assert all(abs(a - b) <= 2 * TICK_NS for a, b in zip(copied, times, strict=True)), \
+        [(a - b) / S for a, b in zip(copied, times, strict=True)]
 
 
 def test_a_topic_of_a_type_this_machine_lacks_is_skipped_with_a_warning(
@@ -125,7 +135,7 @@ def never_closed(bag):
 @pytest.mark.parametrize(("damage", "message"), [
     (lambda bag: bag.parent / "nothing", "no bag at"),
     (never_closed, "was not closed"),
-    (cut_short, "source"),
+    (cut_short, "cannot be read"),
 ], ids=["missing", "never-closed", "cut-short"])
 def test_a_bag_it_cannot_play_is_a_one_line_error_and_exit_1(start_graph, bag, damage, message):
     graph = start_graph(player(damage(bag), start_delay_s=0.0))
