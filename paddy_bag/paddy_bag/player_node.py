@@ -51,9 +51,10 @@ class PlayerNode(Node):
         """1 once the bag turned out damaged part-way."""
         try:
             topics = topic_list(self, "topics to replay; empty: all of the bag's")
-        except ConfigError as exc:
+            config = ConfigParameters(self, PlayerConfig,
+                                      default=PlayerConfig(topics=topics)).config
+        except (PaddyError, TypeError, ValueError) as exc:  # read-only: cannot keep a default
             self._fail(exc)
-        config = ConfigParameters(self, PlayerConfig, default=PlayerConfig(topics=topics)).config
         if not config.bag:
             self._fail(ConfigError("no bag to play: set the parameter bag (a rosbag2 folder)"))
         try:
@@ -99,7 +100,7 @@ class PlayerNode(Node):
             + (f", /clock at {config.clock_hz:g} Hz" if config.clock else "")
         )
 
-    def _fail(self, exc: PaddyError) -> NoReturn:
+    def _fail(self, exc: Exception) -> NoReturn:
         self.get_logger().fatal(str(exc))
         raise SystemExit(1) from None
 

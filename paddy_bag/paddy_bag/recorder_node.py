@@ -35,7 +35,7 @@ from rclpy.node import Node
 from paddy.bag.recording import MIB, BackgroundWriter, RecorderConfig, default_bag_name
 from paddy.bag.types import MessageTypes
 from paddy.bag.writer import BagTopic, BagWriter
-from paddy.errors import ConfigError, PaddyError
+from paddy.errors import PaddyError
 from paddy_bag.interfaces import message_class, topic_list
 from paddy_bag.qos import offered_qos, recording_qos
 
@@ -58,10 +58,10 @@ class RecorderNode(Node):
         try:
             topics = topic_list(self, "topics to record; empty: all, also those that appear "
                                       "later")
-        except ConfigError as exc:
+            self._config = ConfigParameters(self, RecorderConfig,
+                                            default=RecorderConfig(topics=topics)).config
+        except (PaddyError, TypeError, ValueError) as exc:  # read-only: cannot keep a default
             self._fail(exc)
-        self._config = ConfigParameters(self, RecorderConfig,
-                                        default=RecorderConfig(topics=topics)).config
         folder = Path(self._config.bag or default_bag_name(datetime.now()))
         try:
             writer = BagWriter(folder, types=MessageTypes(share_dirs()),
@@ -86,7 +86,7 @@ class RecorderNode(Node):
         )
         self._discover()
 
-    def _fail(self, exc: PaddyError) -> NoReturn:
+    def _fail(self, exc: Exception) -> NoReturn:
         self.get_logger().fatal(str(exc))
         raise SystemExit(1) from None
 
