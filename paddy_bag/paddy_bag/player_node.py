@@ -70,12 +70,12 @@ class PlayerNode(Node):
             except ImportError as exc:
                 self.get_logger().warning(f"skipping {name}: {exc}")
                 continue
-            self._outputs[name] = self.create_publisher(cls, name,
-                                                           playback_qos(info.offered_qos))
+            self._outputs[name] = self.create_publisher(cls, name, playback_qos(info.offered_qos))
         if not self._outputs:
             self._fail(BagError(f"bag {self._bag.path}: no topic to play here"))
         self._total = sum(self._bag.topics[t].count for t in self._outputs)
-        timing = PlaybackTiming(self._bag.start_ns, self._bag.end_ns - 1,  # after the last
+        last_ns = self._bag.end_ns - 1  # the bag's end_ns is the ns after its last message
+        timing = PlaybackTiming(self._bag.start_ns, last_ns,
                                 time.monotonic_ns() + round(config.start_delay_s * 1e9),
                                 config.rate)
         try:

@@ -101,7 +101,7 @@ class RecorderNode(Node):
             try:
                 cls = message_class(types[0])
                 self._bag.add_topic(BagTopic(name, types[0],
-                                                tuple(offered_qos(o) for o in offers)))
+                                             tuple(offered_qos(o) for o in offers)))
             except (ImportError, PaddyError) as exc:
                 self.get_logger().warning(f"not recording {name}: {exc}")
                 self._left_out.add(name)
