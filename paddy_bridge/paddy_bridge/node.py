@@ -20,6 +20,7 @@ import inspect
 import itertools
 import math
 import os
+import pathlib
 import signal
 import sys
 import threading
@@ -44,14 +45,17 @@ from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
-from std_msgs.msg import Header
+from std_msgs.msg import Header, String
 
 from paddy.errors import ConfigError, PaddyError
 from paddy.machine import DEFAULT_MACHINE_FILE, Implement, Machine, load_machine
 
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""QoS of what is published once and kept for late subscribers (a route, a field, a machine
+description, a solution status): reliable, transient local, the last one kept."""
 RECORDED = QoSProfile(depth=1000)
 """QoS of what a recorder takes from the lockstep loop (ground truth, joint states, tracking
 status; reliable, the last 1000 kept on both sides): a recorder may fall 50 s of simulated
@@ -390,6 +394,15 @@ class NodeMachine:
         )
         status = machine_status(self.machine, node=node.get_name(), source=self.source)
         StatusPublisher(node, lambda: status)
+
+    def publish_description(self) -> None:
+        """Publish the machine file's text on `/machine_description` (std_msgs/String,
+        latched), as robot_state_publisher does `/robot_description`: a bag then carries the
+        machine its run was driven with, for `paddy report`."""
+        source = DEFAULT_MACHINE_FILE if self.source == str(DEFAULT_MACHINE_FILE) else \
+            pathlib.Path(self.source)
+        publisher = self._node.create_publisher(String, "/machine_description", LATCHED)
+        publisher.publish(String(data=source.read_text()))
 
     def implement(self, name: str) -> Implement:
         """The machine's implement `name`; the node ends with the reason if it has none."""

@@ -44,10 +44,10 @@ from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion, Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain, StatusPublisher
+from paddy_bridge.node import LATCHED, ConfigParameters, NodeMachine, NodeMain, StatusPublisher
 from paddy_msgs.msg import Route as RouteMsg
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 
@@ -65,7 +65,6 @@ from paddy.errors import ConfigError, FieldError, require_numbers
 from paddy.geo import Georeference
 from paddy_drivers.device import device_status
 
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BAUD_RATES = (4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 """The Ellipse's serial rates (DEVICES.md sec. 2.1)."""
 READ_WAIT_S = 0.02

@@ -23,10 +23,10 @@ from typing import Any
 
 import can
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain, StatusPublisher
+from paddy_bridge.node import LATCHED, ConfigParameters, NodeMachine, NodeMain, StatusPublisher
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
 from paddy.devices.can_bus import CanBusConfig, is_bus_off, open_bus
@@ -66,8 +66,7 @@ class EpsNode(Node):
         """The reason last logged for the bus being down."""
         self._faults: list[str] = []
         self._angles = self.create_publisher(JointState, "joint_states", qos_profile_sensor_data)
-        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._fault_topic = self.create_publisher(DiagnosticStatus, "~/faults", latched)
+        self._fault_topic = self.create_publisher(DiagnosticStatus, "~/faults", LATCHED)
         self._safety: DriverSafety[SteeringRequest] = DriverSafety(self, self._act)
         self._diagnostics = StatusPublisher(self, self._status)
         self._safety.on_change = self._diagnostics.publish

@@ -48,7 +48,7 @@ from paddy_bridge.convert import (
     route_to_msg,
     route_to_path,
 )
-from paddy_bridge.node import ConfigParameters, NodeMachine, NodeMain
+from paddy_bridge.node import LATCHED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import FieldBoundary
 from paddy_msgs.msg import Route as RouteMsg
@@ -59,7 +59,6 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import Header
 
 from paddy.errors import PaddyError
@@ -69,8 +68,6 @@ from paddy.planning.request import PlanRequest
 from paddy.route import Route, SegmentKind
 from paddy_planner import workers
 from paddy_planner.workers import Done, Failed, Outcome, PlanWorkers, Progress
-
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def _given(value: float) -> bool:
@@ -139,6 +136,7 @@ class PlannerNode(Node):
         """`kwargs`: rclpy `Node`'s (e.g. cli_args, use_global_arguments)."""
         super().__init__("planner", **kwargs)
         self._machine = NodeMachine(self)
+        self._machine.publish_description()
         self._defaults = ConfigParameters(self, PlanRequest)
         self._limits = ConfigParameters(self, PlannerLimits)
         self._closing = threading.Event()

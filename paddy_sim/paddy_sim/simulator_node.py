@@ -46,11 +46,11 @@ import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
-from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
+from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
@@ -67,7 +67,6 @@ from paddy.sim.scenario import SimConfig, start_state
 from paddy.sim.sensors import GnssInsConfig
 from paddy.sim.vehicle import SOILS, Soil, VehicleState
 
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 JOINTS = ["front_wheel_steer", "hitch", "wings"]
 """`joint_states` names: front-wheel angle (rad), hitch and wings (0/1)."""
 HIL_SWITCH_INTERVAL_S = 0.0005

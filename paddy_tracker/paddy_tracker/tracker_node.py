@@ -34,11 +34,11 @@ from paddy_bridge.convert import (
     route_from_msg,
     set_stamp,
 )
-from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
+from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
@@ -48,7 +48,6 @@ from paddy.signals import PoseSample
 from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig
 
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 WATCH_S = 0.1
 """The timer steps with the last pose once no step has come for this long; every step
 restarts it, so while poses come (in lockstep, one per /clock period) it never fires."""

@@ -7,11 +7,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import yaml
 from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from paddy_bridge.node import LATCHED
 from paddy_bringup.launcher import load, resolve
+from std_msgs.msg import String
 
-from paddy.machine import default_machine, load_machine
+from paddy.machine import default_machine, load_machine, machine_from_mapping
 
 from .graph import node_action, process_gone, spin_until
 
@@ -46,15 +49,21 @@ def test_every_node_of_the_sim_graph_reports_the_machine_of_the_bringup_file(
     expected = load_machine(shipped)
     assert expected.digest == default_machine().digest  # the bringup file is the core's
     reports = _machine_reports(client)
+    descriptions: list[str] = []
+    client.create_subscription(String, "/machine_description",
+                               lambda msg: descriptions.append(msg.data), LATCHED)
     description = load(resolve("paddy_bringup", "sim.launch.yaml"), {"rate_factor": "5.0"})
     graph = start_graph(*description.nodes)
-    assert spin_until(client, lambda: set(reports) >= NODES, timeout_s=40.0), (
+    assert spin_until(client, lambda: set(reports) >= NODES and descriptions, timeout_s=40.0), (
         sorted(reports), graph.failed()
     )
     for node in NODES:
         assert reports[node]["machine_digest"] == expected.digest, node
         assert reports[node]["machine"] == expected.name, node
         assert Path(reports[node]["machine_file"]) == shipped, node
+    # the machine's text, for a bag to carry: the same machine once parsed
+    assert descriptions == [shipped.read_text()]
+    assert machine_from_mapping(yaml.safe_load(descriptions[0])).digest == expected.digest
 
 
 def test_a_node_given_an_unusable_machine_file_ends_with_the_reason(client, start_graph,
