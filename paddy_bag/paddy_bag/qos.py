@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from paddy_bridge.node import RECORDED
 from rclpy.duration import Duration
 from rclpy.qos import (
     DurabilityPolicy,
@@ -23,8 +24,9 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-RECORDING_DEPTH = 1000
-"""Messages the recorder's subscriptions hold while it writes: at 1 kHz a second's worth."""
+RECORDING_DEPTH = RECORDED.depth
+"""Messages the recorder's subscriptions hold while it falls behind: as many as the lockstep
+loop's publishers keep for it (at 1 kHz a second's worth)."""
 PLAYBACK_DEPTH = 1000
 """Messages a player's volatile publisher holds for a subscriber that lags."""
 

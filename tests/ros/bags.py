@@ -17,7 +17,6 @@ from paddy.bag.types import MessageTypes
 from paddy.bag.writer import BagTopic, BagWriter
 
 VOLATILE = QoSProfile(depth=10)
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def kept(depth: int) -> QoSProfile:

@@ -11,6 +11,7 @@ from paddy_bag.qos import (
     playback_qos,
     recording_qos,
 )
+from paddy_bridge.node import LATCHED
 from rclpy.duration import Duration
 from rclpy.qos import (
     DurabilityPolicy,
@@ -24,7 +25,6 @@ from rosbags.rosbag2.metadata import parse_qos
 pytestmark = pytest.mark.ros
 
 RELIABLE = QoSProfile(depth=10)
-LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SENSOR = qos_profile_sensor_data
 INFINITE = Duration(nanoseconds=2**63 - 1)
 """How the graph reports an unset deadline, lifespan or lease (RMW_DURATION_INFINITE)."""

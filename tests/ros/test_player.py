@@ -6,6 +6,7 @@ ends with a one-line error (exit 1) on a bag it cannot play."""
 from __future__ import annotations
 
 import pytest
+from paddy_bridge.node import LATCHED
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
@@ -13,7 +14,7 @@ from std_msgs.msg import Int32, String
 
 from paddy.bag.reader import open_bag
 
-from .bags import LATCHED, RecorderCounts, S, write_bag
+from .bags import RecorderCounts, S, write_bag
 from .graph import node_action, spin_until
 
 pytestmark = pytest.mark.ros

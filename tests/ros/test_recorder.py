@@ -15,6 +15,7 @@ import yaml
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point
 from mcap.reader import make_reader
+from paddy_bridge.node import LATCHED
 from paddy_msgs.msg import Route, RouteWaypoint
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -26,7 +27,7 @@ from paddy.bag.reader import BagError, open_bag
 from paddy.bag.recording import KIB, MIB
 from paddy.bag.recover import recover
 
-from .bags import LATCHED, RecorderCounts, S, kept
+from .bags import RecorderCounts, S, kept
 from .graph import node_action, spin_until
 
 pytestmark = pytest.mark.ros
