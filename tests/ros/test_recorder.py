@@ -126,10 +126,13 @@ def test_the_recorder_records_every_message_with_its_type_definition_and_offered
     assert seen == published
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["sigint", "sigterm"])
-def test_a_signal_closes_the_bag_with_every_message(client, start_graph, counts, tmp_path, sig):
+@pytest.mark.parametrize(("sig", "compression"), [
+    (signal.SIGINT, "zstd"), (signal.SIGTERM, "lz4"), (signal.SIGINT, "none"),
+], ids=["sigint-zstd", "sigterm-lz4", "sigint-none"])
+def test_a_signal_closes_the_bag_with_every_message(client, start_graph, counts, tmp_path, sig,
+                                                    compression):
     bag = tmp_path / "bag"
-    graph = start_recorder(start_graph, bag, topics="[/chatter]")
+    graph = start_recorder(start_graph, bag, topics="[/chatter]", compression=compression)
     chatter = client.create_publisher(String, "/chatter", kept(30))
     publish_when_recorded(client, chatter, [String(data=str(i)) for i in range(30)])
     assert spin_until(client, lambda: counts.reached({"/chatter": 30}), 20.0), counts.values
@@ -140,6 +143,11 @@ def test_a_signal_closes_the_bag_with_every_message(client, start_graph, counts,
     assert (bag / "metadata.yaml").is_file()
     with open_bag(bag) as recorded:
         assert {t: i.count for t, i in recorded.topics.items()} == {"/chatter": 30}
+    [mcap] = bag.glob("*.mcap")
+    with mcap.open("rb") as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes
+    assert chunks and {c.compression for c in chunks} == {"" if compression == "none"
+                                                          else compression}
     assert "Traceback" not in graph.logs["recorder"].read_text()
 
 
