@@ -39,11 +39,6 @@ from paddy.errors import PaddyError
 from paddy_bag.interfaces import message_class, topic_list
 from paddy_bag.qos import offered_qos, recording_qos
 
-FLUSH_CHECKS_PER_CHUNK = 4
-"""While no message comes, the open chunk's age is checked this often per `chunk_s`, so a
-chunk reaches the disk at most 1.25 `chunk_s` after its first message, however quiet the
-topics."""
-
 
 def share_dirs() -> list[Path]:
     """The `share` folders of the ROS install and overlays (AMENT_PREFIX_PATH), where each
@@ -68,8 +63,7 @@ class RecorderNode(Node):
                                **self._config.writer_options())
         except PaddyError as exc:
             self._fail(exc)
-        self._bag = BackgroundWriter(
-            writer, flush_check_s=self._config.chunk_s / FLUSH_CHECKS_PER_CHUNK)
+        self._bag = BackgroundWriter(writer)
         self._recorded: dict[str, Any] = {}
         """Topic -> its subscription."""
         self._left_out: set[str] = set()

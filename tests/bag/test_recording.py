@@ -59,7 +59,7 @@ def test_an_impossible_recorder_config_is_refused_with_the_value(options, messag
 def background_writer(folder, **options) -> BackgroundWriter:
     writer = BagWriter(folder, types=MessageTypes(), **options)
     writer.add_topic(BagTopic("/chatter", "std_msgs/msg/String"))
-    return BackgroundWriter(writer, flush_check_s=0.05)
+    return BackgroundWriter(writer)
 
 
 def test_the_background_writer_writes_every_message_in_order_across_its_files(tmp_path):

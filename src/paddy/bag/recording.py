@@ -89,33 +89,33 @@ class RecorderConfig:
         }
 
 
-STATS_EVERY = 1000
-"""`BackgroundWriter.bytes_written` is brought up to date after this many messages (and
-whenever the queue runs empty)."""
+WRITE_PERIOD_S = 0.02
+"""How often `BackgroundWriter`'s thread writes what has queued up: one wake-up per period
+(not one per message), so a chunk reaches the disk at most this long after `chunk_s`."""
 
 
 class BackgroundWriter:
     """A `BagWriter` fed through a queue and written from a thread of its own, so that what
     receives the messages never waits for the disk: closing a chunk (compressing it,
     writing and fsync'ing it) takes up to ~150 ms, in which a 1 kHz topic brings 150
-    messages. `flush_check_s`: how often, while no message comes, the open chunk's age is
-    checked (`BagWriter.flush_if_old`). A message the writer refuses (disk full) is
-    dropped, counted, and the reason kept in `error`."""
+    messages. Every `period_s` the thread writes what has queued up and closes the open
+    chunk if it is `chunk_s` old (`BagWriter.flush_if_old`). A message the writer refuses
+    (disk full) is dropped, counted, and the reason kept in `error`."""
 
-    def __init__(self, writer: BagWriter, *, flush_check_s: float) -> None:
+    def __init__(self, writer: BagWriter, *, period_s: float = WRITE_PERIOD_S) -> None:
         self.writer = writer
         self.messages = 0
         """Messages written."""
         self.dropped = 0
         """Messages the writer refused."""
         self.bytes_written = 0
-        """Bytes of the bag's files on disk (brought up to date every `STATS_EVERY` messages
-        and when idle)."""
+        """Bytes of the bag's files on disk (brought up to date every period)."""
         self.error = ""
         """Why the writer last refused a message ('' while it has not)."""
-        self._queue: queue.SimpleQueue[tuple[str, int, bytes] | None] = queue.SimpleQueue()
+        self._queue: queue.SimpleQueue[tuple[str, int, bytes]] = queue.SimpleQueue()
         self._lock = threading.Lock()
-        self._flush_check_s = flush_check_s
+        self._period_s = period_s
+        self._closing = threading.Event()
         self._thread = threading.Thread(target=self._run, name="bag writer", daemon=True)
         self._thread.start()
 
@@ -134,28 +134,25 @@ class BackgroundWriter:
         self._queue.put((topic, log_time_ns, data))
 
     def close(self) -> None:
-        """Write what is queued, then close the bag (`BagWriter.close`)."""
-        self._queue.put(None)
+        """Write what is queued (`write` no longer called), then close the bag
+        (`BagWriter.close`)."""
+        self._closing.set()
         self._thread.join()
         self.writer.close()
         self._take_bytes()
 
     def _run(self) -> None:
         while True:
-            try:
-                item = self._queue.get(timeout=self._flush_check_s)
-            except queue.Empty:
-                self._guarded(self.writer.flush_if_old)
-                self._update_bytes()
-                continue
-            if item is None:
+            closing = self._closing.wait(self._period_s)
+            while not self._queue.empty():
+                if self._guarded(self.writer.write, *self._queue.get()):
+                    self.messages += 1
+                else:
+                    self.dropped += 1
+            self._guarded(self.writer.flush_if_old)
+            self._guarded(self._take_bytes)
+            if closing:
                 return
-            if self._guarded(self.writer.write, *item):
-                self.messages += 1
-            else:
-                self.dropped += 1
-            if self.messages % STATS_EVERY == 0 or self._queue.empty():
-                self._update_bytes()
 
     def _guarded(self, call: Any, *args: Any) -> bool:
         """`call(*args)`; False, with the reason in `error`, when it raises: whatever goes
@@ -167,9 +164,6 @@ class BackgroundWriter:
                 self.error = str(exc) or type(exc).__name__
                 return False
         return True
-
-    def _update_bytes(self) -> None:
-        self._guarded(self._take_bytes)
 
     def _take_bytes(self) -> None:
         self.bytes_written = self.writer.bytes_written
