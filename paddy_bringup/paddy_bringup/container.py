@@ -23,7 +23,13 @@ from importlib import metadata
 from pathlib import Path
 
 from paddy_bridge.node import NodeMain, run_nodes
-from paddy_bringup.launcher import LaunchError, NodeAction, load, parse_arguments
+from paddy_bringup.launcher import (
+    LaunchDescription,
+    LaunchError,
+    NodeAction,
+    load,
+    parse_arguments,
+)
 from rclpy.node import Node
 from rclpy.utilities import remove_ros_args
 
@@ -56,13 +62,14 @@ def composed(action: NodeAction) -> Callable[[], Node]:
     )
 
 
-def selected(nodes: Sequence[NodeAction], names: Sequence[str]) -> list[NodeAction]:
-    """The nodes called `names`, in that order; LaunchError naming any the file lacks."""
-    by_name = {node.name: node for node in nodes}
-    missing = [name for name in names if name not in by_name]
+def selected(description: LaunchDescription, names: Sequence[str]) -> list[NodeAction]:
+    """The nodes called `names`, in that order, less those their launch condition leaves out
+    (`if:` / `unless:`); LaunchError naming any the file lacks."""
+    by_name = {node.name: node for node in description.nodes}
+    missing = [name for name in names if name not in by_name and name not in description.skipped]
     if missing:
         raise LaunchError(f"no nodes {missing} in the launch file (it has {sorted(by_name)})")
-    return [by_name[name] for name in names]
+    return [by_name[name] for name in names if name in by_name]
 
 
 def ros_arguments(argv: Sequence[str]) -> list[str]:
@@ -89,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(remove_ros_args(argv)[1:])
     try:
         description = load(args.launch_file, parse_arguments(args.arguments))
-        nodes = [composed(node) for node in selected(description.nodes, args.nodes)]
+        nodes = [composed(node) for node in selected(description, args.nodes)]
     except LaunchError as exc:
         parser.error(str(exc))  # one line, exit status 2
     return run_nodes(nodes, [argv[0], *ros_arguments(argv)])

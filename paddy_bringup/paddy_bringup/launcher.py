@@ -16,8 +16,10 @@ describes the graph for both this launcher and `ros2 launch` on a full Jazzy ins
         remap:
         - {from: cmd, to: cmd_safe}
 
-Substitutions: `$(var NAME)`, `$(find-pkg-share PKG)`, `$(env NAME [DEFAULT])`. Anything else
-is refused with a message, rather than silently run differently from `ros2 launch`.
+Substitutions: `$(var NAME)`, `$(find-pkg-share PKG)`, `$(env NAME [DEFAULT])`; a node's
+`if:` / `unless:` condition (true/false or 1/0 once substituted, as `ros2 launch` reads it).
+Anything else is refused with a message, rather than silently run differently from
+`ros2 launch`.
 Each node runs as the executable `ros2 run` would find (`<prefix>/lib/<pkg>/<exec>`).
 """
 
@@ -72,6 +74,8 @@ class NodeAction:
 @dataclass
 class LaunchDescription:
     nodes: list[NodeAction] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    """The names of the nodes their `if:` / `unless:` condition leaves out."""
 
 
 def _substitute(text: object, variables: Mapping[str, str]) -> str:
@@ -116,12 +120,29 @@ def load(path: Path, arguments: Mapping[str, str] | None = None) -> LaunchDescri
             else:
                 raise LaunchError(f"launch argument {name!r} has no default and was not given")
         elif kind == "node":
-            description.nodes.append(_node(body, variables))
+            node = _node(body, variables)
+            if _condition(body, variables):
+                description.nodes.append(node)
+            else:
+                description.skipped.append(node.name)
         else:
             raise LaunchError(f"{path}: action {kind!r} is not supported by this launcher")
     if given:
         raise LaunchError(f"unknown launch arguments: {sorted(given)}")
     return description
+
+
+def _condition(body: Mapping, variables: Mapping[str, str]) -> bool:
+    """Whether a node's `if:` / `unless:` lets it start (both absent: it starts)."""
+    start = True
+    for key, wanted in (("if", True), ("unless", False)):
+        if key in body:
+            value = _substitute(body[key], variables).strip().lower()
+            if value not in ("true", "false", "1", "0"):
+                raise LaunchError(f"node {body.get('name', body.get('exec'))!r}: {key}: "
+                                  f"{value!r} is not true, false, 1 or 0")
+            start &= (value in ("true", "1")) == wanted
+    return start
 
 
 def _node(body: Mapping, variables: Mapping[str, str]) -> NodeAction:

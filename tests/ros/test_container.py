@@ -45,7 +45,7 @@ def test_what_is_no_node_is_refused_with_the_reason(pkg, exe, reason):
 
 
 def test_a_composed_node_gets_the_arguments_of_its_launch_entry_as_its_own():
-    (tracker,) = selected(load(resolve("paddy_bringup", "sim.launch.yaml")).nodes, ["tracker"])
+    (tracker,) = selected(load(resolve("paddy_bringup", "sim.launch.yaml")), ["tracker"])
     node = composed(tracker)
     assert node.func is TrackerNode
     assert node.keywords == {"cli_args": ["--ros-args", *tracker.ros_args],
@@ -58,10 +58,10 @@ def test_a_node_taking_command_line_arguments_cannot_be_composed():
 
 
 def test_nodes_the_launch_file_lacks_are_named():
-    nodes = load(resolve("paddy_bringup", "sim.launch.yaml")).nodes
-    with pytest.raises(LaunchError, match="no nodes \\['recorder'\\]"):
-        selected(nodes, ["tracker", "recorder"])
-    assert [n.name for n in selected(nodes, LOCKSTEP)] == LOCKSTEP
+    description = load(resolve("paddy_bringup", "sim.launch.yaml"))
+    with pytest.raises(LaunchError, match="no nodes \\['weather_station'\\]"):
+        selected(description, ["tracker", "weather_station"])
+    assert [n.name for n in selected(description, LOCKSTEP)] == LOCKSTEP
 
 
 def test_the_composed_launch_file_runs_the_lockstep_loop_as_sim_launch_describes_it():
@@ -74,7 +74,7 @@ def test_the_composed_launch_file_runs_the_lockstep_loop_as_sim_launch_describes
     given = dict(item.split(":=", 1) for item in arguments)
     assert {k: given[k] for k in ARGUMENTS} == ARGUMENTS
     separate = load(resolve("paddy_bringup", "sim.launch.yaml"), ARGUMENTS)
-    assert selected(load(path, given).nodes, LOCKSTEP) == selected(separate.nodes, LOCKSTEP)
+    assert selected(load(path, given), LOCKSTEP) == selected(separate, LOCKSTEP)
     assert planner == separate.nodes[0]
 
 

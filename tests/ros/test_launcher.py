@@ -98,6 +98,37 @@ def test_unsupported_substitutions_are_refused_rather_than_run_differently(tmp_p
         load(launch)
 
 
+CONDITIONAL = """
+launch:
+- arg: {name: record, default: "false"}
+- node: {pkg: paddy_sim, exec: simulator, name: simulator}
+- node: {pkg: paddy_bag, exec: recorder, name: recorder, if: "$(var record)"}
+- node: {pkg: paddy_tracker, exec: tracker, name: tracker, unless: "$(var record)"}
+"""
+
+
+@pytest.mark.parametrize(("record", "started", "skipped"), [
+    ("false", ["simulator", "tracker"], ["recorder"]),
+    ("True", ["simulator", "recorder"], ["tracker"]),
+    ("1", ["simulator", "recorder"], ["tracker"]),
+    ("0", ["simulator", "tracker"], ["recorder"]),
+])
+def test_if_and_unless_start_a_node_or_leave_it_out_as_ros2_launch_does(tmp_path, record,
+                                                                        started, skipped):
+    launch = tmp_path / "x.launch.yaml"
+    launch.write_text(CONDITIONAL)
+    description = load(launch, {"record": record})
+    assert [node.name for node in description.nodes] == started
+    assert description.skipped == skipped
+
+
+def test_a_condition_that_is_no_boolean_is_refused(tmp_path):
+    launch = tmp_path / "x.launch.yaml"
+    launch.write_text(CONDITIONAL)
+    with pytest.raises(LaunchError, match=r"recorder.*if: 'yes please' is not true, false"):
+        load(launch, {"record": "yes please"})
+
+
 @pytest.mark.parametrize("item", ["rate_factor=3", "rate_factor"])
 def test_arguments_must_be_name_colon_equals_value(item):
     with pytest.raises(LaunchError, match="name:=value"):
