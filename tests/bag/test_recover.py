@@ -56,7 +56,8 @@ def test_a_writer_killed_with_sigkill_loses_at_most_its_open_chunk(tmp_path):
     found = recover(bag)
     messages = read_back(bag)
     assert messages == [f"message {i}" for i in range(len(messages))]  # a prefix, in order
-    assert written - PER_CHUNK <= found.messages == len(messages) <= written
+    # it prints each count after the write, so one message more may be on disk
+    assert written - PER_CHUNK <= found.messages == len(messages) <= written + 1
     assert found.topics == {"/chatter": found.messages} and len(found.rewritten) == 1
 
 
