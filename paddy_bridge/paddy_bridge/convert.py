@@ -1,4 +1,6 @@
-"""Message <-> core conversions. Pure functions; no node state.
+"""Message <-> core conversions. Pure functions; no node state. Those that read a message
+without needing rclpy's classes (routes, fields, quaternions) live in the core,
+`paddy.messages`, so that a bag's decoded messages take the same mapping.
 
 Frames: every position is in `map` (ENU, metres) unless the message says WGS84; yaw is
 REP 103 (0 = east, counter-clockwise positive).
@@ -18,10 +20,10 @@ from paddy_msgs.msg import VehicleCommand as VehicleCommandMsg
 from std_msgs.msg import Header
 
 from paddy import route as core_route
-from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
 from paddy.machine import Machine
+from paddy.messages import quaternion_to_yaw
 from paddy.signals import PoseSample, VehicleCommand
 from paddy.tracking.records import TrackerStatus
 
@@ -31,38 +33,11 @@ def yaw_to_quaternion(yaw: float) -> Quaternion:
     return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
 
 
-def quaternion_to_yaw(q: Quaternion) -> float:
-    """Yaw (rad) of a quaternion, ignoring roll and pitch."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 def pose_to_xy_yaw(pose: Pose) -> tuple[float, float, float]:
     return pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
 
 
 # --- field ---------------------------------------------------------------------------------
-
-def field_from_msg(msg: FieldBoundary) -> Field:
-    """The core field of a `FieldBoundary`; raises `FieldError` on unusable content."""
-    xy = np.array([(p.x, p.y) for p in msg.vertices], dtype=float).reshape(-1, 2)
-    if len(xy) < 3:
-        raise FieldError(f"a field needs at least 3 vertices, got {len(xy)}")
-    entrance = (msg.entrance.x, msg.entrance.y) if msg.has_entrance else None
-    name = msg.name or "field"
-    if msg.frame == FieldBoundary.FRAME_WGS84:
-        lon, lat = xy[:, 0], xy[:, 1]
-        if not (np.all(np.abs(lat) <= 90.0) and np.all(np.abs(lon) <= 180.0)):
-            raise FieldError("FRAME_WGS84 vertices must be x = longitude, y = latitude in degrees")
-        georef = Georeference.centred_on(float(np.mean(lon)), float(np.mean(lat)))
-        local = georef.from_lonlat(lon, lat)
-        if entrance is not None:
-            entrance = tuple(georef.from_lonlat(np.array(entrance[:1]), np.array(entrance[1:]))[0])
-        return Field.from_vertices(local, entrance=entrance, georef=georef, name=name)
-    if msg.frame != FieldBoundary.FRAME_MAP:
-        raise FieldError(f"unknown FieldBoundary frame {msg.frame}")
-    georef = Georeference(msg.origin_easting, msg.origin_northing, msg.crs or None)
-    return Field.from_vertices(xy, entrance=entrance, georef=georef, name=name)
-
 
 def field_to_msg(field: Field, *, header: Header | None = None) -> FieldBoundary:
     """A `FieldBoundary` in FRAME_MAP carrying the field's georeference."""
@@ -123,22 +98,6 @@ def summary_to_msg(route: core_route.Route) -> RouteSummary:
     msg.field_efficiency_time = float(info.get("field_efficiency_time", 0.0))
     msg.plan_time = float(info.get("plan_ms", 0.0)) / 1000.0
     return msg
-
-
-def route_from_msg(msg: Route) -> core_route.Route:
-    """The core route of a `paddy_msgs/Route`; raises `RouteError` when malformed."""
-    waypoints = []
-    for i, w in enumerate(msg.waypoints):
-        try:
-            waypoints.append(core_route.Waypoint(
-                x=w.position.x, y=w.position.y, heading=w.heading,
-                kind=core_route.SegmentKind.from_code(w.segment), speed_mps=w.speed,
-                lbo_m=w.lbo, hitch=w.hitch_down, wings=w.wings_unfolded, reverse=w.reverse,
-            ))
-        except RouteError as exc:
-            raise RouteError(f"waypoint {i}: {exc}") from exc
-    info = {"operation": msg.operation, "pattern": msg.pattern}
-    return core_route.Route(tuple(waypoints), info)
 
 
 def route_to_path(route: core_route.Route, *, header: Header) -> Path:

@@ -41,7 +41,7 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import field_to_msg, quaternion_to_yaw, route_from_msg, stamp_to_s
+from paddy_bridge.convert import field_to_msg, stamp_to_s
 from paddy_bridge.node import RECORDED, executor_for, spin_for
 from paddy_bringup.launcher import Graph, LaunchDescription, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
@@ -56,6 +56,7 @@ from std_srvs.srv import Trigger
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.geometry.frames import centre_from_rear_axle
+from paddy.messages import quaternion_to_yaw, route_from_msg
 from paddy.route import Route
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,

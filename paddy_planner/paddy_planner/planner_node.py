@@ -42,7 +42,6 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from nav_msgs.msg import Path
 from paddy_bridge.convert import (
-    field_from_msg,
     field_to_msg,
     pose_to_xy_yaw,
     route_to_msg,
@@ -64,6 +63,7 @@ from std_msgs.msg import Header
 
 from paddy.errors import PaddyError
 from paddy.field import Field
+from paddy.messages import field_from_msg
 from paddy.planning.entry_exit.config import Pose2D
 from paddy.planning.request import PlanRequest
 from paddy.route import Route, SegmentKind

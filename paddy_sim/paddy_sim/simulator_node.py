@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import command_from_msg, route_from_msg, stamp_to_s, yaw_to_quaternion
+from paddy_bridge.convert import command_from_msg, stamp_to_s, yaw_to_quaternion
 from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
@@ -59,6 +59,7 @@ from std_srvs.srv import SetBool
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.machine import ROTARY
+from paddy.messages import route_from_msg
 from paddy.signals import PoseSample
 from paddy.signals import VehicleCommand as PlantCommand
 from paddy.sim.hil import HilConfig, HilDevices

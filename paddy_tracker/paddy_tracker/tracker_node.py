@@ -31,7 +31,6 @@ from paddy_bridge.convert import (
     fill_command_msg,
     fill_status_msg,
     pose_from_odometry,
-    route_from_msg,
     set_stamp,
 )
 from paddy_bridge.node import RECORDED, ConfigParameters, NodeMachine, NodeMain
@@ -44,6 +43,7 @@ from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
 from paddy.errors import PaddyError
+from paddy.messages import route_from_msg
 from paddy.signals import PoseSample
 from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig

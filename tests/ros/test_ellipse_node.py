@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import quaternion_to_yaw
 from paddy_drivers.ellipse_node import EllipseNodeConfig
 from paddy_msgs.msg import Route as RouteMsg
 from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
@@ -24,6 +23,7 @@ from paddy.devices.sbgecom.navigation import RtkState
 from paddy.errors import ConfigError
 from paddy.geo import Georeference
 from paddy.machine import default_machine
+from paddy.messages import quaternion_to_yaw
 
 from .graph import node_action, spin_until
 

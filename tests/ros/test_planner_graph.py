@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import Point
-from paddy_bridge.convert import field_to_msg, route_from_msg
+from paddy_bridge.convert import field_to_msg
 from paddy_msgs.action import PlanCoverage as PlanCoverageAction
 from paddy_msgs.msg import FieldBoundary, Route
 from paddy_msgs.srv import PlanCoverage
@@ -21,6 +21,7 @@ from rclpy.action.client import ClientGoalHandle
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from paddy.field import default_field
+from paddy.messages import route_from_msg
 from paddy.planning.request import PlanRequest, plan
 
 from .graph import call, node_action, process_gone, result_of, send_goal, spin_until
