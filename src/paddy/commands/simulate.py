@@ -36,7 +36,7 @@ import numpy as np
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
 from paddy.geometry.frames import point_ahead
-from paddy.machine import HARROW, ROTARY, Machine, load_machine
+from paddy.machine import ROTARY, Machine, load_machine
 from paddy.outputs import OutputFolder
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.turns import STRAIGHT_STEP_M
@@ -50,10 +50,8 @@ EXIT_RUN_FAILED = 3
 """Exit status of a run that did not finish the route or crossed the levee."""
 OUTPUTS = ("route.csv", "trajectory.csv", "metrics.json", "report.png")
 """Every file `paddy simulate` writes into --out (`paddy.sim.plots.write_run`)."""
-OPERATIONS = {ROTARY: Operation.TILLAGE, HARROW: Operation.PUDDLING}
-"""--implement choices -> the operation a field is planned for: tillage with the rotary
-cultivator, or puddling and leveling with the paddy drive harrow behind it (wings as the
-route sets them)."""
+OPERATIONS = {operation.implement: operation for operation in Operation}
+"""--implement choices -> the operation a field is planned for (`Operation.implement`)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

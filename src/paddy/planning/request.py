@@ -36,6 +36,13 @@ class Operation(enum.Enum):
     PUDDLING = "puddling"
     """Puddling and two leveling passes of the wet field (chapter 4)."""
 
+    @property
+    def implement(self) -> str:
+        """The machine's implement that does the work: the rotary cultivator for tillage, the
+        paddy drive harrow (towed behind the rotary, wings as the route sets them) for
+        puddling."""
+        return ROTARY if self is Operation.TILLAGE else HARROW
+
 
 @dataclass(frozen=True, kw_only=True)
 class PlanRequest:
