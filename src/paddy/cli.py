@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "plan": ("paddy.commands.plan", "plan a complete-coverage route for a field"),
     "simulate": ("paddy.commands.simulate", "drive a route or planned field in the simulator"),
     "bench": ("paddy.commands.bench", "run a benchmark and print its figures as JSON"),
+    "report": ("paddy.commands.report", "report the metrics and figures of a run from its bag"),
 }
 """Subcommand name -> (module, one-line help). Each module defines
 `add_arguments(parser)` and `run(args) -> int`."""

@@ -1,5 +1,6 @@
-"""Figures of a plan: the route over the field (Fig. 17/41 style) and traffic-intensity maps
-(Fig. 42/46), written as PNG files (each whole or not at all, `paddy.outputs.atomic_path`).
+"""Figures of a plan: the route over the field (Fig. 17/41 style), traffic-intensity maps
+(Fig. 42/46) and coverage maps (covered, overlapped, skipped cells), written as PNG files
+(each whole or not at all, `paddy.outputs.atomic_path`).
 
 Drawn with matplotlib's object API on an Agg canvas (no pyplot, no global backend switch),
 in the local `map` frame (metres, ENU).
@@ -110,6 +111,38 @@ def plot_traffic(raster: CoverageRaster, path: str | Path, *, title: str | None 
     report = raster.report()
     summary = (f"covered {report.covered_pct:.2f} %, skipped {report.skipped_m2:.1f} m2, "
                f"outside {report.outside_m2:.1f} m2, max intensity {report.max_intensity}")
+    _finish(ax, f"{title or raster.field.name}\n{summary}")
+    with atomic_path(path) as temp:
+        fig.savefig(temp, bbox_inches="tight")
+
+
+COVERAGE_CLASSES = (("skipped", "tab:red"), ("covered once", "#9fd69f"),
+                    ("overlapped", "tab:blue"), ("swept outside the levee", "0.35"))
+"""Cell classes of `plot_coverage`, with their colours."""
+
+
+def plot_coverage(raster: CoverageRaster, path: str | Path, *, title: str | None = None) -> None:
+    """Write a PNG of the raster's field cells as skipped (never swept), covered once or
+    overlapped (two passes or more), and of the cells swept outside the levee."""
+    fig = Figure(figsize=(9, 8), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    stride = max(1, math.ceil(max(raster.intensity.shape) / MAX_IMAGE_CELLS))
+    intensity = raster.intensity[::stride, ::stride]
+    inside = raster.inside[::stride, ::stride]
+    cells = np.select([inside & (intensity == 0), inside & (intensity == 1), inside,
+                       intensity > 0], [0, 1, 2, 3], -1)
+    cmap = ListedColormap([colour for _, colour in COVERAGE_CLASSES])
+    ax.imshow(np.ma.masked_less(cells, 0), origin="lower", extent=raster.extent, cmap=cmap,
+              norm=BoundaryNorm(np.arange(-0.5, len(COVERAGE_CLASSES)), cmap.N),
+              interpolation="nearest", zorder=1)
+    _draw_levee(ax, raster.field)
+    ax.legend(handles=[Line2D([], [], color=colour, marker="s", ls="", ms=9, label=label)
+                       for label, colour in COVERAGE_CLASSES],
+              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    report = raster.report()
+    summary = (f"covered {report.covered_pct:.2f} %, skipped {report.skipped_m2:.1f} m2, "
+               f"overlapped {report.overlapped_m2:.1f} m2, outside {report.outside_m2:.1f} m2")
     _finish(ax, f"{title or raster.field.name}\n{summary}")
     with atomic_path(path) as temp:
         fig.savefig(temp, bbox_inches="tight")

@@ -1,5 +1,6 @@
-"""Figure and files of a simulated run: trajectory over the route and errors against time
-(report.png), with route.csv, trajectory.csv and metrics.json (`write_run`).
+"""Figures and files of a run, simulated or recorded: trajectory over the route and errors
+against time (report.png), with route.csv, trajectory.csv and metrics.json (`write_run`);
+errors against the distance the implement travelled (`plot_errors_over_distance`).
 
 Drawn with matplotlib's object API on an Agg canvas, like `paddy.report`, in the local `map`
 frame (metres, ENU); the files are in the field's projected frame when it has one
@@ -17,6 +18,7 @@ from matplotlib.figure import Figure
 
 from paddy.geo import Georeference, output_frame
 from paddy.outputs import atomic_path, write_text_atomic
+from paddy.report import KIND_COLOURS
 from paddy.route import write_csv
 from paddy.sim.scenario import SimResult, write_trajectory_csv
 
@@ -65,6 +67,42 @@ def plot_run(result: SimResult, path: str | Path, *, title: str = "") -> None:
         + f", {m['time_s']:.0f} s",
         fontsize=10,
     )
+    with atomic_path(path) as temp:
+        figure.savefig(temp, dpi=110)
+
+
+def plot_errors_over_distance(result: SimResult, path: str | Path, *, title: str = "") -> None:
+    """The implement's lateral and heading errors against its segment (eqs. 3.9-3.10) at
+    every sample taken while following, over the distance the implement travelled (m),
+    coloured by the segment's kind; work samples (straight, hitch down) drawn solid."""
+    c = result.columns
+    travelled = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(c["impl_x"]),
+                                                          np.diff(c["impl_y"])))])
+    errors = result.tracking_errors()
+    distance = travelled[errors.rows]
+    kinds = np.array([k.value for k in errors.kind], dtype=object)
+    figure = Figure(figsize=(13, 6), layout="constrained")
+    FigureCanvasAgg(figure)
+    lateral = figure.add_subplot(2, 1, 1)
+    heading = figure.add_subplot(2, 1, 2, sharex=lateral)
+    for kind, colour in KIND_COLOURS.items():
+        for work, alpha in ((True, 1.0), (False, 0.35)):
+            mask = (kinds == kind.value) & (errors.work == work)
+            if not mask.any():
+                continue
+            label = kind.value.replace("_", " ") + ("" if work else ", not work")
+            lateral.scatter(distance[mask], 100.0 * errors.lateral_m[mask], s=1.5, color=colour,
+                            alpha=alpha, linewidths=0, label=label)
+            heading.scatter(distance[mask], np.degrees(errors.heading_rad[mask]), s=1.5,
+                            color=colour, alpha=alpha, linewidths=0)
+    lateral.set_ylabel("implement lateral error (cm)")
+    heading.set_ylabel("heading error (deg)")
+    heading.set_xlabel("distance travelled by the implement (m)")
+    for axes in (lateral, heading):
+        axes.grid(alpha=0.3)
+    lateral.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False,
+                   markerscale=6)
+    lateral.set_title(title or "errors over distance", fontsize=10)
     with atomic_path(path) as temp:
         figure.savefig(temp, dpi=110)
 

@@ -13,8 +13,9 @@ import csv
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
@@ -34,6 +35,9 @@ from paddy.sim.vehicle import VehicleConfig, VehicleState
 from paddy.tracking.geometry import RouteGeometry, segment_errors, travel_yaw
 from paddy.tracking.records import TrackerState, TrackerStatus
 from paddy.tracking.tracker import Tracker, TrackerConfig
+
+if TYPE_CHECKING:
+    from paddy.coverage import CoverageRaster
 
 WORK_KINDS = (SegmentKind.INNER_TRACK, SegmentKind.HEADLAND_PASS)
 """Straight work segments: where the lateral and heading RMSE are taken (with the hitch down)."""
@@ -63,8 +67,30 @@ impl_x/impl_y are in route.csv's frame (`write_trajectory_csv`)."""
 
 
 FIELD_METRICS = ("covered_pct", "skipped_pct", "overlapped_m2", "outside_m2",
-                 "boundary_violations", "boundary_max_depth_m")
+                 "boundary_violations", "boundary_max_depth_m", "traffic")
 """Metrics that need the field; None when the run has none."""
+STOP_SPEED_MPS = 0.05
+"""Below this true speed (magnitude) the tractor stands still."""
+MIN_STOP_S = 2.0
+"""A stand this long or longer while following is a stop; the stand at a cusp (the
+direction change of a reversing manoeuvre, about 1.2 s below `STOP_SPEED_MPS`) is none."""
+
+
+@dataclass(frozen=True)
+class TrackingErrors:
+    """The implement's errors against the segment the tracker was on, at every sample taken
+    while FOLLOWING (eqs. 3.9-3.10)."""
+
+    rows: np.ndarray
+    """Their row numbers in the trajectory."""
+    kind: tuple[SegmentKind, ...]
+    """The kind of each one's segment."""
+    work: np.ndarray
+    """Whether each one is on a straight work segment with the hitch down (`WORK_KINDS`)."""
+    lateral_m: np.ndarray
+    """Lateral error, m, right of travel positive."""
+    heading_rad: np.ndarray
+    """Heading error, rad."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -113,20 +139,54 @@ class SimResult:
 
     def work_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Implement lateral (m) and heading (rad) errors on straight work segments (eq. 3.9)."""
+        errors = self.tracking_errors()
+        return errors.lateral_m[errors.work], errors.heading_rad[errors.work]
+
+    def tracking_errors(self) -> TrackingErrors:
+        """The implement's errors at every sample taken while FOLLOWING, against the segment
+        the tracker was on (the waypoint it reported, `RouteGeometry.error_segment`)."""
         geometry = RouteGeometry.of(self.route)
         index = geometry.error_segment[self.columns["waypoint"].astype(int)]
-        kinds = np.array([w.kind in WORK_KINDS and w.hitch for w in self.route.waypoints])
-        mask = kinds[index] & (self.columns["state"] == TrackerState.FOLLOWING)
+        rows = np.flatnonzero(self.columns["state"] == TrackerState.FOLLOWING)
+        index = index[rows]
+        waypoints = self.route.waypoints
+        work = np.array([w.kind in WORK_KINDS and w.hitch for w in waypoints], dtype=bool)
         xy = self.route.xy
-        reverse = self.route.column("reverse").astype(bool)[index[mask]]
-        yaw = travel_yaw(self.columns["heading"][mask], reverse)
-        return segment_errors(
-            xy[index[mask] - 1],
-            xy[index[mask]],
-            self.columns["impl_x"][mask],
-            self.columns["impl_y"][mask],
+        reverse = self.route.column("reverse").astype(bool)[index]
+        yaw = travel_yaw(self.columns["heading"][rows], reverse)
+        lateral, heading = segment_errors(
+            xy[index - 1], xy[index], self.columns["impl_x"][rows], self.columns["impl_y"][rows],
             yaw,
         )
+        return TrackingErrors(rows=rows, kind=tuple(waypoints[i].kind for i in index),
+                              work=work[index], lateral_m=lateral, heading_rad=heading)
+
+    def errors_by_kind(self) -> dict[str, dict[str, float | int]]:
+        """Per segment kind driven while FOLLOWING (hitch up or down): the implement's lateral
+        and heading RMSE (eqs. 3.9-3.10) and the number of samples."""
+        errors = self.tracking_errors()
+        kinds = np.array([k.value for k in errors.kind], dtype=object)
+        out: dict[str, dict[str, float | int]] = {}
+        for kind in SegmentKind:
+            mask = kinds == kind.value
+            if mask.any():
+                out[kind.value] = {
+                    "lateral_rmse_m": _rmse(errors.lateral_m[mask]),
+                    "heading_rmse_deg": math.degrees(_rmse(errors.heading_rad[mask])),
+                    "samples": int(np.count_nonzero(mask)),
+                }
+        return out
+
+    def stops(self) -> list[tuple[float, float]]:
+        """(start t, duration s) of each stop while FOLLOWING: true speed below
+        `STOP_SPEED_MPS` over `MIN_STOP_S` or longer (first to last sample standing)."""
+        c = self.columns
+        standing = (np.abs(c["speed"]) < STOP_SPEED_MPS) & (c["state"] == TrackerState.FOLLOWING)
+        edges = np.diff(np.concatenate([[0], standing.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+        t = c["t"]
+        return [(float(t[a]), float(t[b] - t[a])) for a, b in zip(starts, ends, strict=True)
+                if t[b] - t[a] >= MIN_STOP_S]
 
     def metrics(self) -> dict[str, Any]:
         """Figures of the run: tracking RMSE/max (eqs. 3.9-3.10), time, efficiency, coverage.
@@ -143,6 +203,7 @@ class SimResult:
         step = np.hypot(np.diff(c["x"]), np.diff(c["y"]))
         working = c["hitch"][1:].astype(bool)
         dt = np.diff(t)
+        stops = self.stops()
         out: dict[str, Any] = {
             "lateral_rmse_m": _rmse(lateral),
             "lateral_max_m": float(np.max(np.abs(lateral))) if lateral.size else 0.0,
@@ -151,6 +212,7 @@ class SimResult:
             if heading.size
             else 0.0,
             "work_samples": int(lateral.size),
+            "errors_by_kind": self.errors_by_kind(),
             "time_s": duration,
             "distance_m": float(step.sum()),
             "field_efficiency_time_pct": _percent(float(dt[working].sum()), duration),
@@ -158,6 +220,8 @@ class SimResult:
                 float(step[working].sum()), float(step.sum())
             ),
             "predicted_time_s": self.route.predicted()["time_s"]["total"],
+            "stops": len(stops),
+            "stopped_s": float(sum(duration for _, duration in stops)),
             "finished": self.final_state == TrackerState.FINISHED,
             "final_state": self.final_state.name,
             "reason": self.reason,
@@ -175,9 +239,14 @@ class SimResult:
             out.update(dict.fromkeys(FIELD_METRICS))
         return out
 
-    def _field_metrics(self) -> dict[str, Any]:
+    @cached_property
+    def coverage(self) -> CoverageRaster:
+        """The field's raster swept by the implement along the recorded trajectory (hitch down,
+        working width as the wings were); needs the field."""
         from paddy.coverage import CoverageRaster
 
+        if self.field is None:
+            raise ValueError("a run without its field has no coverage")
         c, implement = self.columns, self.vehicle_config.implement
         wings = c["wings"].astype(bool)
         widths = np.where(wings, implement.working_width(True), implement.working_width(False))
@@ -188,7 +257,10 @@ class SimResult:
             widths,
             c["hitch"].astype(bool),
         )
-        report = raster.report()
+        return raster
+
+    def _field_metrics(self) -> dict[str, Any]:
+        report = self.coverage.report()
         depth = self.outline_depth()
         return {
             "covered_pct": report.covered_pct,
@@ -197,6 +269,8 @@ class SimResult:
             "outside_m2": report.outside_m2,
             "boundary_violations": int(np.count_nonzero(depth > 0.0)),
             "boundary_max_depth_m": float(depth.max(initial=0.0)),
+            "traffic": {"max_intensity": report.max_intensity,
+                        "histogram_m2": {str(k): v for k, v in report.histogram.items()}},
         }
 
     def boundary_violations(self) -> int:
