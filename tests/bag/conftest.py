@@ -268,6 +268,9 @@ def run_in_field(**sim: Any) -> SimResult:
 class Bags:
     """Writes bags under one folder, each in a folder of its own (`bag_1`, `bag_2`, ...)."""
 
+    start_ns = START_NS
+    """Log time of a run bag's first messages (its latched topics), ns."""
+
     def __init__(self, folder: Path) -> None:
         self._folder = folder
         self._count = 0

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+import random
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from paddy.bag.run import (
     Joints,
@@ -132,6 +135,26 @@ def test_progress_is_reported_every_tenth_of_the_messages(field_run, bags):
     total = calls[0][1]
     step = total // 10
     assert calls == [(read, total) for read in sorted({*range(step, total + 1, step), total})]
+
+
+@settings(max_examples=5, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_order_of_messages_of_one_log_time_does_not_matter(field_run, bags, seed):
+    # a coarse recorder clock (10 ms: a few samples per tick at 100x real time) and a driver
+    # latching twice within one tick
+    stale = bags.latch(bags.start_ns + 10**7, 30.0, "eps: steering", latched=True, reason="stale")
+    fault = bags.latch(bags.start_ns + 10**7, 30.0, "throttle: servo", latched=True, reason="fault")
+    options = {"log_quantum_ns": 10_000_000, "extra": [stale, fault]}
+
+    ordered = read_run(bags.of_run(field_run, **options))
+    shuffled = read_run(bags.of_run(field_run, shuffle=random.Random(seed), **options))
+
+    assert ordered.result.metrics() == shuffled.result.metrics()
+    assert ordered.safety_events == shuffled.safety_events
+    for name in TRAJECTORY_COLUMNS:
+        np.testing.assert_array_equal(ordered.result.columns[name],
+                                      shuffled.result.columns[name], err_msg=name)
 
 
 # --- the join on plain arrays ---------------------------------------------------------------
