@@ -35,9 +35,18 @@ def quaternion_to_yaw(q: Any) -> float:
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def georeference_of(msg: Any) -> Georeference | None:
+    """The georeference of the `map` frame a `paddy_msgs/Route` or a FRAME_MAP
+    `FieldBoundary` carries (its crs and origin); None when it has neither."""
+    if not (msg.crs or msg.origin_easting or msg.origin_northing):
+        return None
+    return Georeference(msg.origin_easting, msg.origin_northing, msg.crs or None)
+
+
 def field_from_msg(msg: Any) -> Field:
-    """The core field of a `paddy_msgs/FieldBoundary` (georeferenced by its crs and origin in
-    FRAME_MAP, centred on its vertices in FRAME_WGS84); FieldError on unusable content."""
+    """The core field of a `paddy_msgs/FieldBoundary`: in FRAME_MAP georeferenced by its crs
+    and origin (none when it has neither), in FRAME_WGS84 by a projection centred on its
+    vertices; FieldError on unusable content."""
     xy = np.array([(p.x, p.y) for p in msg.vertices], dtype=float).reshape(-1, 2)
     if len(xy) < 3:
         raise FieldError(f"a field needs at least 3 vertices, got {len(xy)}")
@@ -54,8 +63,7 @@ def field_from_msg(msg: Any) -> Field:
         return Field.from_vertices(local, entrance=entrance, georef=georef, name=name)
     if msg.frame != FRAME_MAP:
         raise FieldError(f"unknown FieldBoundary frame {msg.frame}")
-    georef = Georeference(msg.origin_easting, msg.origin_northing, msg.crs or None)
-    return Field.from_vertices(xy, entrance=entrance, georef=georef, name=name)
+    return Field.from_vertices(xy, entrance=entrance, georef=georeference_of(msg), name=name)
 
 
 def route_from_msg(msg: Any) -> core_route.Route:

@@ -20,6 +20,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from paddy.field import Field
+from paddy.geo import Georeference
 from paddy.machine import DEFAULT_MACHINE_FILE
 from paddy.route import Route
 from paddy.sim.scenario import SimConfig, SimResult, c_turn_route, simulate
@@ -42,6 +43,8 @@ TYPES = {
 }
 """Topic -> message type, as the graph publishes them."""
 JOINTS = ["front_wheel_steer", "hitch", "wings"]
+GEOREF = Georeference(212911.0, 410115.0, "EPSG:5186")
+"""Where the test paddy lies: the default field's map origin (Korea 2000 central belt)."""
 START_NS = 1_800_000_000_000_000_000
 """Log time of the bag's first message (the recorder's system clock), ns."""
 
@@ -258,10 +261,11 @@ def write_bag(folder: Path, messages: Iterable[Message], *,
 
 def run_in_field(**sim: Any) -> SimResult:
     """Two 25 m inner tracks joined by a C turn (`c_turn_route`, tillage) driven in a
-    46 x 17 m paddy around them, dry soil, seed 0; `sim` changes the `SimConfig`."""
+    46 x 17 m paddy around them (at `GEOREF`), dry soil, seed 0; `sim` changes the
+    `SimConfig`."""
     route = c_turn_route()
     route = Route(route.waypoints, {"operation": "tillage", "pattern": "C"})
-    paddy = rectangle(46.0, 17.0, x0=-7.0, y0=-4.0, name="small paddy")
+    paddy = rectangle(46.0, 17.0, x0=-7.0, y0=-4.0, name="small paddy", georef=GEOREF)
     return simulate(route, field=paddy, sim_config=SimConfig(**sim), seed=0)
 
 

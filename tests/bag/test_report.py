@@ -44,7 +44,8 @@ def test_the_report_says_where_its_figures_came_from(paddy, field_run, bags, tmp
 
     assert metrics["trajectory_source"] == "ground_truth"
     assert metrics["machine_source"] == "bag" and metrics["implement"] == "rotary"
-    assert metrics["frame"]["coordinates"] == "projected"  # the field's frame (origin 0, 0)
+    assert metrics["frame"] == {"coordinates": "projected", "crs": "EPSG:5186",
+                                "local_origin_e": 212911.0, "local_origin_n": 410115.0}
     assert metrics["lateral_rmse_m"] == pytest.approx(field_run.metrics()["lateral_rmse_m"])
     assert metrics["stops"] == 0 and metrics["safety_events"] == []
     assert metrics["traffic"]["max_intensity"] >= 1
@@ -64,7 +65,7 @@ def test_a_bag_without_its_field_has_no_field_figures(paddy, field_run, bags, tm
     metrics = report(paddy, bags.of_run(field_run, omit={"/field_boundary"}), tmp_path / "out")
 
     assert metrics["covered_pct"] is None and metrics["traffic"] is None
-    assert metrics["frame"]["coordinates"] == "local"
+    assert metrics["frame"]["crs"] == "EPSG:5186"  # the route's
     assert not (tmp_path / "out" / "coverage.png").exists()
 
 
@@ -73,7 +74,7 @@ def test_progress_goes_to_stderr(paddy, field_run, bags, tmp_path):
 
     lines = result.err.splitlines()
     assert lines[-1].startswith("paddy report: read ") and lines[-1].endswith("(100 %)")
-    assert 10 <= len(lines) <= 11
+    assert len(lines) == 10
     assert "reported " in result.out
 
 

@@ -133,8 +133,7 @@ def test_progress_is_reported_every_tenth_of_the_messages(field_run, bags):
     read_run(bags.of_run(field_run), progress=lambda *a: calls.append(a))
 
     total = calls[0][1]
-    step = total // 10
-    assert calls == [(read, total) for read in sorted({*range(step, total + 1, step), total})]
+    assert calls == [(total * k // 10, total) for k in range(1, 11)]
 
 
 @settings(max_examples=5, deadline=None,

@@ -4,9 +4,9 @@ tells (where the trajectory came from, the safety events), and figures of the er
 distance and of the coverage.
 
 Files (`REPORT_FILES`), each whole or not at all: route.csv, trajectory.csv, metrics.json and
-report.png as `paddy simulate` writes them (`paddy.sim.plots.write_run`, in the field's
-projected frame when the bag's field has one), errors.png (`plot_errors_over_distance`) and,
-when the bag has the field, coverage.png (`paddy.report.plot_coverage`).
+report.png as `paddy simulate` writes them (`paddy.sim.plots.write_run`, in the projected
+frame of the bag's field or route where it has one), errors.png (`plot_errors_over_distance`)
+and, when the bag has the field, coverage.png (`paddy.report.plot_coverage`).
 """
 
 from __future__ import annotations
@@ -54,9 +54,8 @@ def write_report(
     result = run.result
     metrics = report_metrics(run, bag)
     name = Path(bag).name
-    georef = None if result.field is None else result.field.georef
     write_run(result, out, metrics, title=f"{name}: recorded run ({run.source.value})",
-              georef=georef)
+              georef=run.georef)
     plot_errors_over_distance(result, out / "errors.png", title=f"{name}: errors over distance")
     if result.field is not None:
         plot_coverage(result.coverage, out / "coverage.png",

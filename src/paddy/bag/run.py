@@ -36,9 +36,16 @@ import yaml
 from paddy.bag.reader import Bag, BagError, Record, open_bag
 from paddy.errors import PaddyError
 from paddy.field import Field
+from paddy.geo import Georeference
 from paddy.geometry.frames import centre_from_rear_axle
 from paddy.machine import Machine, load_machine, machine_from_mapping
-from paddy.messages import field_from_msg, quaternion_to_yaw, route_from_msg, stamp_ns
+from paddy.messages import (
+    field_from_msg,
+    georeference_of,
+    quaternion_to_yaw,
+    route_from_msg,
+    stamp_ns,
+)
 from paddy.planning.request import Operation
 from paddy.route import Route
 from paddy.sim.scenario import TRAJECTORY_COLUMNS, SimResult
@@ -157,6 +164,9 @@ class RecordedRun:
     safety_events: tuple[SafetyEvent, ...]
     lookahead_m: float
     """The tracker's look-ahead distance, median over the run, m."""
+    georef: Georeference | None
+    """Where the `map` frame lies: the field's georeference, or without the field the
+    route's."""
 
 
 def join_trajectory(
@@ -304,13 +314,14 @@ class _Collector:
         known = ~(np.isnan(steer) | np.isnan(hitch))
         return Joints(at[known], steer[known], hitch[known], wings[known])
 
-    def route_followed(self, bag: Bag, statuses: Statuses, first_following: int) -> Route:
-        """The last route recorded before the tracker's first FOLLOWING status (or the first)."""
+    def route_followed(self, bag: Bag, first_following: int) -> tuple[Route, Georeference | None]:
+        """The last route recorded before the tracker's first FOLLOWING status (or the first),
+        with the georeference it carries."""
         routes = sorted(self.latest[ROUTE], key=lambda r: r.log_time_ns)
         following_log = self.statuses[first_following][7]
-        before = [r for r in routes if r.log_time_ns <= following_log] or routes[:1]
+        msg = ([r for r in routes if r.log_time_ns <= following_log] or routes[:1])[-1].message
         try:
-            return route_from_msg(before[-1].message)
+            return route_from_msg(msg), georeference_of(msg)
         except PaddyError as exc:
             raise BagError(f"bag {bag.path}: the route on {ROUTE} is unusable ({exc})") from None
 
@@ -321,11 +332,13 @@ class _Collector:
 
 def read_run(
     path: str | Path, *, machine_file: str | Path | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    max_time_s: float | None = None, progress: Callable[[int, int], None] | None = None,
 ) -> RecordedRun:
     """The run recorded in the bag at `path` (see the module docstring). `machine_file`: the
     machine description to use instead of the bag's /machine_description (needed when the bag
-    has none). `progress(read, total)` is called every 10 % of the messages read.
+    has none); `max_time_s`: the run ends this long after the tracker's first FOLLOWING
+    answer (`join_trajectory`). `progress(read, total)` is called every 10 % of the messages
+    read.
 
     BagError: the bag cannot be read, lacks a topic the report needs (named), or the tracker
     never followed a route in it."""
@@ -345,26 +358,30 @@ def read_run(
         for record in _reporting(bag.records(topics), sum(bag.topics[t].count for t in topics),
                                  progress):
             collector.take(record)
-        return _recorded_run(bag, collector, source, machine)
+        return _recorded_run(bag, collector, source, machine, max_time_s)
 
 
 def _reporting(records: Iterable[Record], total: int,
                progress: Callable[[int, int], None] | None) -> Iterable[Record]:
-    step = max(total // PROGRESS_STEPS, 1)
+    """`records`, calling `progress(read, total)` after each tenth of `total`."""
+    marks = iter(sorted({max(total * k // PROGRESS_STEPS, 1)
+                         for k in range(1, PROGRESS_STEPS + 1)}))
+    mark = next(marks)
     for read, record in enumerate(records, start=1):
         yield record
-        if progress is not None and (read % step == 0 or read == total):
+        if progress is not None and read == mark:
             progress(read, total)
+            mark = next(marks, -1)
 
 
 def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
-                  machine: tuple[Machine, str] | None) -> RecordedRun:
+                  machine: tuple[Machine, str] | None, max_time_s: float | None) -> RecordedRun:
     statuses = collector.statuses_track()
     following = np.flatnonzero(statuses.state == TrackerState.FOLLOWING)
     if not following.size:
         raise BagError(f"bag {bag.path}: the tracker never followed a route (no FOLLOWING "
                        f"state among its {len(statuses.state)} messages on {STATUS})")
-    route = collector.route_followed(bag, statuses, int(following[0]))
+    route, route_georef = collector.route_followed(bag, int(following[0]))
     if machine is None:
         machine = (_machine_of(bag, collector.last(MACHINE)), "bag")
     field = _field_of(bag, collector.last(FIELD))
@@ -377,7 +394,7 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
     implement = machine[0].implement(implement_name)
     poses = collector.poses_track(source.topics[0])
     trajectory = join_trajectory(poses, collector.joints_track(source, poses), statuses,
-                                 offset_m=implement.offset_m)
+                                 offset_m=implement.offset_m, max_time_s=max_time_s)
     if not len(trajectory.log_ns):
         raise BagError(f"bag {bag.path}: no pose on {source.topics[0]} was answered while "
                        f"the tracker followed the route")
@@ -395,6 +412,7 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
         result=result, source=source, machine_source=machine[1],
         safety_events=_safety_events(statuses, collector.latches),
         lookahead_m=float(np.median(lookahead)) if lookahead.size else math.nan,
+        georef=route_georef if field is None else field.georef,
     )
 
 
