@@ -305,9 +305,25 @@ class Bags:
                        latch_message(round(stamp_s * 1e9), name, latched, reason))
 
     @staticmethod
+    def route(route: Route, field_: Field | None = None) -> Message:
+        """/route of `route`, with `field_`'s georeference."""
+        return Message("/route", START_NS, route_message(route, field_))
+
+    @staticmethod
+    def field(field_: Field) -> Message:
+        """/field_boundary of `field_` (FRAME_MAP)."""
+        return Message("/field_boundary", START_NS, field_message(field_))
+
+    @staticmethod
     def run_messages(result: SimResult, **options: Any) -> list[Message]:
         """The messages of `RunBag(result, **options)`, in log-time order."""
         return RunBag(result, **options).messages()
+
+
+@pytest.fixture
+def message() -> Any:
+    """`message(msgtype)`: a blank rosbags message (`blank`)."""
+    return blank
 
 
 @pytest.fixture
