@@ -305,6 +305,15 @@ class Bags:
                        latch_message(round(stamp_s * 1e9), name, latched, reason))
 
     @staticmethod
+    def joints(log_ns: int, stamp_s: float, **positions: float) -> Message:
+        """A /joint_states message of `positions` (joint name -> position)."""
+        msg = blank(TYPES["/joint_states"])
+        set_stamp(msg, round(stamp_s * 1e9))
+        msg.name = list(positions)
+        msg.position = np.array(list(positions.values()), dtype=float)
+        return Message("/joint_states", log_ns, serialize("/joint_states", msg))
+
+    @staticmethod
     def route(route: Route, field_: Field | None = None) -> Message:
         """/route of `route`, with `field_`'s georeference."""
         return Message("/route", START_NS, route_message(route, field_))

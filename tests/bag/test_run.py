@@ -82,6 +82,17 @@ def test_a_tractor_bag_reports_from_the_ins_and_the_commands(field_run, bags):
     assert_same_figures(run.result.metrics(), field_run.metrics())
 
 
+def test_a_tractor_bag_takes_the_steering_from_the_joint_that_measures_it(field_run, bags):
+    # another driver's joint states, in between: no steering angle in them
+    t = field_run.columns["t"]
+    throttle = [bags.joints(bags.start_ns + 2_000_000 + k, t[k] + 0.01, throttle=0.4)
+                for k in range(0, len(t), 7)]
+
+    run = read_run(bags.of_run(field_run, ins=True, extra=throttle))
+
+    np.testing.assert_allclose(run.result.columns["steer"], field_run.columns["steer"])
+
+
 def test_the_machine_and_the_field_come_from_the_bag(field_run, bags):
     run = read_run(bags.of_run(field_run))
 

@@ -52,6 +52,33 @@ def test_a_noisy_run_reports_the_issue_metrics(noisy):
     assert m["time_s"] == pytest.approx(m["predicted_time_s"], rel=0.25)
 
 
+def test_the_errors_by_kind_split_every_sample_taken_while_following(noisy):
+    m = noisy.metrics()
+    by_kind = m["errors_by_kind"]
+
+    assert by_kind.keys() == {"inner_track", "headland_turn"}
+    following = np.count_nonzero(noisy.state == TrackerState.FOLLOWING)
+    assert sum(kind["samples"] for kind in by_kind.values()) == following
+    # the route's hitch is down on every inner-track waypoint: the work samples are those
+    assert by_kind["inner_track"]["samples"] == m["work_samples"]
+    assert by_kind["inner_track"]["lateral_rmse_m"] == pytest.approx(m["lateral_rmse_m"])
+
+
+def test_standing_two_seconds_or_more_while_following_is_a_stop(noisy):
+    t, speed, state = noisy.t, noisy.speed.copy(), noisy.state.copy()
+    speed[(t >= 10.0) & (t <= 13.0)] = 0.0   # 3 s: a stop
+    speed[(t >= 20.0) & (t <= 21.0)] = 0.0   # 1 s, as at a cusp: none
+    speed[(t >= 30.0) & (t <= 40.0)] = 0.0   # 10 s, but in SAFE_STOP: none
+    state[(t >= 30.0) & (t <= 40.0)] = TrackerState.SAFE_STOP
+    stood = dataclasses.replace(noisy, columns={**noisy.columns, "speed": speed, "state": state})
+
+    first, last = t[t >= 10.0][0], t[t <= 13.0][-1]  # the first and last samples standing
+    assert stood.stops() == [(first, last - first)]
+    metrics = stood.metrics()
+    assert metrics["stops"] == 1 and metrics["stopped_s"] == stood.stops()[0][1]
+    assert noisy.metrics()["stops"] == 0
+
+
 def test_leaving_the_field_is_counted_as_boundary_violations():
     small = rectangle(33.0, 21.0, x0=-6.0, y0=-6.0)
     result = simulate(ROUTE, seed=4, field=small, sim_config=SimConfig(max_time_s=40.0))

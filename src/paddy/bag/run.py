@@ -304,7 +304,7 @@ class _Collector:
             stamps = np.array([r[0] for r in rows], dtype=np.int64)
             return Joints(stamps, data[:, 1], data[:, 2], data[:, 3])
         at = poses.stamp_ns
-        measured = sorted(self.joints[JOINTS])
+        measured = sorted(r for r in self.joints[JOINTS] if not math.isnan(r[1]))  # steering
         commanded = sorted(self.commands)
         steer = held(np.array([r[0] for r in measured], dtype=np.int64),
                      np.array([r[1] for r in measured], dtype=float), at)
