@@ -242,8 +242,8 @@ class _Collector:
         self.statuses: list[tuple[float, ...]] = []
         self.reasons: list[str] = []
         self.latest: dict[str, list[Record]] = {ROUTE: [], FIELD: [], MACHINE: []}
-        self.latches: list[SafetyEvent] = []
-        self._latched: dict[str, bool] = {}
+        self.watchdogs: list[tuple[int, str, bool, str]] = []
+        """(stamp ns, status name, latched, reason) of each driver's watchdog report."""
 
     def take(self, record: Record) -> None:
         topic, msg = record.topic, record.message
@@ -273,17 +273,23 @@ class _Collector:
             self.latest[topic].append(record)
 
     def _diagnostics(self, msg: Any) -> None:
-        """A driver's latch: its status's `latched` value turning true."""
-        t = stamp_ns(msg.header.stamp) * 1e-9
+        """The statuses of a /diagnostics message that report a driver's watchdog (a
+        `latched` value, `paddy_drivers.device.DriverSafety`)."""
         for status in msg.status:
             values = {kv.key: kv.value for kv in status.values}
-            if "latched" not in values:
-                continue
-            latched = values["latched"] == "true"
-            if latched and not self._latched.get(status.name, False):
-                reason = values.get("safe_reason") or status.message
-                self.latches.append(SafetyEvent(t, status.name, reason))
-            self._latched[status.name] = latched
+            if "latched" in values:
+                self.watchdogs.append((stamp_ns(msg.header.stamp), status.name,
+                                       values["latched"] == "true",
+                                       values.get("safe_reason") or status.message))
+
+    def latches(self) -> list[SafetyEvent]:
+        """Each driver latching its safe state: its `latched` turning true, in stamp order."""
+        events, latched = [], {}
+        for stamp, name, now, reason in sorted(self.watchdogs):
+            if now and not latched.get(name, False):
+                events.append(SafetyEvent(stamp * 1e-9, name, reason))
+            latched[name] = now
+        return events
 
     def statuses_track(self) -> Statuses:
         data = np.array(self.statuses, dtype=float).reshape(-1, 8)
@@ -410,7 +416,7 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
                                                 == TrackerState.FOLLOWING]
     return RecordedRun(
         result=result, source=source, machine_source=machine[1],
-        safety_events=_safety_events(statuses, collector.latches),
+        safety_events=_safety_events(statuses, collector.latches()),
         lookahead_m=float(np.median(lookahead)) if lookahead.size else math.nan,
         georef=route_georef if field is None else field.georef,
     )

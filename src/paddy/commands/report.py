@@ -12,7 +12,9 @@ it, else the tractor's GNSS/INS (`paddy.bag.run`). The machine is the bag's
 A progress line goes to stderr every 10 % of the messages read. A bag that is missing,
 not a bag, never closed, cut short, without the topics the report needs (named) or without
 the tracker following a route is refused with one line (exit 2), and DIR is left without
-any of the report's files, as after any failure (`paddy.outputs.OutputFolder`).
+any of the report's files, as after any failure (`paddy.outputs.OutputFolder`). Exit status
+0 whenever the report is written, whatever the run's outcome (metrics.json's `finished`,
+`final_state`, `reason` and `boundary_violations` say it).
 """
 
 from __future__ import annotations
