@@ -16,6 +16,7 @@
   <exec_depend>paddy_tracker</exec_depend>
   <exec_depend>paddy_sim</exec_depend>
   <exec_depend>paddy_drivers</exec_depend>
+  <exec_depend>paddy_bag</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <!-- On a full ROS install `ros2 launch paddy_bringup sim.launch.yaml` reads the same file. -->
   <exec_depend>launch_yaml</exec_depend>

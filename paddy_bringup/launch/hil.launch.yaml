@@ -15,6 +15,8 @@ launch:
 - arg: {name: crs, default: "EPSG:5186"}  # the map frame until a route gives one
 - arg: {name: origin_easting, default: "200000.0"}
 - arg: {name: origin_northing, default: "600000.0"}
+- arg: {name: record, default: "false"}  # record every topic to a bag (paddy_bag recorder)
+- arg: {name: bag, default: ""}  # the bag's folder; "": rosbag2_YYYY_MM_DD-HH_MM_SS
 
 - node:
     pkg: paddy_planner
@@ -107,3 +109,12 @@ launch:
     - {from: "$(find-pkg-share paddy_tracker)/config/tracker.yaml"}
     - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "true"}
+
+- node:
+    pkg: paddy_bag
+    exec: recorder
+    name: recorder
+    if: "$(var record)"
+    param:
+    - {from: "$(find-pkg-share paddy_bag)/config/recorder.yaml"}
+    - {name: bag, value: "$(var bag)"}

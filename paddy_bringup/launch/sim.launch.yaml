@@ -8,6 +8,8 @@ launch:
 - arg: {name: soil, default: "wet"}
 - arg: {name: seed, default: "0"}
 - arg: {name: machine_file, default: "$(find-pkg-share paddy_bringup)/config/machine.yaml"}
+- arg: {name: record, default: "false"}  # record every topic to a bag (paddy_bag recorder)
+- arg: {name: bag, default: ""}  # the bag's folder; "": rosbag2_YYYY_MM_DD-HH_MM_SS
 
 - node:
     pkg: paddy_planner
@@ -51,3 +53,12 @@ launch:
     - {from: "$(find-pkg-share paddy_tracker)/config/tracker.yaml"}
     - {name: machine_file, value: "$(var machine_file)"}
     - {name: use_sim_time, value: "$(var use_sim_time)"}
+
+- node:
+    pkg: paddy_bag
+    exec: recorder
+    name: recorder
+    if: "$(var record)"
+    param:
+    - {from: "$(find-pkg-share paddy_bag)/config/recorder.yaml"}
+    - {name: bag, value: "$(var bag)"}

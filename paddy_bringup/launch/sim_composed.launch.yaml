@@ -1,7 +1,9 @@
 # The graph of sim.launch.yaml with its lockstep loop composed: the planner as a process of
 # its own (it spins a multi-threaded executor), the simulator, command watchdog and tracker,
 # with the names, parameters and remaps sim.launch.yaml gives them, as three nodes of one
-# process (paddy_bringup's container, one executor; their messages still go through the rmw).
+# process (paddy_bringup's container, one executor; their messages still go through the rmw),
+# with them the recorder when record:=true (as rosbag2's recorder is composed with the nodes
+# it records: no message leaves the process to be recorded).
 # Here:               install/paddy_bringup/lib/paddy_bringup/launch paddy_bringup sim_composed.launch.yaml
 # On a Jazzy install: ros2 launch paddy_bringup sim_composed.launch.yaml rate_factor:=10.0
 launch:
@@ -10,6 +12,8 @@ launch:
 - arg: {name: soil, default: "wet"}
 - arg: {name: seed, default: "0"}
 - arg: {name: machine_file, default: "$(find-pkg-share paddy_bringup)/config/machine.yaml"}
+- arg: {name: record, default: "false"}  # record every topic to a bag (paddy_bag recorder)
+- arg: {name: bag, default: ""}  # the bag's folder; "": rosbag2_YYYY_MM_DD-HH_MM_SS
 
 - node:
     pkg: paddy_planner
@@ -26,5 +30,5 @@ launch:
     args: >-
       $(find-pkg-share paddy_bringup)/launch/sim.launch.yaml
       rate_factor:=$(var rate_factor) use_sim_time:=$(var use_sim_time) soil:=$(var soil)
-      seed:=$(var seed) machine_file:=$(var machine_file)
-      --nodes simulator cmd_watchdog tracker
+      seed:=$(var seed) machine_file:=$(var machine_file) record:=$(var record) bag:=$(var bag)
+      --nodes simulator cmd_watchdog tracker recorder

@@ -13,6 +13,8 @@ launch:
 - arg: {name: throttle_port, default: "/dev/ttyUSB1"}
 - arg: {name: can_interface, default: "socketcan"}
 - arg: {name: can_channel, default: "can0"}
+- arg: {name: record, default: "false"}  # record every topic to a bag (paddy_bag recorder)
+- arg: {name: bag, default: ""}  # the bag's folder; "": rosbag2_YYYY_MM_DD-HH_MM_SS
 
 - node:
     pkg: paddy_planner
@@ -66,3 +68,12 @@ launch:
     param:
     - {from: "$(find-pkg-share paddy_tracker)/config/tracker.yaml"}
     - {name: machine_file, value: "$(var machine_file)"}
+
+- node:
+    pkg: paddy_bag
+    exec: recorder
+    name: recorder
+    if: "$(var record)"
+    param:
+    - {from: "$(find-pkg-share paddy_bag)/config/recorder.yaml"}
+    - {name: bag, value: "$(var bag)"}

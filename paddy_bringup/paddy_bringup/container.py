@@ -31,7 +31,6 @@ from paddy_bringup.launcher import (
     parse_arguments,
 )
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 
 
 def node_class_of(pkg: str, executable: str) -> Callable[..., Node]:
@@ -72,16 +71,22 @@ def selected(description: LaunchDescription, names: Sequence[str]) -> list[NodeA
     return [by_name[name] for name in names if name in by_name]
 
 
-def ros_arguments(argv: Sequence[str]) -> list[str]:
-    """The `--ros-args ... [--]` sections of `argv` (the container's own: its name, log
-    level); its launch arguments, `name:=value` too, are not rcl's remaps."""
-    out: list[str] = []
+def split_arguments(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """`argv[1:]` as (the container's own arguments, its `--ros-args ... [--]` sections:
+    its name, log level). The launch arguments are `name:=value` items outside those
+    sections, which rcl's `remove_ros_args` would take for remaps of the old syntax and drop
+    where both sides look like names (`soil:=wet`, `record:=true`)."""
+    own: list[str] = []
+    ros: list[str] = []
     inside = False
     for item in argv[1:]:
-        inside = item == "--ros-args" or (inside and item != "--")
-        if inside:
-            out.append(item)
-    return out
+        if item == "--ros-args":
+            inside = True
+        elif inside and item == "--":
+            inside = False
+            continue
+        (ros if inside else own).append(item)
+    return own, ros
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -93,13 +98,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("arguments", nargs="*", help="name:=value launch arguments")
     parser.add_argument("--nodes", nargs="+", required=True, metavar="NAME",
                         help="the launch file's nodes to run")
-    args = parser.parse_args(remove_ros_args(argv)[1:])
+    own, ros = split_arguments(argv)
+    args = parser.parse_args(own)
     try:
         description = load(args.launch_file, parse_arguments(args.arguments))
         nodes = [composed(node) for node in selected(description, args.nodes)]
     except LaunchError as exc:
         parser.error(str(exc))  # one line, exit status 2
-    return run_nodes(nodes, [argv[0], *ros_arguments(argv)])
+    return run_nodes(nodes, [argv[0], *ros])
 
 
 if __name__ == "__main__":

@@ -9,12 +9,12 @@
    Waits for the simulator to place the tractor at the route's start, and starts the same
    route driven in process with the same seed, for comparison, in a process of its own at
    the lowest CPU priority (`Comparison`).
-4. Records the simulator's ground truth and the tracker's status until the route ends (the
-   ground truth and joint states as they come off the wire, serialized, as a bag records
-   them: the recorder takes no part in the lockstep loop, and is read after the drive).
-5. Stops the graph (SIGINT; every node must exit 0), waits for the in-process run, and
-   writes into `--out`: `route.csv`, `trajectory.csv`,
-   `metrics.json` (`graph` and `in_process`), `report.png` and the nodes' `logs/`.
+4. The graph's recorder (`paddy_bag`, composed with the lockstep loop) records every topic
+   into the bag `--out`/bag/ (rosbag2, MCAP) while the tracker drives the route.
+5. Stops the graph (SIGINT; every node must exit 0, the recorder closing the bag), reports
+   from the bag (`paddy report`'s files in `--out`/report/), waits for the in-process run,
+   and writes into `--out`: `route.csv`, `trajectory.csv` and `report.png` (the report's),
+   `metrics.json` (`graph`: the report's metrics, `in_process`) and the nodes' `logs/`.
 Both runs step the same `paddy.sim.plant.Plant` from the same seed, so their figures agree
 (`paddy bench graph` shows both side by side). Ctrl-C or SIGTERM stops the graph and exits
 with status 130, without a traceback.
@@ -25,11 +25,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import json
 import math
 import multiprocessing
 import multiprocessing.pool
 import os
 import random
+import shutil
 import signal
 import sys
 import time
@@ -37,9 +39,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, stamp_to_s
 from paddy_bridge.node import RECORDED, executor_for, spin_for
@@ -53,13 +53,14 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from paddy.bag.report import REPORT_FILES, write_run_report
+from paddy.bag.run import RecordedRun, read_run
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
-from paddy.geometry.frames import centre_from_rear_axle
-from paddy.messages import quaternion_to_yaw, route_from_msg
+from paddy.messages import route_from_msg, stamp_ns
+from paddy.outputs import OutputFolder, atomic_path, write_text_atomic
 from paddy.route import Route
 from paddy.sim.scenario import (
-    TRAJECTORY_COLUMNS,
     SimConfig,
     SimResult,
     simulate,
@@ -80,18 +81,13 @@ COMPARED = ("lateral_rmse_m", "lateral_max_m", "heading_rmse_deg", "skipped_pct"
 """Figures printed side by side for the graph and the in-process run."""
 
 
-def stamp_ns(stamp: Time) -> int:
-    """A header stamp in integer nanoseconds (the key joining truth and joint states)."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
-
-
 def say(text: str) -> None:
     """Progress, on stderr: stdout stays free for what a caller prints (the bench's JSON)."""
     print(f"[demo] {text}", file=sys.stderr, flush=True)
 
 
 class DemoClient(Node):
-    """Talks to the graph like the tablet would, and records what the tractor did."""
+    """Talks to the graph like the tablet would, and follows the drive."""
 
     def __init__(self, nodes: Sequence[str]) -> None:
         super().__init__("paddy_demo")
@@ -99,21 +95,16 @@ class DemoClient(Node):
         """The graph's nodes (those of the launch file)."""
         self.seen = dict.fromkeys(TOPICS, 0)
         self.status: TrackingStatus | None = None
-        self.recording = False
-        self.truth: list[bytes] = []
-        """Each ground-truth sample (serialized Odometry) while recording."""
-        self.joints: list[bytes] = []
-        """Each joint state (serialized JointState) while recording."""
         self.latest_truth: bytes | None = None
-        """The latest ground-truth sample (serialized Odometry), recording or not."""
-        self.answers: list[tuple[float, ...]] = []
-        """(stamp, then the tracker's columns of TRAJECTORY_COLUMNS) of each status."""
-        self._odometry = self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
-                                                  qos_profile_sensor_data)
-        self.create_subscription(Odometry, "sim/ground_truth", self._on_truth, RECORDED,
-                                 raw=True)
-        self.create_subscription(JointState, "sim/joint_states", self._on_joints, RECORDED,
-                                 raw=True)
+        """The latest ground-truth sample (serialized Odometry), until the drive starts."""
+        self._watching = [
+            self.create_subscription(Odometry, "ins/odometry", self._on_odometry,
+                                     qos_profile_sensor_data),
+            self.create_subscription(JointState, "sim/joint_states", self._on_joints, RECORDED,
+                                     raw=True),
+        ]
+        self._truth = self.create_subscription(Odometry, "sim/ground_truth", self._on_truth,
+                                               RECORDED, raw=True)
         self.create_subscription(TrackingStatus, "tracking_status", self._on_status, RECORDED)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
@@ -125,71 +116,15 @@ class DemoClient(Node):
     def _on_odometry(self, _msg: Odometry) -> None:
         self.seen["ins/odometry"] += 1
 
-    def _on_joints(self, data: bytes) -> None:
+    def _on_joints(self, _data: bytes) -> None:
         self.seen["sim/joint_states"] += 1
-        if self.recording:
-            self.joints.append(data)
 
     def _on_status(self, msg: TrackingStatus) -> None:
         self.seen["tracking_status"] += 1
         self.status = msg
-        if self.recording:
-            self.answers.append((
-                stamp_to_s(msg.header.stamp), msg.sideslip_front, msg.sideslip_rear,
-                msg.waypoint_index, msg.state, msg.lateral_error, msg.lookahead,
-            ))
 
     def _on_truth(self, data: bytes) -> None:
         self.latest_truth = data
-        if self.recording:
-            self.truth.append(data)
-
-    def trajectory(
-        self, vehicle: VehicleConfig, max_time_s: float | None = None
-    ) -> dict[str, np.ndarray]:
-        """The recording as `TRAJECTORY_COLUMNS`, one row per ground-truth sample as
-        `simulate` writes them: the truth at t with the status that answered the sample of
-        t (the first stamped at or after t), from the tracker's first FOLLOWING answer to
-        its FINISHED one or `max_time_s` after the first."""
-        joints = {}
-        for data in self.joints:
-            msg = deserialize_message(data, JointState)
-            joints[stamp_ns(msg.header.stamp)] = tuple(msg.position)
-        rows = []
-        for data in self.truth:
-            msg = deserialize_message(data, Odometry)
-            t, pose = stamp_ns(msg.header.stamp), msg.pose.pose
-            if t in joints:
-                rows.append((t, pose.position.x, pose.position.y,
-                             quaternion_to_yaw(pose.orientation), msg.twist.twist.linear.x,
-                             *joints[t]))
-        truth = np.array(rows, dtype=float).reshape(-1, 8)
-        answers = np.array(self.answers, dtype=float).reshape(-1, 7)
-        t = truth[:, 0] * 1e-9
-        k = np.searchsorted(answers[:, 0], t - 1e-6)
-        keep = k < len(answers)
-        t, truth, answer = t[keep], truth[keep], answers[k[keep]]
-        state = answer[:, 4]
-        following = np.flatnonzero(state == TrackerState.FOLLOWING)
-        finished = np.flatnonzero(state == TrackerState.FINISHED)
-        first = following[0] if following.size else len(t)
-        last = finished[0] + 1 if finished.size else len(t)
-        nan = np.full(len(t), math.nan)
-        heading = truth[:, 3]
-        impl_x, impl_y = centre_from_rear_axle(truth[:, 1], truth[:, 2], heading,
-                                               vehicle.implement.offset_m)
-        columns = {
-            "t": t, "x": truth[:, 1], "y": truth[:, 2], "heading": heading,
-            "impl_x": impl_x, "impl_y": impl_y,
-            "hitch": truth[:, 6], "wings": truth[:, 7], "speed": truth[:, 4],
-            "steer": truth[:, 5], "sideslip_front": nan, "sideslip_rear": nan,
-            "est_sideslip_front": answer[:, 1], "est_sideslip_rear": answer[:, 2],
-            "waypoint": answer[:, 3], "state": state, "lateral_error": answer[:, 5],
-            "lookahead": answer[:, 6],
-        }
-        if max_time_s is not None and first < len(t):
-            last = min(last, first + int(np.count_nonzero(t[first:] - t[first] < max_time_s)))
-        return {name: columns[name][first:last] for name in TRAJECTORY_COLUMNS}
 
     # --- waiting -------------------------------------------------------------------------
 
@@ -253,7 +188,8 @@ class DemoClient(Node):
         if not talking or not self.planner.wait_for_service(timeout_sec=30.0):
             raise PaddyError(f"the graph is not talking: messages seen {self.seen}")
         say(f"graph talking: messages seen {self.seen}")
-        self.destroy_subscription(self._odometry)  # seen: the drive needs only the truth
+        for subscription in self._watching:  # seen: the recorder takes them from here on
+            self.destroy_subscription(subscription)
 
     def plan(self, request: PlanCoverage.Request, sim_config: SimConfig) -> Route:
         response = self.call(self.planner, request)
@@ -285,7 +221,7 @@ class DemoClient(Node):
             say(f"  {node}: {response.message}")
 
     def drive(self, route: Route, drive: Drive) -> float:
-        """Start the tracker and record until the route ends; returns the wall time, s.
+        """Start the tracker and follow it until the route ends; returns the wall time, s.
 
         The drive is given up when the tracker's waypoint has not moved on for `stall_s` of
         wall time, or after `timeout_s` (None: no limit): the graph runs in lockstep, so a
@@ -293,7 +229,7 @@ class DemoClient(Node):
         that much simulated time.
         """
         self.enable_drivers()
-        self.recording = True
+        self.destroy_subscription(self._truth)  # at the start: the bag has the rest
         started = self.call(self.start, Trigger.Request())
         if not started.success:
             raise PaddyError(f"the tracker did not start: {started.message}")
@@ -320,7 +256,6 @@ class DemoClient(Node):
                     f"({100 * progress:3.0f} %), lateral error {self.status.lateral_error:+.3f} m")
                 reported = progress
         self.spin_until(lambda: False, 0.2)  # the last samples in flight
-        self.recording = False
         return time.monotonic() - began
 
 
@@ -331,6 +266,8 @@ class Drive:
     field: Field
     logs: Path
     """Where the nodes' logs go."""
+    bag: Path
+    """Where the graph's recorder writes the bag (a folder that must not exist)."""
     operation: str = "tillage"
     pattern: str = "C"
     entry_exit: bool = True
@@ -383,12 +320,12 @@ def ros_nodes(description: LaunchDescription) -> list[str]:
     return names
 
 
-def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> SimResult:
-    """Steps 1-5 in the node graph; the recorded run as a `SimResult`. `on_route(route)` is
-    called with the planned route before the drive begins."""
+def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> RecordedRun:
+    """Steps 1-5 in the node graph; the run as its bag records it (`paddy.bag.run.read_run`).
+    `on_route(route)` is called with the planned route before the drive begins."""
     description = load(resolve("paddy_bringup", drive.launch_file), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
-        "seed": str(drive.seed), **drive.launch_args,
+        "seed": str(drive.seed), "record": "true", "bag": str(drive.bag), **drive.launch_args,
     })
     nodes = ros_nodes(description)
     domain = int(os.environ.get("ROS_DOMAIN_ID") or random.randint(1, 49))  # tests use 50..99
@@ -410,7 +347,7 @@ def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> 
         if on_route is not None:
             on_route(route)
         predicted = route.predicted()["time_s"]["total"]
-        say(f"driving: {predicted:.0f} s of predicted field time")
+        say(f"driving: {predicted:.0f} s of predicted field time, recorded into {drive.bag}")
         wall = client.drive(route, drive)
         final = TrackerState(client.status.state)
         say(f"tracker {final.name} ({client.status.reason or 'ok'}) after {wall:.0f} s wall time")
@@ -422,11 +359,12 @@ def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> 
         say(f"graph stopped; exit codes {codes}")
     if any(codes.values()):
         raise PaddyError(f"nodes exited with errors: {codes} (see {drive.logs})")
-    return SimResult(
-        route=route, columns=client.trajectory(drive.vehicle, drive.max_time_s), step_s=np.zeros(0),
-        step_cpu_s=np.zeros(0), wall_s=wall, final_state=final,
-        reason=client.status.reason, vehicle_config=drive.vehicle, field=drive.field,
-    )
+
+    def progress(read: int, total: int) -> None:
+        say(f"  reading the bag: {read}/{total} messages ({100 * read / total:.0f} %)")
+
+    say(f"reporting from the bag {drive.bag}")
+    return read_run(drive.bag, max_time_s=drive.max_time_s, progress=progress)
 
 
 class Comparison:
@@ -504,31 +442,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     INTERRUPT.install()  # Ctrl-C and SIGTERM: stop the graph, then leave
     try:
         drive = Drive(
-            field=load_field(args.field), logs=args.out / "logs", operation=args.operation,
-            pattern=args.pattern, entry_exit=not args.no_entry_exit,
+            field=load_field(args.field), logs=args.out / "logs", bag=args.out / "bag",
+            operation=args.operation, pattern=args.pattern, entry_exit=not args.no_entry_exit,
             rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
             stall_s=args.stall_s, timeout_s=args.timeout_s, composed=not args.processes,
         )
+        shutil.rmtree(drive.bag, ignore_errors=True)  # the last demo's
         comparison = Comparison(drive)
         try:
-            graph = graph_run(drive, on_route=comparison.start)
+            run = graph_run(drive, on_route=comparison.start)
+            with OutputFolder(args.out / "report", REPORT_FILES) as report:
+                graph = write_run_report(run, drive.bag, report.path)
+            say(f"report from the bag in {args.out / 'report'}/")
             say("waiting for the in-process run")
             in_process = comparison.metrics()
         finally:
             comparison.close()
+        write_outputs(args.out, {"graph": graph, "in_process": in_process})
     except (PaddyError, LaunchError) as exc:
         say(f"error: {exc}")
         return 1
     except KeyboardInterrupt:
         say("interrupted; the graph is stopped")
         return 130
-    metrics = {"graph": graph.metrics(), "in_process": in_process}
-    title = f"{drive.field.name}: graph run, {drive.soil.value} soil"
-    write_outputs(args.out, graph, metrics, title=title)
     for key in COMPARED:
-        g, p = metrics["graph"][key], metrics["in_process"][key]
+        g, p = graph[key], in_process[key]
         say(f"  {key:20s} graph {g:10.4g}   in process {p:10.4g}")
-    finished = metrics["graph"]["finished"]
+    finished = graph["finished"]
     say(f"outputs in {args.out}/ ({'finished' if finished else 'NOT finished'})")
     return 0 if finished else 1
 
@@ -565,12 +505,20 @@ INTERRUPT = Interrupt()
 """The demo's signal handling (`Interrupt`)."""
 
 
-def write_outputs(out: Path, result: SimResult, metrics: dict, *, title: str) -> None:
-    from paddy.sim.plots import write_run  # matplotlib only when drawing
+DEMO_FILES = ("route.csv", "trajectory.csv", "report.png")
+"""The report's files the demo also puts in `--out` itself, beside its metrics.json."""
 
-    out.mkdir(parents=True, exist_ok=True)
-    georef = result.field.georef if result.field is not None else None
-    write_run(result, out, metrics, title=title, georef=georef)
+
+def write_outputs(out: Path, metrics: dict) -> None:
+    """`out`/metrics.json (`graph`: the report's, `in_process`, and the report's `frame`),
+    and the report's route.csv, trajectory.csv and report.png beside it, each whole or not at
+    all."""
+    report = out / "report"
+    frame = json.loads((report / "metrics.json").read_text())["frame"]
+    for name in DEMO_FILES:
+        with atomic_path(out / name) as temp:
+            shutil.copyfile(report / name, temp)
+    write_text_atomic(out / "metrics.json", json.dumps({**metrics, "frame": frame}, indent=1))
 
 
 if __name__ == "__main__":

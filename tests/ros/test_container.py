@@ -6,7 +6,8 @@ from __future__ import annotations
 import time
 
 import pytest
-from paddy_bringup.container import composed, main, node_class_of, ros_arguments, selected
+from paddy_bag.recorder_node import RecorderNode
+from paddy_bringup.container import composed, main, node_class_of, selected, split_arguments
 from paddy_bringup.launcher import LaunchError, NodeAction, load, resolve
 from paddy_drivers.cmd_watchdog_node import CommandWatchdogNode
 from paddy_sim.simulator_node import SimulatorNode
@@ -70,18 +71,34 @@ def test_the_composed_launch_file_runs_the_lockstep_loop_as_sim_launch_describes
     assert (planner.pkg, planner.executable) == ("paddy_planner", "planner")
     assert (container.pkg, container.executable) == ("paddy_bringup", "container")
     path, *arguments = container.extra_args[:container.extra_args.index("--nodes")]
-    assert list(container.extra_args[container.extra_args.index("--nodes") + 1:]) == LOCKSTEP
+    named = list(container.extra_args[container.extra_args.index("--nodes") + 1:])
+    assert named == [*LOCKSTEP, "recorder"]
     given = dict(item.split(":=", 1) for item in arguments)
     assert {k: given[k] for k in ARGUMENTS} == ARGUMENTS
     separate = load(resolve("paddy_bringup", "sim.launch.yaml"), ARGUMENTS)
-    assert selected(load(path, given), LOCKSTEP) == selected(separate, LOCKSTEP)
+    assert selected(load(path, given), named) == selected(separate, LOCKSTEP)  # no recorder
     assert planner == separate.nodes[0]
 
 
+def test_asked_to_record_the_composed_loop_has_the_recorder_with_it_writing_the_bag_given():
+    arguments = {**ARGUMENTS, "record": "true", "bag": "/tmp/field_run"}
+    (_, container) = load(resolve("paddy_bringup", "sim_composed.launch.yaml"), arguments).nodes
+    path, *given = container.extra_args[:container.extra_args.index("--nodes")]
+    named = container.extra_args[container.extra_args.index("--nodes") + 1:]
+    nodes = selected(load(path, dict(item.split(":=", 1) for item in given)), named)
+    assert [node.name for node in nodes] == [*LOCKSTEP, "recorder"]
+    assert "bag:=/tmp/field_run" in nodes[-1].ros_args
+    assert composed(nodes[-1]).func is RecorderNode
+
+
 def test_the_containers_own_ros_arguments_go_to_rcl_and_its_launch_arguments_do_not():
-    argv = ["container", "sim.launch.yaml", "seed:=3", "--nodes", "tracker",
-            "--ros-args", "-r", "__node:=lockstep", "--", "rate_factor:=2"]
-    assert ros_arguments(argv) == ["--ros-args", "-r", "__node:=lockstep"]
+    # soil:=dry and record:=true look like remaps of rcl's old syntax; they stay launch arguments
+    argv = ["container", "sim.launch.yaml", "seed:=3", "soil:=dry", "--nodes", "tracker",
+            "--ros-args", "-r", "__node:=lockstep", "--", "record:=true"]
+    own, ros = split_arguments(argv)
+    assert own == ["sim.launch.yaml", "seed:=3", "soil:=dry", "--nodes", "tracker",
+                   "record:=true"]
+    assert ros == ["--ros-args", "-r", "__node:=lockstep"]
 
 
 def test_a_bad_launch_argument_ends_the_container_with_one_line(capsys):

@@ -21,12 +21,13 @@ DRIVE_S = 150.0
 @pytest.mark.usefixtures("can_between_processes")
 def test_the_loop_through_the_drivers_tracks_as_the_direct_simulation(domain_id, tmp_path):
     drive = Drive(
-        field=load_field("default"), logs=tmp_path / "logs", launch="hil.launch.yaml",
+        field=load_field("default"), logs=tmp_path / "logs", bag=tmp_path / "bag",
+        launch="hil.launch.yaml",
         launch_args={"device_dir": str(tmp_path / "devices"),
                      "can_udp_port": str(random.randint(40_000, 49_999))},
         max_time_s=DRIVE_S,
     )
-    hil = graph_run(drive)
+    hil = graph_run(drive).result
     loop, direct = hil.metrics(), in_process_run(drive, hil.route).metrics()
     assert hil.final_state is TrackerState.FOLLOWING, hil.reason  # never a safe stop
     assert loop["time_s"] == pytest.approx(DRIVE_S, abs=0.1)

@@ -47,10 +47,16 @@ def write_report(
 ) -> dict[str, Any]:
     """Read the run in `bag` and write the report's files into the folder `out`; returns the
     metrics written. `machine_file` and `progress` go to `read_run`."""
+    run = read_run(bag, machine_file=machine_file, progress=progress)
+    return write_run_report(run, bag, out)
+
+
+def write_run_report(run: RecordedRun, bag: str | Path, out: Path) -> dict[str, Any]:
+    """The report's files of `run`, read from `bag`, in the folder `out`; the metrics
+    written."""
     from paddy.report import plot_coverage  # matplotlib only when drawing
     from paddy.sim.plots import plot_errors_over_distance, write_run
 
-    run = read_run(bag, machine_file=machine_file, progress=progress)
     result = run.result
     metrics = report_metrics(run, bag)
     name = Path(bag).name

@@ -96,12 +96,13 @@ def hardware_in_the_loop(field: str, seconds: float, seed: int) -> dict[str, flo
 
     with tempfile.TemporaryDirectory(prefix="paddy-bench-hil-") as folder:
         drive = Drive(
-            field=load_field(field), logs=Path(folder) / "logs", launch="hil.launch.yaml",
+            field=load_field(field), logs=Path(folder) / "logs", bag=Path(folder) / "bag",
+            launch="hil.launch.yaml",
             launch_args={"device_dir": str(Path(folder) / "devices"),
                          "can_udp_port": str(random.randint(40_000, 49_999))},
             seed=seed, max_time_s=seconds,
         )
-        hil = graph_run(drive)
+        hil = graph_run(drive).result
     direct = in_process_run(drive, hil.route).metrics()
     loop = hil.metrics()
     return {

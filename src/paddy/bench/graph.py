@@ -52,11 +52,12 @@ def run(args: argparse.Namespace) -> list[dict]:
         raise PaddyError(f"--max-time-s must be positive, got {args.max_time_s}")
     with tempfile.TemporaryDirectory(prefix="paddy-bench-graph-") as logs:
         drive = Drive(
-            field=load_field(args.field), logs=Path(logs), operation=args.operation,
+            field=load_field(args.field), logs=Path(logs), bag=Path(logs) / "bag",
+            operation=args.operation,
             pattern=args.pattern, rate_factor=args.rate_factor, soil=Soil(args.soil),
             seed=args.seed, max_time_s=args.max_time_s, composed=not args.processes,
         )
-        graph_result = graph_run(drive)
+        graph_result = graph_run(drive).result
     graph = graph_result.metrics()
     if not graph["finished"] and args.max_time_s is None:
         raise PaddyError(f"the graph stopped before the end of the route: "
