@@ -118,3 +118,4 @@ launch:
     param:
     - {from: "$(find-pkg-share paddy_bag)/config/recorder.yaml"}
     - {name: bag, value: "$(var bag)"}
+    - {name: use_sim_time, value: "true"}  # messages logged at their simulated time

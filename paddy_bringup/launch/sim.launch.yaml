@@ -62,3 +62,4 @@ launch:
     param:
     - {from: "$(find-pkg-share paddy_bag)/config/recorder.yaml"}
     - {name: bag, value: "$(var bag)"}
+    - {name: use_sim_time, value: "$(var use_sim_time)"}  # messages logged at their simulated time

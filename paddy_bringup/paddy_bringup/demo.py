@@ -9,7 +9,7 @@
    Waits for the simulator to place the tractor at the route's start, and starts the same
    route driven in process with the same seed, for comparison, in a process of its own at
    the lowest CPU priority (`Comparison`).
-4. The graph's recorder (`paddy_bag`, composed with the lockstep loop) records every topic
+4. The graph's recorder (`paddy_bag`, a process beside the lockstep loop) records every topic
    into the bag `--out`/bag/ (rosbag2, MCAP) while the tracker drives the route.
 5. Stops the graph (SIGINT; every node must exit 0, the recorder closing the bag), reports
    from the bag (`paddy report`'s files in `--out`/report/), waits for the in-process run,
@@ -321,8 +321,9 @@ def ros_nodes(description: LaunchDescription) -> list[str]:
 
 
 def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> RecordedRun:
-    """Steps 1-5 in the node graph; the run as its bag records it (`paddy.bag.run.read_run`).
-    `on_route(route)` is called with the planned route before the drive begins."""
+    """Steps 1-5 in the node graph; the run as its bag records it (`paddy.bag.run.read_run`),
+    with the drive's wall time (the bag's log times are simulated). `on_route(route)` is
+    called with the planned route before the drive begins."""
     description = load(resolve("paddy_bringup", drive.launch_file), {
         "rate_factor": f"{drive.rate_factor:g}", "soil": drive.soil.value,
         "seed": str(drive.seed), "record": "true", "bag": str(drive.bag), **drive.launch_args,
@@ -364,7 +365,9 @@ def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> 
         say(f"  reading the bag: {read}/{total} messages ({100 * read / total:.0f} %)")
 
     say(f"reporting from the bag {drive.bag}")
-    return read_run(drive.bag, max_time_s=drive.max_time_s, progress=progress)
+    run = read_run(drive.bag, max_time_s=drive.max_time_s, progress=progress)
+    # the bag logs simulated time: the drive's wall time is the demo's to tell
+    return dataclasses.replace(run, result=dataclasses.replace(run.result, wall_s=wall))
 
 
 class Comparison:
@@ -427,13 +430,19 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
                         help="give up after this many wall-clock seconds without progress")
     parser.add_argument("--timeout-s", type=float, default=None,
                         help="wall-clock limit of the drive (default: none, see --stall-s)")
+    parser.add_argument("--max-time-s", type=float, default=None, metavar="S",
+                        help="end both runs after this much simulated time (default: the "
+                             "whole route)")
     parser.add_argument("--processes", action="store_true",
                         help="each node of the graph in its own process (default: the "
                              "lockstep loop composed in one)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
     args = parser.parse_args(argv)
-    if not args.stall_s > 0.0 or (args.timeout_s is not None and not args.timeout_s > 0.0):
-        parser.error(f"--stall-s {args.stall_s} and --timeout-s {args.timeout_s} must be > 0")
+    limits = [("--stall-s", args.stall_s), ("--timeout-s", args.timeout_s),
+              ("--max-time-s", args.max_time_s)]
+    for flag, value in limits:
+        if value is not None and not value > 0.0:
+            parser.error(f"{flag} {value} must be > 0")
     return args
 
 
@@ -445,7 +454,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             field=load_field(args.field), logs=args.out / "logs", bag=args.out / "bag",
             operation=args.operation, pattern=args.pattern, entry_exit=not args.no_entry_exit,
             rate_factor=args.rate_factor, soil=Soil(args.soil), seed=args.seed,
-            stall_s=args.stall_s, timeout_s=args.timeout_s, composed=not args.processes,
+            stall_s=args.stall_s, timeout_s=args.timeout_s, max_time_s=args.max_time_s,
+            composed=not args.processes,
         )
         shutil.rmtree(drive.bag, ignore_errors=True)  # the last demo's
         comparison = Comparison(drive)
@@ -468,8 +478,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     for key in COMPARED:
         g, p = graph[key], in_process[key]
         say(f"  {key:20s} graph {g:10.4g}   in process {p:10.4g}")
-    finished = graph["finished"]
-    say(f"outputs in {args.out}/ ({'finished' if finished else 'NOT finished'})")
+    finished = graph["finished"] or args.max_time_s is not None  # its time limit: ended
+    say(f"outputs in {args.out}/ ({graph['final_state']}: {graph['reason']})")
     return 0 if finished else 1
 
 

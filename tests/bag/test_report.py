@@ -69,6 +69,18 @@ def test_a_bag_without_its_field_has_no_field_figures(paddy, field_run, bags, tm
     assert not (tmp_path / "out" / "coverage.png").exists()
 
 
+def test_a_time_limit_reports_the_first_seconds_of_the_run_only(paddy, field_run, bags,
+                                                                tmp_path):
+    whole = report(paddy, bags.of_run(field_run), tmp_path / "whole")
+    first = report(paddy, bags.of_run(field_run), tmp_path / "first", "--max-time-s", "30")
+
+    assert first["time_s"] == pytest.approx(30.0, abs=0.06)
+    assert first["time_s"] < whole["time_s"]
+    assert first["distance_m"] < whole["distance_m"]
+    paddy("report", bags.of_run(field_run), "--out", tmp_path / "x", "--max-time-s",
+          "0").assert_refused("report", "--max-time-s must be positive")
+
+
 def test_progress_goes_to_stderr(paddy, field_run, bags, tmp_path):
     result = paddy("report", bags.of_run(field_run), "--out", tmp_path / "out")
 

@@ -71,24 +71,20 @@ def test_the_composed_launch_file_runs_the_lockstep_loop_as_sim_launch_describes
     assert (planner.pkg, planner.executable) == ("paddy_planner", "planner")
     assert (container.pkg, container.executable) == ("paddy_bringup", "container")
     path, *arguments = container.extra_args[:container.extra_args.index("--nodes")]
-    named = list(container.extra_args[container.extra_args.index("--nodes") + 1:])
-    assert named == [*LOCKSTEP, "recorder"]
+    assert list(container.extra_args[container.extra_args.index("--nodes") + 1:]) == LOCKSTEP
     given = dict(item.split(":=", 1) for item in arguments)
     assert {k: given[k] for k in ARGUMENTS} == ARGUMENTS
     separate = load(resolve("paddy_bringup", "sim.launch.yaml"), ARGUMENTS)
-    assert selected(load(path, given), named) == selected(separate, LOCKSTEP)  # no recorder
+    assert selected(load(path, given), LOCKSTEP) == selected(separate, LOCKSTEP)
     assert planner == separate.nodes[0]
 
 
-def test_asked_to_record_the_composed_loop_has_the_recorder_with_it_writing_the_bag_given():
+def test_asked_to_record_the_composed_loop_starts_the_recorder_beside_it_writing_the_bag_given():
     arguments = {**ARGUMENTS, "record": "true", "bag": "/tmp/field_run"}
-    (_, container) = load(resolve("paddy_bringup", "sim_composed.launch.yaml"), arguments).nodes
-    path, *given = container.extra_args[:container.extra_args.index("--nodes")]
-    named = container.extra_args[container.extra_args.index("--nodes") + 1:]
-    nodes = selected(load(path, dict(item.split(":=", 1) for item in given)), named)
-    assert [node.name for node in nodes] == [*LOCKSTEP, "recorder"]
+    nodes = load(resolve("paddy_bringup", "sim_composed.launch.yaml"), arguments).nodes
+    assert [node.name for node in nodes] == ["planner", "lockstep", "recorder"]
     assert "bag:=/tmp/field_run" in nodes[-1].ros_args
-    assert composed(nodes[-1]).func is RecorderNode
+    assert node_class_of(nodes[-1].pkg, nodes[-1].executable) is RecorderNode
 
 
 def test_the_containers_own_ros_arguments_go_to_rcl_and_its_launch_arguments_do_not():

@@ -59,7 +59,7 @@ def test_the_demo_stops_its_graph_and_exits_quietly_on_a_signal(domain_id, tmp_p
     text = log.read_text()
     assert "Traceback" not in text and "interrupted; the graph is stopped" in text
     codes = ast.literal_eval(text.split("graph stopped; exit codes ", 1)[1].splitlines()[0])
-    assert set(codes) == {"planner", "lockstep"}  # the lockstep loop composed
+    assert set(codes) == {"planner", "lockstep", "recorder"}  # the lockstep loop composed
     assert set(codes.values()) == {0}
 
 

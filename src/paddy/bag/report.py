@@ -43,11 +43,11 @@ def report_metrics(run: RecordedRun, bag: str | Path) -> dict[str, Any]:
 
 def write_report(
     bag: str | Path, out: Path, *, machine_file: str | Path | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    max_time_s: float | None = None, progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Read the run in `bag` and write the report's files into the folder `out`; returns the
-    metrics written. `machine_file` and `progress` go to `read_run`."""
-    run = read_run(bag, machine_file=machine_file, progress=progress)
+    metrics written. `machine_file`, `max_time_s` and `progress` go to `read_run`."""
+    run = read_run(bag, machine_file=machine_file, max_time_s=max_time_s, progress=progress)
     return write_run_report(run, bag, out)
 
 

@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 
 from paddy.bag.report import REPORT_FILES, write_report
+from paddy.errors import ConfigError
 from paddy.outputs import OutputFolder
 
 
@@ -33,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--machine", type=Path, default=None, metavar="FILE",
                         help="machine description (YAML) instead of the bag's "
                              "/machine_description")
+    parser.add_argument("--max-time-s", type=float, default=None, metavar="S",
+                        help="report the run's first S simulated seconds from the tracker's "
+                             "start (default: all it recorded)")
     parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR",
         help=f"output folder, created if missing; the files this command writes "
@@ -46,9 +50,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"paddy report: read {read}/{total} messages ({100 * read / total:.0f} %)",
               file=sys.stderr, flush=True)
 
+    if args.max_time_s is not None and not args.max_time_s > 0.0:
+        raise ConfigError(f"--max-time-s must be positive, got {args.max_time_s}")
     with OutputFolder(args.out, REPORT_FILES) as out:
         metrics = write_report(args.bag, out.path, machine_file=args.machine,
-                               progress=progress)
+                               max_time_s=args.max_time_s, progress=progress)
     covered = "" if metrics["skipped_pct"] is None else f", skipped {metrics['skipped_pct']:.2f} %"
     print(
         f"reported {metrics['time_s']:.0f} s from {args.bag} ({metrics['trajectory_source']}, "
