@@ -24,6 +24,7 @@ BENCHMARKS: dict[str, tuple[str, str]] = {
     "graph": ("paddy.bench.graph", "the lockstep node graph against the in-process loop"),
     "drivers": ("paddy.bench.drivers", "the hardware drivers: decoding, fuzzing, latency, "
                 "watchdog, reconnection, hardware in the loop"),
+    "bag": ("paddy.bench.bag", "the recorder: throughput, CPU, bag size, a SIGKILL's loss"),
 }
 """Benchmark name -> (module, one-line help)."""
 
