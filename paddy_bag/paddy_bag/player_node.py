@@ -53,7 +53,7 @@ class PlayerNode(Node):
             topics = topic_list(self, "topics to replay; empty: all of the bag's")
             config = ConfigParameters(self, PlayerConfig,
                                       default=PlayerConfig(topics=topics)).config
-        except (PaddyError, TypeError, ValueError) as exc:  # read-only: cannot keep a default
+        except (PaddyError, TypeError, ValueError) as exc:  # topics the config refuses
             self._fail(exc)
         if not config.bag:
             self._fail(ConfigError("no bag to play: set the parameter bag (a rosbag2 folder)"))

@@ -55,7 +55,7 @@ class RecorderNode(Node):
                                       "later")
             self._config = ConfigParameters(self, RecorderConfig,
                                             default=RecorderConfig(topics=topics)).config
-        except (PaddyError, TypeError, ValueError) as exc:  # read-only: cannot keep a default
+        except (PaddyError, TypeError, ValueError) as exc:  # topics the config refuses
             self._fail(exc)
         folder = Path(self._config.bag or default_bag_name(datetime.now()))
         try:

@@ -13,6 +13,7 @@ from its `machine_file`.
 from __future__ import annotations
 
 import ast
+import copy
 import dataclasses
 import enum
 import faulthandler
@@ -221,8 +222,13 @@ class ConfigParameters:
         metadata = field_metadata(cls)
         self._ranges = {name: meta["range"] for name, meta in metadata.items() if "range" in meta}
         overrides = {}
+        read_only: dict[str, ParameterDescriptor] = {}
         for name, (value, doc, leaf, optional) in self._spec.items():
             descriptor = descriptor_of(doc, leaf, optional, metadata.get(name, {}))
+            if descriptor.read_only:  # writable until a refused override is set back
+                read_only[name] = descriptor
+                descriptor = copy.copy(descriptor)
+                descriptor.read_only = False
             try:
                 declared = node.declare_parameter(prefix + name, value, descriptor).value
             except InvalidParameterValueException as exc:  # outside the descriptor's range
@@ -234,6 +240,8 @@ class ConfigParameters:
             if not _same(declared, value):
                 overrides[name] = declared
         self.config = self._start_up(overrides)
+        for name, descriptor in read_only.items():
+            node.set_descriptor(prefix + name, descriptor)
         self._listeners: list[Callable[[Any], None]] = []
         node.add_pre_set_parameters_callback(self._out_of_range)
         node.add_on_set_parameters_callback(self._check)

@@ -3,13 +3,19 @@ value in use, and keep serving."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from paddy_bridge.node import ConfigParameters
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+from rclpy.node import Node
+from rclpy.parameter import Parameter as RclpyParameter
 from std_srvs.srv import Trigger
+
+from paddy.errors import ConfigError
 
 from .graph import call, node_action, spin_until
 
@@ -124,3 +130,31 @@ def test_setting_a_refused_value_at_run_time_keeps_the_previous_one(client, star
     assert watchdog.set("timeout_s", 0.5).successful
     assert watchdog.get("timeout_s") == [0.5]
     assert not graph.failed()
+
+
+@dataclasses.dataclass(frozen=True)
+class Dial:
+    """A config with read-only fields, as a driver's port and baud rate are."""
+
+    port: str = dataclasses.field(default="/dev/ttyUSB0", metadata={"read_only": True})
+    baud: int = dataclasses.field(default=57600, metadata={"range": (9600, 4_000_000),
+                                                          "read_only": True})
+
+    def __post_init__(self) -> None:
+        if not self.port.startswith("/dev/"):
+            raise ConfigError(f"port {self.port!r} is no device")
+
+
+def test_a_read_only_parameter_refused_at_start_up_keeps_its_default_and_stays_read_only(
+        client):
+    node = Node("dial", context=client.context, parameter_overrides=[
+        RclpyParameter("port", value="COM3"), RclpyParameter("baud", value=5)])
+    try:
+        parameters = ConfigParameters(node, Dial)
+        assert parameters.config == Dial()
+        assert [node.get_parameter(n).value for n in ("port", "baud")] == ["/dev/ttyUSB0", 57600]
+        assert node.describe_parameter("port").read_only
+        assert node.describe_parameter("baud").read_only
+        assert not node.set_parameters([RclpyParameter("port", value="/dev/ttyS1")])[0].successful
+    finally:
+        node.destroy_node()
