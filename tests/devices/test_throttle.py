@@ -11,11 +11,16 @@ import pytest
 
 from paddy.devices.dynamixel.control_table import RAD_PER_TICK
 from paddy.devices.dynamixel.packet import Protocol
+from paddy.devices.emulators.mx106 import ARRIVED_TICKS
 from paddy.devices.throttle import ThrottleConfig, ThrottleDriver
 from paddy.errors import ConfigError
 from paddy.machine import default_machine
 
 THROTTLE = default_machine().throttle  # idle 90 deg, full 210 deg in the shipped machine.yaml
+ARRIVED_RAD = (ARRIVED_TICKS + 1.0) * RAD_PER_TICK
+"""How far from the commanded position a servo that says it stopped may be: within its
+moving threshold of the goal register, the goal and the present position each rounded to a
+tick."""
 
 
 def run_until(driver: ThrottleDriver, throttle, condition, timeout_s: float = 5.0):
@@ -40,7 +45,7 @@ def driver(servo, bus_of):
 def test_a_throttle_drives_the_servo_to_the_machines_position(driver, servo):
     reading = run_until(driver, 0.5, lambda r: not r.servo.moving and r.servo.torque_on)
     assert reading.servo.position_rad == pytest.approx(THROTTLE.position_rad(0.5),
-                                                       abs=RAD_PER_TICK)
+                                                       abs=ARRIVED_RAD)
     assert reading.throttle == pytest.approx(0.5, abs=0.01)
     assert reading.effort_nm == pytest.approx(0.1 * 8.4, abs=0.02)
 
@@ -48,13 +53,13 @@ def test_a_throttle_drives_the_servo_to_the_machines_position(driver, servo):
 @pytest.mark.parametrize("throttle", [None, math.nan, -0.3])
 def test_no_command_or_a_bad_one_holds_idle(driver, servo, throttle):
     reading = run_until(driver, throttle, lambda r: not r.servo.moving and r.servo.torque_on)
-    assert reading.servo.position_rad == pytest.approx(THROTTLE.idle_rad, abs=RAD_PER_TICK)
+    assert reading.servo.position_rad == pytest.approx(THROTTLE.idle_rad, abs=ARRIVED_RAD)
     assert reading.throttle == pytest.approx(0.0, abs=1e-3)  # within a tick of idle
 
 
 def test_more_than_full_throttle_stops_at_full(driver, servo):
     reading = run_until(driver, 7.0, lambda r: not r.servo.moving and r.servo.torque_on)
-    assert reading.servo.position_rad == pytest.approx(THROTTLE.full_rad, abs=RAD_PER_TICK)
+    assert reading.servo.position_rad == pytest.approx(THROTTLE.full_rad, abs=ARRIVED_RAD)
 
 
 def test_the_servos_limits_are_set_to_the_throttle_travel(driver, servo):
