@@ -62,9 +62,7 @@ def plot_plan(
     thick where the hitch is down, thin where raised, reversing segments dashed with an
     arrow in the direction of travel. `coverage` adds its traffic intensity underneath.
     """
-    fig = Figure(figsize=(9, 8), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    fig, ax = _plan_axes()
     if coverage is not None:
         _draw_intensity(ax, coverage, alpha=0.45, colorbar=False)
     _draw_levee(ax, field)
@@ -97,23 +95,19 @@ def plot_plan(
     ax.legend(handles=_legend(set(kinds), field, operating_limit_m, reverse.any()),
               loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     _finish(ax, title or _plan_title(field, route))
-    with atomic_path(path) as temp:
-        fig.savefig(temp, bbox_inches="tight")
+    _save(fig, path)
 
 
 def plot_traffic(raster: CoverageRaster, path: str | Path, *, title: str | None = None) -> None:
     """Write a PNG heat map of the raster's traffic intensity (passes per 5 cm cell)."""
-    fig = Figure(figsize=(9, 8), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    fig, ax = _plan_axes()
     _draw_intensity(ax, raster, alpha=1.0, colorbar=True)
     _draw_levee(ax, raster.field)
     report = raster.report()
     summary = (f"covered {report.covered_pct:.2f} %, skipped {report.skipped_m2:.1f} m2, "
                f"outside {report.outside_m2:.1f} m2, max intensity {report.max_intensity}")
     _finish(ax, f"{title or raster.field.name}\n{summary}")
-    with atomic_path(path) as temp:
-        fig.savefig(temp, bbox_inches="tight")
+    _save(fig, path)
 
 
 COVERAGE_CLASSES = (("skipped", "tab:red"), ("covered once", "#9fd69f"),
@@ -124,9 +118,7 @@ COVERAGE_CLASSES = (("skipped", "tab:red"), ("covered once", "#9fd69f"),
 def plot_coverage(raster: CoverageRaster, path: str | Path, *, title: str | None = None) -> None:
     """Write a PNG of the raster's field cells as skipped (never swept), covered once or
     overlapped (two passes or more), and of the cells swept outside the levee."""
-    fig = Figure(figsize=(9, 8), dpi=110)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    fig, ax = _plan_axes()
     stride = max(1, math.ceil(max(raster.intensity.shape) / MAX_IMAGE_CELLS))
     intensity = raster.intensity[::stride, ::stride]
     inside = raster.inside[::stride, ::stride]
@@ -144,8 +136,7 @@ def plot_coverage(raster: CoverageRaster, path: str | Path, *, title: str | None
     summary = (f"covered {report.covered_pct:.2f} %, skipped {report.skipped_m2:.1f} m2, "
                f"overlapped {report.overlapped_m2:.1f} m2, outside {report.outside_m2:.1f} m2")
     _finish(ax, f"{title or raster.field.name}\n{summary}")
-    with atomic_path(path) as temp:
-        fig.savefig(temp, bbox_inches="tight")
+    _save(fig, path)
 
 
 def _runs(
@@ -252,3 +243,16 @@ def _finish(ax: Axes, title: str) -> None:
     ax.set_ylabel("y north (m)")
     ax.set_title(title, fontsize=10)
     ax.grid(True, lw=0.3, alpha=0.5)
+
+
+def _plan_axes() -> tuple[Figure, Axes]:
+    """A figure of one plan view, on an Agg canvas."""
+    fig = Figure(figsize=(9, 8), dpi=110)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot()
+
+
+def _save(fig: Figure, path: str | Path) -> None:
+    """The figure as a PNG at `path`, whole or not at all."""
+    with atomic_path(path) as temp:
+        fig.savefig(temp, bbox_inches="tight")

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from paddy.bag.recover import recover
+from paddy.bench import require_positive
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, load_field
 
@@ -47,10 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> dict:
-    for name in ("record_s", "synthetic_hz", "field_s", "kill_after_s", "chunk_s"):
-        if not getattr(args, name) > 0:
-            raise PaddyError(f"--{name.replace('_', '-')} must be positive, got "
-                             f"{getattr(args, name)}")
+    require_positive(args, "record_s", "synthetic_hz", "field_s", "kill_after_s", "chunk_s")
     try:
         from paddy_bringup.demo import Drive, graph_run
         from paddy_bringup.launcher import Graph, LaunchDescription, NodeAction

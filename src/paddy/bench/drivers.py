@@ -22,6 +22,7 @@ import random
 import tempfile
 from pathlib import Path
 
+from paddy.bench import require_positive
 from paddy.bench.dynamixel import codec_fuzz
 from paddy.bench.sbgecom import decoder_fuzz, decoder_throughput
 from paddy.devices.eps.fuzz import fuzz_eps
@@ -44,10 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> dict:
-    for name in ("hil_time_s", "fuzz_bytes", "stream_s"):
-        if not getattr(args, name) > 0:
-            raise PaddyError(f"--{name.replace('_', '-')} must be positive, got "
-                             f"{getattr(args, name)}")
+    require_positive(args, "hil_time_s", "fuzz_bytes", "stream_s")
     try:
         from paddy_drivers import bench as drivers
     except ImportError as exc:

@@ -19,6 +19,7 @@ import platform
 import tempfile
 from pathlib import Path
 
+from paddy.bench import require_positive
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, load_field
 from paddy.sim.vehicle import Soil
@@ -48,8 +49,7 @@ def run(args: argparse.Namespace) -> list[dict]:
             f"the graph bench needs ROS 2 and the colcon overlay (run it under "
             f"scripts/env.sh): {exc}"
         ) from exc
-    if args.max_time_s is not None and not args.max_time_s > 0.0:
-        raise PaddyError(f"--max-time-s must be positive, got {args.max_time_s}")
+    require_positive(args, "max_time_s")
     with tempfile.TemporaryDirectory(prefix="paddy-bench-graph-") as logs:
         drive = Drive(
             field=load_field(args.field), logs=Path(logs), bag=Path(logs) / "bag",
