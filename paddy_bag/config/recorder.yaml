@@ -9,5 +9,5 @@ recorder:
     chunk_kb: 1024           # chunk size, 1 .. 1048576 KiB: a crash loses at most one chunk
     chunk_s: 1.0             # a chunk goes to disk at most this long after its first message, 0.01 .. 3600 s
     compression: zstd        # chunk compression: zstd, lz4 or none
-    discovery_period_s: 1.0  # search the graph for new topics this often, 0.05 .. 3600 s
+    discovery_period_s: 0.1  # search the graph for new topics this often (rosbag2's polling interval), 0.05 .. 3600 s
     progress_period_s: 5.0   # progress line period, 0.1 .. 3600 s

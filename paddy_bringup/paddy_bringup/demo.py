@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from paddy_bridge.convert import field_to_msg, stamp_to_s
 from paddy_bridge.node import RECORDED, executor_for, spin_for
@@ -72,6 +73,11 @@ from paddy.tracking.tracker import TrackerConfig
 
 TOPICS = ("ins/odometry", "sim/joint_states", "tracking_status")
 """Topics that must flow before the demo plans."""
+RECORDER = "recorder"
+"""The graph's recorder node."""
+RECORDED_FIRST = ("/sim/ground_truth", "/sim/joint_states", "/tracking_status")
+"""Topics of the report that the recorder must be writing before the drive begins (the
+latched ones, route, field and machine, reach it whenever it subscribes)."""
 CHECK_S = 0.02
 """How often (wall clock) the demo's conditions are checked while its executor spins."""
 START_TOLERANCE_M = 0.01
@@ -106,6 +112,9 @@ class DemoClient(Node):
         self._truth = self.create_subscription(Odometry, "sim/ground_truth", self._on_truth,
                                                RECORDED, raw=True)
         self.create_subscription(TrackingStatus, "tracking_status", self._on_status, RECORDED)
+        self.recorded: dict[str, int] = {}
+        """Messages the recorder has written per topic, as its /diagnostics last said."""
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
         self.planner = self.create_client(PlanCoverage, "plan_coverage")
         self.start = self.create_client(Trigger, "tracker/start")
         self._executor = executor_for(self.context)
@@ -125,6 +134,12 @@ class DemoClient(Node):
 
     def _on_truth(self, data: bytes) -> None:
         self.latest_truth = data
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == f"{RECORDER}: bag":
+                self.recorded = {kv.key.removeprefix("messages "): int(kv.value)
+                                 for kv in status.values if kv.key.startswith("messages ")}
 
     # --- waiting -------------------------------------------------------------------------
 
@@ -190,6 +205,14 @@ class DemoClient(Node):
         say(f"graph talking: messages seen {self.seen}")
         for subscription in self._watching:  # seen: the recorder takes them from here on
             self.destroy_subscription(subscription)
+        if RECORDER in self.nodes:
+            def recording() -> bool:
+                return all(self.recorded.get(topic, 0) for topic in RECORDED_FIRST)
+
+            if not self.spin_until(recording, 30.0):
+                raise PaddyError(f"the recorder is not recording {', '.join(RECORDED_FIRST)}: "
+                                 f"it has written {self.recorded}")
+            say(f"recorder writing {len(self.recorded)} topics")
 
     def plan(self, request: PlanCoverage.Request, sim_config: SimConfig) -> Route:
         response = self.call(self.planner, request)

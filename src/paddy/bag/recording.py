@@ -59,7 +59,7 @@ class RecorderConfig:
     message, however little it holds."""
     compression: Compression = field(default=Compression.ZSTD, metadata={"read_only": True})
     """Chunk compression: zstd, lz4 or none."""
-    discovery_period_s: float = field(default=1.0,
+    discovery_period_s: float = field(default=0.1,
                                       metadata={"range": (0.05, 3600.0), "read_only": True})
     """How often (wall clock) the graph is searched for topics not recorded yet."""
     progress_period_s: float = field(default=5.0,
