@@ -6,7 +6,8 @@ Three runs, the recorder a process of its own in each (`paddy_bag.bench`):
   `mb_per_s` (serialized messages taken), `recorder_cpu_pct` (percent of one core);
 - field work: the graph driving `--field-s` of the field as fast as it goes, recorded on
   simulated time: `bag_mb_per_hour` (the bag's files per hour of field work);
-- a kill: the recorder of the synthetic topic killed with SIGKILL after `--kill-after-s`,
+- a kill: the recorder of the synthetic topic killed with SIGKILL `--kill-after-s` after it
+  subscribed,
   its bag rebuilt (`paddy bag recover`): `recoverable_fraction`, the messages published
   before the kill that the rebuilt bag holds (the recorder's chunks are `--chunk-s` long
   at most, so the loss is about one chunk's worth).
@@ -83,6 +84,13 @@ def run(args: argparse.Namespace) -> dict:
             "-p", f"topics:=[{bench.SYNTHETIC_TOPIC}]", "-p", f"chunk_s:={args.chunk_s}"))
         with bench.synthetic(args.synthetic_hz, folder / "c.npy", env):
             graph = Graph(LaunchDescription([recorder]), env=env, log_dir=folder)
+            subscribed = f": recording {bench.SYNTHETIC_TOPIC} ("  # not "not recording"
+            deadline = time.monotonic() + 60.0
+            while subscribed not in graph.logs["recorder"].read_text():
+                if time.monotonic() > deadline or graph.failed():
+                    graph.stop()
+                    raise PaddyError(f"the recorder never subscribed to {bench.SYNTHETIC_TOPIC}")
+                time.sleep(0.1)
             time.sleep(args.kill_after_s)
             graph.processes["recorder"].send_signal(signal.SIGKILL)
             killed_ns = time.time_ns()
@@ -92,9 +100,10 @@ def run(args: argparse.Namespace) -> dict:
         # from the first message the recorder took (it subscribed after the publisher began)
         published = int(np.count_nonzero(np.load(folder / "c.npy") < killed_ns)) \
             - rebuilt.first_synthetic
-    if not throughput.synthetic or not field_work.messages or not published:
+    if not (throughput.synthetic and field_work.messages and rebuilt.synthetic):
         raise PaddyError(f"nothing recorded: {throughput.synthetic} synthetic messages, "
-                         f"{field_work.messages} of field work, {published} before the kill")
+                         f"{field_work.messages} of field work, {rebuilt.synthetic} before the "
+                         f"kill")
     mib = 1 << 20
     return {
         "msgs_per_s": throughput.messages / throughput.span_s,
