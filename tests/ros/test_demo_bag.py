@@ -111,6 +111,9 @@ def test_the_bag_replayed_at_10x_and_recorded_again_reports_the_same_run(
     replayed = tmp_path / "replayed"
     recording = start_graph(node_action("paddy_bag", "recorder", params={
         "bag": str(replayed), "discovery_period_s": 0.1}))
+    # the player's publishers appear 3 s before its first message: the recorder up by then
+    assert spin_until(client, lambda: "recording to" in recording.logs["recorder"].read_text(),
+                      60.0), recording.logs["recorder"].read_text()
     playing = start_graph(node_action("paddy_bag", "player", params={
         "bag": str(demo / "bag"), "rate": 10.0, "start_delay_s": 3.0}))
     assert playing.processes["player"].wait(timeout=300.0) == 0, \
