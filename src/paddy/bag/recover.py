@@ -14,7 +14,7 @@ from typing import Any
 import yaml
 
 from paddy.bag.reader import METADATA_FILE, BagError
-from paddy.bag.writer import BagTopic, bag_metadata
+from paddy.bag.writer import BagTopic, bag_metadata, file_entry
 from paddy.outputs import write_text_atomic
 
 
@@ -115,10 +115,7 @@ def _rebuild(path: Path, topics: dict[str, _Topic]) -> tuple[dict[str, Any], boo
         temp.unlink()
     else:
         temp.replace(path)
-    start = start or 0
-    return ({"path": path.name, "starting_time": {"nanoseconds_since_epoch": start},
-             "duration": {"nanoseconds": max(0, end - start)}, "message_count": count},
-            complete)
+    return file_entry(path.name, start, end, count), complete
 
 
 def _described(channel: Any, schema: Any) -> tuple[BagTopic, str]:

@@ -65,10 +65,7 @@ class _File:
     messages: int = 0
 
     def entry(self) -> dict[str, Any]:
-        start = self.start_ns or 0
-        return {"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
-                "duration": {"nanoseconds": max(0, self.end_ns - start)},
-                "message_count": self.messages}
+        return file_entry(self.path.name, self.start_ns, self.end_ns, self.messages)
 
 
 class BagWriter:
@@ -243,6 +240,14 @@ class BagWriter:
         self._open_chunk_bytes = 0
         if file is self._file:
             self._file = None
+
+
+def file_entry(name: str, start_ns: int | None, end_ns: int, messages: int) -> dict[str, Any]:
+    """metadata.yaml's entry of one MCAP file: its name, the log times of its first
+    (None: it has no message) and last message, and how many it holds."""
+    start = start_ns or 0
+    return {"path": name, "starting_time": {"nanoseconds_since_epoch": start},
+            "duration": {"nanoseconds": max(0, end_ns - start)}, "message_count": messages}
 
 
 def bag_metadata(
