@@ -39,6 +39,20 @@ from paddy.errors import PaddyError
 from paddy_bag.interfaces import message_class, topic_list
 from paddy_bag.qos import offered_qos, recording_qos
 
+COUNT_KEY = "messages "
+"""The key of a topic's message count in the recorder's status is this and the topic."""
+
+
+def status_name(recorder: str) -> str:
+    """The name of the `/diagnostics` status of the recorder node called `recorder`."""
+    return f"{recorder}: bag"
+
+
+def recorded_counts(status: DiagnosticStatus) -> dict[str, int]:
+    """Topic -> messages written, as a recorder's status says."""
+    return {kv.key.removeprefix(COUNT_KEY): int(kv.value) for kv in status.values
+            if kv.key.startswith(COUNT_KEY)}
+
 
 def share_dirs() -> list[Path]:
     """The `share` folders of the ROS install and overlays (AMENT_PREFIX_PATH), where each
@@ -126,9 +140,9 @@ class RecorderNode(Node):
                   "mib": f"{self._bag.bytes_written / MIB:.3f}",
                   "file": writer.current_file or "", "backlog": self._bag.backlog,
                   "dropped": self._bag.dropped,
-                  **{f"messages {t}": n for t, n in writer.message_counts.items()}}
+                  **{COUNT_KEY + t: n for t, n in writer.message_counts.items()}}
         return DiagnosticStatus(
-            name=f"{self.get_name()}: bag", hardware_id=str(writer.folder),
+            name=status_name(self.get_name()), hardware_id=str(writer.folder),
             level=DiagnosticStatus.ERROR if error else DiagnosticStatus.OK,
             message=(f"cannot write: {error}" if error
                      else f"recording {len(self._recorded)} topics"),

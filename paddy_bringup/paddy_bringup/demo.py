@@ -42,6 +42,7 @@ from pathlib import Path
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
+from paddy_bag.recorder_node import recorded_counts, status_name
 from paddy_bridge.convert import field_to_msg, stamp_to_s
 from paddy_bridge.node import RECORDED, executor_for, spin_for
 from paddy_bringup.launcher import Graph, LaunchDescription, LaunchError, load, resolve
@@ -56,8 +57,9 @@ from std_srvs.srv import Trigger
 
 from paddy.bag.report import REPORT_FILES, write_run_report
 from paddy.bag.run import RecordedRun, read_run
+from paddy.bench.graph import add_drive_arguments
 from paddy.errors import PaddyError
-from paddy.field import FIELD_SPEC_HELP, Field, load_field
+from paddy.field import Field, load_field
 from paddy.messages import route_from_msg, stamp_ns
 from paddy.outputs import OutputFolder, atomic_path, write_text_atomic
 from paddy.route import Route
@@ -137,9 +139,8 @@ class DemoClient(Node):
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         for status in msg.status:
-            if status.name == f"{RECORDER}: bag":
-                self.recorded = {kv.key.removeprefix("messages "): int(kv.value)
-                                 for kv in status.values if kv.key.startswith("messages ")}
+            if status.name == status_name(RECORDER):
+                self.recorded = recorded_counts(status)
 
     # --- waiting -------------------------------------------------------------------------
 
@@ -440,25 +441,12 @@ def in_process_run(drive: Drive, route: Route) -> SimResult:
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--field", default="default", help=FIELD_SPEC_HELP)
-    parser.add_argument("--operation", default="tillage", choices=("tillage", "puddling"))
-    parser.add_argument("--pattern", default="C", choices=("X", "C"))
+    add_drive_arguments(parser)
     parser.add_argument("--no-entry-exit", action="store_true", help="coverage route only")
-    parser.add_argument("--rate-factor", type=float, default=1000.0,
-                        help="most simulated seconds per wall-clock second (the graph runs in "
-                             "lockstep, so a slower machine slows the simulated time instead)")
-    parser.add_argument("--soil", default=Soil.WET.value, choices=[s.value for s in Soil])
-    parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--stall-s", type=float, default=120.0,
                         help="give up after this many wall-clock seconds without progress")
     parser.add_argument("--timeout-s", type=float, default=None,
                         help="wall-clock limit of the drive (default: none, see --stall-s)")
-    parser.add_argument("--max-time-s", type=float, default=None, metavar="S",
-                        help="end both runs after this much simulated time (default: the "
-                             "whole route)")
-    parser.add_argument("--processes", action="store_true",
-                        help="each node of the graph in its own process (default: the "
-                             "lockstep loop composed in one)")
     parser.add_argument("--out", type=Path, default=Path("demo_out"))
     args = parser.parse_args(argv)
     limits = [("--stall-s", args.stall_s), ("--timeout-s", args.timeout_s),

@@ -9,6 +9,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from paddy_bag.qos import offered_qos
+from paddy_bag.recorder_node import recorded_counts, status_name
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.serialization import serialize_message
@@ -57,8 +58,9 @@ class RecorderCounts:
     it, e.g. with `graph.spin_until`)."""
 
     def __init__(self, client: Node, recorder: str = "recorder") -> None:
-        self._client, self._name = client, f"{recorder}: bag"
+        self._client, self._name = client, status_name(recorder)
         self.values: dict[str, str] = {}
+        self.counts: dict[str, int] = {}
         self.stamp_ns = 0
         """When the recorder published the last status (system clock)."""
         self._subscription = client.create_subscription(DiagnosticArray, "/diagnostics",
@@ -68,10 +70,11 @@ class RecorderCounts:
         for status in message.status:
             if status.name == self._name:
                 self.values = {kv.key: kv.value for kv in status.values}
+                self.counts = recorded_counts(status)
                 self.stamp_ns = message.header.stamp.sec * S + message.header.stamp.nanosec
 
     def count(self, topic: str) -> int:
-        return int(self.values.get(f"messages {topic}", 0))
+        return self.counts.get(topic, 0)
 
     def reached(self, counts: Mapping[str, int]) -> bool:
         """Whether the recorder has written `counts[topic]` messages of each topic."""

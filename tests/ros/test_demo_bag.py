@@ -83,7 +83,8 @@ def test_every_period_the_loop_published_while_recording_is_in_the_bag(demo):
     for topic in PERIODIC:  # no sample twice, none missing
         steps = np.diff(np.sort(stamps[topic]))
         assert len(steps) > DRIVE_S * 20, topic
-        assert steps.min() > 0 and steps.max() <= PERIOD_NS + 1, topic  # 1 ns: rounding
+        assert steps.min() > 0 and steps.max() <= PERIOD_NS + 1, (  # 1 ns: rounding
+            topic, sorted(set(steps.tolist()) - {PERIOD_NS, PERIOD_NS - 1, PERIOD_NS + 1}))
 
 
 def test_paddy_report_on_the_bag_gives_the_demos_graph_figures(demo, tmp_path, capsys):

@@ -25,20 +25,27 @@ from paddy.field import FIELD_SPEC_HELP, load_field
 from paddy.sim.vehicle import Soil
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_drive_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of a drive in the graph (`paddy_bringup.demo.Drive`), the demo's and this
+    bench's alike."""
     parser.add_argument("--field", default="default", help=FIELD_SPEC_HELP)
     parser.add_argument("--operation", default="tillage", choices=("tillage", "puddling"))
     parser.add_argument("--pattern", default="C", choices=("X", "C"))
     parser.add_argument("--soil", default=Soil.WET.value, choices=[s.value for s in Soil])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--rate-factor", type=float, default=1000.0,
-                        help="most simulated seconds per wall-clock second of the graph")
+                        help="most simulated seconds per wall-clock second (the graph runs in "
+                             "lockstep, so a slower machine slows the simulated time instead)")
     parser.add_argument("--max-time-s", type=float, default=None, metavar="S",
                         help="end both runs after this much simulated time (default: the "
                              "whole route)")
     parser.add_argument("--processes", action="store_true",
                         help="each node of the graph in its own process (default: the "
                              "lockstep loop composed in one)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_drive_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> list[dict]:
