@@ -48,6 +48,8 @@ from paddy_bridge.node import RECORDED, executor_for, spin_for
 from paddy_bringup.launcher import Graph, LaunchDescription, LaunchError, load, resolve
 from paddy_msgs.msg import TrackingStatus
 from paddy_msgs.srv import PlanCoverage
+from paddy_tracker.tracker_node import TrackingProgress
+from paddy_tracker.tracker_node import status_name as tracker_status_name
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.serialization import deserialize_message
@@ -103,6 +105,10 @@ class DemoClient(Node):
         """The graph's nodes (those of the launch file)."""
         self.seen = dict.fromkeys(TOPICS, 0)
         self.status: TrackingStatus | None = None
+        """The latest tracking status, until the drive starts."""
+        self.progress: TrackingProgress | None = None
+        """The tracker's progress as its latest /diagnostics said (the drive is followed by
+        these, 1 Hz of its clock, not by tracking_status: one delivery fewer per period)."""
         self.latest_truth: bytes | None = None
         """The latest ground-truth sample (serialized Odometry), until the drive starts."""
         self._watching = [
@@ -113,7 +119,8 @@ class DemoClient(Node):
         ]
         self._truth = self.create_subscription(Odometry, "sim/ground_truth", self._on_truth,
                                                RECORDED, raw=True)
-        self.create_subscription(TrackingStatus, "tracking_status", self._on_status, RECORDED)
+        self._status = self.create_subscription(TrackingStatus, "tracking_status",
+                                                self._on_status, RECORDED)
         self.recorded: dict[str, int] = {}
         """Messages the recorder has written per topic, as its /diagnostics last said."""
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 50)
@@ -141,6 +148,8 @@ class DemoClient(Node):
         for status in msg.status:
             if status.name == status_name(RECORDER):
                 self.recorded = recorded_counts(status)
+            elif status.name == tracker_status_name("tracker"):
+                self.progress = TrackingProgress.from_status(status, stamp_to_s(msg.header.stamp))
 
     # --- waiting -------------------------------------------------------------------------
 
@@ -170,10 +179,6 @@ class DemoClient(Node):
 
     def in_state(self, *states: TrackerState) -> bool:
         return self.status is not None and self.status.state in states
-
-    def sim_time_s(self) -> float:
-        """The stamp of the latest tracking status, s (the tracker's clock: simulated time)."""
-        return stamp_to_s(self.status.header.stamp)
 
     def at_start(self, start: VehicleState) -> Callable[[], bool]:
         """A condition: the ground truth has put the tractor at `start` on two samples (in
@@ -257,27 +262,34 @@ class DemoClient(Node):
         started = self.call(self.start, Trigger.Request())
         if not started.success:
             raise PaddyError(f"the tracker did not start: {started.message}")
-        began, reported, t0 = time.monotonic(), -1.0, self.sim_time_s()
+        self.destroy_subscription(self._status)  # from here on the tracker's diagnostics
+        began, reported, t0 = time.monotonic(), -1.0, stamp_to_s(self.status.header.stamp)
         moved, last_index = began, self.status.waypoint_index
         limit = math.inf if drive.max_time_s is None else drive.max_time_s
 
         def ended() -> bool:
-            return (self.in_state(TrackerState.FINISHED, TrackerState.SAFE_STOP)
-                    or self.sim_time_s() - t0 > limit)
+            p = self.progress
+            return p is not None and p.stamp_s > t0 and (
+                p.state in (TrackerState.FINISHED, TrackerState.SAFE_STOP)
+                or p.stamp_s - t0 > limit)
 
         while not ended():
             now = time.monotonic()
-            if self.status.waypoint_index != last_index:
-                moved, last_index = now, self.status.waypoint_index
+            index = last_index if self.progress is None else self.progress.waypoint_index
+            if index != last_index:
+                moved, last_index = now, index
             if now - moved > drive.stall_s or (drive.timeout_s is not None
                                                and now - began > drive.timeout_s):
                 say(f"  giving up: waypoint {last_index} for {now - moved:.0f} s of wall time")
                 break
             self.spin_until(ended, 2.0)
-            progress = self.status.waypoint_index / max(len(route) - 1, 1)
+            if self.progress is None:
+                continue
+            progress = self.progress.waypoint_index / max(len(route) - 1, 1)
             if progress - reported >= 0.1 or ended():
-                say(f"  waypoint {self.status.waypoint_index:5d}/{len(route)} "
-                    f"({100 * progress:3.0f} %), lateral error {self.status.lateral_error:+.3f} m")
+                say(f"  waypoint {self.progress.waypoint_index:5d}/{len(route)} "
+                    f"({100 * progress:3.0f} %), lateral error "
+                    f"{self.progress.lateral_error_m:+.3f} m")
                 reported = progress
         self.spin_until(lambda: False, 0.2)  # the last samples in flight
         return time.monotonic() - began
@@ -374,8 +386,9 @@ def graph_run(drive: Drive, on_route: Callable[[Route], None] | None = None) -> 
         predicted = route.predicted()["time_s"]["total"]
         say(f"driving: {predicted:.0f} s of predicted field time, recorded into {drive.bag}")
         wall = client.drive(route, drive)
-        final = TrackerState(client.status.state)
-        say(f"tracker {final.name} ({client.status.reason or 'ok'}) after {wall:.0f} s wall time")
+        final = client.progress
+        say(f"tracker {final.state.name if final else 'silent'} "
+            f"({final.reason if final and final.reason else 'ok'}) after {wall:.0f} s wall time")
     finally:
         if client is not None:
             client.destroy_node()

@@ -23,6 +23,7 @@ then enters SAFE_STOP); while poses come (20 Hz) it steps on them alone, once ea
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -51,6 +52,37 @@ from paddy.tracking.tracker import Tracker, TrackerConfig
 WATCH_S = 0.1
 """The timer steps with the last pose once no step has come for this long; every step
 restarts it, so while poses come (in lockstep, one per /clock period) it never fires."""
+
+
+def status_name(tracker: str) -> str:
+    """The name of the `/diagnostics` status of the tracker node called `tracker`."""
+    return f"{tracker}: tracking"
+
+
+@dataclass(frozen=True)
+class TrackingProgress:
+    """How far the tracker is, as its 1 Hz `/diagnostics` status says (a follower that
+    needs no 20 Hz tracking_status, each of which costs the lockstep loop a delivery)."""
+
+    stamp_s: float
+    """The status's time, s (the tracker's clock)."""
+    state: TrackerState
+    waypoint_index: int
+    waypoint_count: int
+    lateral_error_m: float
+    reason: str
+
+    @classmethod
+    def from_status(cls, status: DiagnosticStatus, stamp_s: float) -> TrackingProgress | None:
+        """The progress a tracker's `status` gives, None before its first step."""
+        values = {kv.key: kv.value for kv in status.values}
+        if "waypoint" not in values:
+            return None
+        index, count = (int(v) for v in values["waypoint"].split("/"))
+        state = TrackerState[values["state"]]
+        return cls(stamp_s=stamp_s, state=state, waypoint_index=index, waypoint_count=count,
+                   lateral_error_m=float(values["lateral_error_m"]),
+                   reason="" if status.message == state.name else status.message)
 
 
 class TrackerNode(Node):
@@ -178,7 +210,7 @@ class TrackerNode(Node):
                 KeyValue(key="waypoint", value=f"{status.waypoint_index}/{status.waypoint_count}"),
             ]
         message = state.name if status is None or not status.reason else status.reason
-        diag = DiagnosticStatus(name=f"{self.get_name()}: tracking", hardware_id="tractor",
+        diag = DiagnosticStatus(name=status_name(self.get_name()), hardware_id="tractor",
                                 level=level, message=message, values=values)
         header = Header(stamp=self.get_clock().now().to_msg())
         self._diagnostics.publish(DiagnosticArray(header=header, status=[diag]))
