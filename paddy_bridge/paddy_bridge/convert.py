@@ -14,7 +14,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
-from nav_msgs.msg import Odometry, Path
+from nav_msgs.msg import Path
 from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint, TrackingStatus
 from paddy_msgs.msg import VehicleCommand as VehicleCommandMsg
 from std_msgs.msg import Header
@@ -24,13 +24,19 @@ from paddy.field import Field
 from paddy.geo import Georeference
 from paddy.machine import Machine
 from paddy.messages import quaternion_to_yaw
-from paddy.signals import PoseSample, VehicleCommand
+from paddy.signals import VehicleCommand
 from paddy.tracking.records import TrackerStatus
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:
     """A rotation of `yaw` radians about z."""
     return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+
+
+def set_yaw(quaternion: Quaternion, yaw: float) -> None:
+    """Make `quaternion` (x and y left at 0) a rotation of `yaw` radians about z, in place: a
+    publisher reuses one message."""
+    quaternion.z, quaternion.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
 def pose_to_xy_yaw(pose: Pose) -> tuple[float, float, float]:
@@ -162,12 +168,3 @@ def set_stamp(header: Header, stamp_ns: int) -> None:
 
 def stamp_to_s(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
-
-
-def pose_from_odometry(msg: Odometry, *, rtk_fixed: bool) -> PoseSample:
-    """The tracker's pose sample of an `Odometry` of the rear-axle centre in `map`."""
-    x, y, yaw = pose_to_xy_yaw(msg.pose.pose)
-    return PoseSample(
-        x=x, y=y, yaw=yaw, speed=msg.twist.twist.linear.x,
-        stamp_s=stamp_to_s(msg.header.stamp), rtk_fixed=rtk_fixed,
-    )

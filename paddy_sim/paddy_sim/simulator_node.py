@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import command_from_msg, stamp_to_s, yaw_to_quaternion
+from paddy_bridge.convert import command_from_msg, set_yaw, stamp_to_s
 from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
@@ -174,6 +174,8 @@ class SimulatorNode(Node):
             position_covariance_type=NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN,
         )
         self._joint_msg = JointState(header=Header(frame_id=p.frame_id), name=JOINTS)
+        self._imu_msg = Imu(header=Header(frame_id="base_link"),
+                            linear_acceleration=Vector3(z=9.80665))
         self._clock_msg = Clock()
         self._odometry = self.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
         self._fix = self.create_publisher(NavSatFix, "ins/nav_sat_fix", qos_profile_sensor_data)
@@ -351,13 +353,12 @@ class SimulatorNode(Node):
         self._publish_odometry(self._odometry, self._odometry_msg, sample.stamp_s, sample.x,
                                sample.y, sample.yaw, sample.speed)
         if self._imu.get_subscription_count():
-            s = self._plant.state
-            self._imu.publish(Imu(
-                header=Header(stamp=fix.header.stamp, frame_id="base_link"),
-                orientation=yaw_to_quaternion(sample.yaw),
-                angular_velocity=Vector3(z=s.yaw_rate),
-                linear_acceleration=Vector3(y=s.speed * s.yaw_rate, z=9.80665),
-            ))
+            s, imu = self._plant.state, self._imu_msg
+            imu.header.stamp = fix.header.stamp
+            set_yaw(imu.orientation, sample.yaw)
+            imu.angular_velocity.z = s.yaw_rate
+            imu.linear_acceleration.y = s.speed * s.yaw_rate
+            self._imu.publish(imu)
 
     def _publish_odometry(self, publisher, msg: Odometry, t: float, x: float, y: float,
                           yaw: float, speed: float) -> None:
@@ -365,7 +366,7 @@ class SimulatorNode(Node):
         self._stamp(msg.header, t)
         pose = msg.pose.pose
         pose.position.x, pose.position.y = x, y
-        pose.orientation.z, pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        set_yaw(pose.orientation, yaw)
         msg.twist.twist.linear.x = speed
         msg.twist.twist.angular.z = self._plant.state.yaw_rate
         publisher.publish(msg)

@@ -28,12 +28,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import (
-    fill_command_msg,
-    fill_status_msg,
-    pose_from_odometry,
-    set_stamp,
-)
+from paddy_bridge.convert import fill_command_msg, fill_status_msg, set_stamp
 from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
@@ -43,6 +38,7 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
+from paddy.cdr import CdrError, nav_sat_fix_status, odometry_pose
 from paddy.errors import PaddyError
 from paddy.messages import route_from_msg
 from paddy.signals import PoseSample
@@ -106,8 +102,10 @@ class TrackerNode(Node):
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         sensor = qos_profile_sensor_data
-        self.create_subscription(Odometry, "ins/odometry", self._on_odometry, sensor)
-        self.create_subscription(NavSatFix, "ins/nav_sat_fix", self._on_fix, sensor)
+        # serialized: the step needs five numbers of the pose (`paddy.cdr`), not rclpy's
+        # whole message
+        self.create_subscription(Odometry, "ins/odometry", self._on_odometry, sensor, raw=True)
+        self.create_subscription(NavSatFix, "ins/nav_sat_fix", self._on_fix, sensor, raw=True)
         self.create_subscription(Bool, "estop", self._on_estop, 10)
         self.create_service(Trigger, "~/start", self._on_start)
         self.create_service(Trigger, "~/resume", self._on_resume)
@@ -142,11 +140,20 @@ class TrackerNode(Node):
         if self._pose is not None:
             self._step()
 
-    def _on_fix(self, msg: NavSatFix) -> None:
-        self._rtk_fixed = msg.status.status == NavSatStatus.STATUS_GBAS_FIX
+    def _on_fix(self, data: bytes) -> None:
+        try:
+            self._rtk_fixed = nav_sat_fix_status(data) == NavSatStatus.STATUS_GBAS_FIX
+        except CdrError as exc:
+            self.get_logger().error(f"ins/nav_sat_fix ignored: {exc}", throttle_duration_sec=5.0)
 
-    def _on_odometry(self, msg: Odometry) -> None:
-        self._pose = pose_from_odometry(msg, rtk_fixed=self._rtk_fixed)
+    def _on_odometry(self, data: bytes) -> None:
+        try:
+            pose = odometry_pose(data)
+        except CdrError as exc:
+            self.get_logger().error(f"ins/odometry ignored: {exc}", throttle_duration_sec=5.0)
+            return
+        self._pose = PoseSample(x=pose.x, y=pose.y, yaw=pose.yaw, speed=pose.speed,
+                                stamp_s=pose.stamp_s, rtk_fixed=self._rtk_fixed)
         self._step()
 
     def _on_estop(self, msg: Bool) -> None:

@@ -9,7 +9,6 @@ Frames: positions in `map` (ENU, metres) unless the message says WGS84; yaw is R
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -18,6 +17,7 @@ from paddy import route as core_route
 from paddy.errors import FieldError, RouteError
 from paddy.field import Field
 from paddy.geo import Georeference
+from paddy.geometry.frames import quaternion_yaw
 
 FRAME_MAP = 0
 """`paddy_msgs/FieldBoundary` FRAME_MAP: vertices are x/y metres in `map`."""
@@ -32,7 +32,7 @@ def stamp_ns(stamp: Any) -> int:
 
 def quaternion_to_yaw(q: Any) -> float:
     """Yaw (rad) of a `geometry_msgs/Quaternion`, ignoring roll and pitch."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return quaternion_yaw(q.x, q.y, q.z, q.w)
 
 
 def georeference_of(msg: Any) -> Georeference | None:

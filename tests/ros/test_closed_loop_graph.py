@@ -4,9 +4,10 @@ transition that crosses the graph ends in the safe state until an explicit resum
 from __future__ import annotations
 
 import pytest
+from nav_msgs.msg import Odometry
 from paddy_bridge.convert import route_to_msg
 from paddy_msgs.msg import Route, TrackingStatus, VehicleCommand
-from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import SetBool, Trigger
 
@@ -125,4 +126,14 @@ def test_the_estop_topic_stops_the_tractor_and_blocks_resume_while_engaged(clien
     assert not call(client, loop.resume, Trigger.Request()).success
     loop.estop.publish(Bool(data=False))
     assert spin_until(client, lambda: call(client, loop.resume, Trigger.Request()).success, 5.0)
+    assert loop.driving(), loop
+
+
+def test_a_corrupt_pose_message_is_ignored_and_the_tractor_drives_on(client, loop):
+    corrupt = client.create_publisher(Odometry, "ins/odometry", qos_profile_sensor_data)
+    for data in (b"", b"\x00\x01\x00\x00\x07", b"\x00\x09" + bytes(200)):
+        for _ in range(5):
+            corrupt.publish(data)  # serialized: what a broken driver or link might send
+    assert not loop.state_is(TrackerState.SAFE_STOP, timeout_s=2.0), loop
+    assert loop.status.state == TrackerState.FOLLOWING, loop
     assert loop.driving(), loop

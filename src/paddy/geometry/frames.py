@@ -21,6 +21,11 @@ def wrap_angle(angle: ArrayLike) -> np.ndarray:
     return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def quaternion_yaw(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rad, about z) of the unit quaternion (x, y, z, w), roll and pitch ignored."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def place(points: ArrayLike, poses: ArrayLike) -> np.ndarray:
     """Body-frame points (P, 2) at poses (..., 3) = (x, y, heading): map points (..., P, 2)."""
     points, poses = np.asarray(points, dtype=float), np.asarray(poses, dtype=float)

@@ -1,0 +1,96 @@
+"""The few numbers the loop needs, read straight from CDR-serialized ROS 2 messages.
+
+A serialized message, as a raw subscription receives it and a bag stores it, is a 4-byte
+encapsulation header (its second byte 1 for little-endian, 0 for big-endian) and the payload
+in XCDR1: each primitive aligned to its size from the payload's start, a string as a uint32
+length (counting its NUL) and its bytes. rclpy turns a received `nav_msgs/Odometry` into 13
+Python objects and two 36-element arrays (some 80 µs); the tracker needs five of its numbers,
+which `odometry_pose` takes in a few µs. Nothing here imports ROS.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+from paddy.errors import PaddyError
+from paddy.geometry.frames import quaternion_yaw
+
+ENCAPSULATION_BYTES = 4
+"""The encapsulation header before the payload (representation id, options)."""
+_LITTLE, _BIG = 1, 0
+"""The representation id's second byte: CDR_LE, CDR_BE."""
+
+
+class CdrError(PaddyError):
+    """A serialized message that is not what its reader expects (cut short, not CDR)."""
+
+
+@dataclass(frozen=True, slots=True)
+class OdometryPose:
+    """What a `nav_msgs/Odometry` says of the body's planar motion."""
+
+    sec: int
+    """header.stamp.sec."""
+    nanosec: int
+    """header.stamp.nanosec."""
+    x: float
+    """pose.pose.position.x, m (header.frame_id)."""
+    y: float
+    """pose.pose.position.y, m."""
+    yaw: float
+    """Yaw of pose.pose.orientation, rad (roll and pitch ignored)."""
+    speed: float
+    """twist.twist.linear.x, m/s along the body axis (child_frame_id)."""
+
+    @property
+    def stamp_s(self) -> float:
+        """header.stamp, s."""
+        return self.sec + self.nanosec * 1e-9
+
+
+class _Reader:
+    """Offsets into one message's payload, in its byte order."""
+
+    def __init__(self, data: bytes) -> None:
+        if len(data) < ENCAPSULATION_BYTES or data[1] not in (_LITTLE, _BIG):
+            raise CdrError(f"not a CDR message ({bytes(data[:ENCAPSULATION_BYTES]).hex()})")
+        self.data, self.order = data, "<" if data[1] == _LITTLE else ">"
+
+    def unpack(self, fmt: str, offset: int) -> tuple:
+        """`fmt` (struct codes, no byte order) at payload `offset`."""
+        try:
+            return struct.unpack_from(self.order + fmt, self.data, ENCAPSULATION_BYTES + offset)
+        except struct.error as exc:
+            raise CdrError(f"message cut short: {len(self.data)} bytes") from exc
+
+    def after_string(self, offset: int) -> int:
+        """The payload offset after the string at `offset` (aligned to 4)."""
+        offset = _aligned(offset, 4)
+        (length,) = self.unpack("I", offset)
+        return offset + 4 + length
+
+    def after_header(self) -> int:
+        """The payload offset after a leading `std_msgs/Header` (stamp, frame_id)."""
+        return self.after_string(8)
+
+
+def _aligned(offset: int, size: int) -> int:
+    return offset + (-offset % size)
+
+
+def odometry_pose(data: bytes) -> OdometryPose:
+    """The stamp, planar pose and forward speed of a serialized `nav_msgs/Odometry`."""
+    reader = _Reader(data)
+    sec, nanosec = reader.unpack("iI", 0)
+    pose = _aligned(reader.after_string(reader.after_header()), 8)  # past child_frame_id
+    x, y, _z, qx, qy, qz, qw = reader.unpack("7d", pose)
+    (speed,) = reader.unpack("d", pose + (7 + 36) * 8)  # past the pose's covariance
+    return OdometryPose(sec, nanosec, x, y, quaternion_yaw(qx, qy, qz, qw), speed)
+
+
+def nav_sat_fix_status(data: bytes) -> int:
+    """status.status of a serialized `sensor_msgs/NavSatFix` (NavSatStatus.STATUS_*)."""
+    reader = _Reader(data)
+    (status,) = reader.unpack("b", reader.after_header())
+    return status
