@@ -343,8 +343,7 @@ class SimulatorNode(Node):
         fix.status.status = (NavSatStatus.STATUS_GBAS_FIX if sample.rtk_fixed
                              else NavSatStatus.STATUS_FIX)
         if self._georef is not None:
-            lon, lat = self._georef.to_lonlat(np.array([[sample.x, sample.y]]))
-            fix.latitude, fix.longitude = float(lat[0]), float(lon[0])
+            fix.longitude, fix.latitude = self._georef.point_to_lonlat(sample.x, sample.y)
         else:
             fix.latitude = fix.longitude = math.nan
         fix.position_covariance = self._covariance[sample.rtk_fixed][1]

@@ -80,6 +80,11 @@ class Georeference:
         lon, lat = self._to_wgs84.transform(en[:, 0], en[:, 1])
         return np.asarray(lon), np.asarray(lat)
 
+    def point_to_lonlat(self, x: float, y: float) -> tuple[float, float]:
+        """`to_lonlat` of one local point (x, y), m -> (lon, lat), degrees: the same
+        transformation without the arrays (a GNSS fix per sample)."""
+        return self._to_wgs84.transform(x + self.origin_e, y + self.origin_n)
+
     def from_lonlat(self, lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
         """(lon, lat) in degrees -> local (n, 2)."""
         e, n = self._to_wgs84.transform(
