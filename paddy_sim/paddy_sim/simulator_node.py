@@ -56,6 +56,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 from std_srvs.srv import SetBool
 
+from paddy.cdr import OdometryWriter, covariance_bytes
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.machine import ROTARY
@@ -75,6 +76,8 @@ HIL_SWITCH_INTERVAL_S = 0.0005
 DEVICE_POLL_S = 0.0005
 """With `devices`, how often (wall clock) the emulated devices are checked for the drivers'
 writes that answer a period."""
+ZERO_COVARIANCE = covariance_bytes([0.0] * 36)
+"""An unknown covariance, as `OdometryWriter` takes it (the ground truth's, the twists')."""
 LOCKSTEP_TIMER_S = 0.01
 """In lockstep, the timer's period at most this short (answers, not the timer, drive the
 ticks; a timer as fast as `rate_factor` would keep a core busy)."""
@@ -164,10 +167,9 @@ class SimulatorNode(Node):
         self._next_tick_wall = 0.0
         timer_s = max(self._wall_period_s, LOCKSTEP_TIMER_S) if p.lockstep else self._wall_period_s
 
-        # one message of each kind, refilled every period (publishing copies it out)
-        self._odometry_msg = Odometry(header=Header(frame_id=p.frame_id),
-                                      child_frame_id="base_link")
-        self._truth_msg = Odometry(header=Header(frame_id=p.frame_id), child_frame_id="base_link")
+        # one message of each kind, refilled every period (publishing copies it out); the
+        # poses serialized by paddy.cdr (published as bytes, no conversion of 13 objects)
+        self._odometry_writer = OdometryWriter(p.frame_id, "base_link")
         self._fix_msg = NavSatFix(
             header=Header(frame_id="gnss"),
             status=NavSatStatus(service=NavSatStatus.SERVICE_GPS | NavSatStatus.SERVICE_GLONASS),
@@ -281,10 +283,13 @@ class SimulatorNode(Node):
 
     # --- the tick ------------------------------------------------------------------------
 
+    def _stamp_ns(self, t: float) -> int:
+        """The stamp of simulated time t: t itself (with /clock) or the wall clock's now, ns."""
+        return int(t * 1e9) if self._publish_clock else self.get_clock().now().nanoseconds
+
     def _stamp(self, header: Header, t: float) -> None:
-        """Stamp `header` with simulated time t (with /clock) or the wall clock's now."""
-        ns = int(t * 1e9) if self._publish_clock else self.get_clock().now().nanoseconds
-        header.stamp.sec, header.stamp.nanosec = divmod(ns, 1_000_000_000)
+        """Stamp `header` with `_stamp_ns(t)`."""
+        header.stamp.sec, header.stamp.nanosec = divmod(self._stamp_ns(t), 1_000_000_000)
 
     def _tick(self) -> None:
         """One sensor period of the plant (`Plant.sense`, then `Plant.act`).
@@ -320,8 +325,8 @@ class SimulatorNode(Node):
         elif sample is not None:
             self._publish_sample(sample)
         if self._truth.get_subscription_count():
-            self._publish_odometry(self._truth, self._truth_msg, truth.t, truth.x, truth.y,
-                                   truth.heading, truth.speed)
+            self._publish_odometry(self._truth, truth.t, truth.x, truth.y, truth.heading,
+                                   truth.speed, ZERO_COVARIANCE)
         joints = [p for p in self._joints if p.get_subscription_count()]
         if joints:
             self._stamp(self._joint_msg.header, truth.t)
@@ -348,9 +353,8 @@ class SimulatorNode(Node):
             fix.latitude = fix.longitude = math.nan
         fix.position_covariance = self._covariance[sample.rtk_fixed][1]
         self._fix.publish(fix)
-        self._odometry_msg.pose.covariance = self._covariance[sample.rtk_fixed][0]
-        self._publish_odometry(self._odometry, self._odometry_msg, sample.stamp_s, sample.x,
-                               sample.y, sample.yaw, sample.speed)
+        self._publish_odometry(self._odometry, sample.stamp_s, sample.x, sample.y, sample.yaw,
+                               sample.speed, self._covariance[sample.rtk_fixed][0])
         if self._imu.get_subscription_count():
             s, imu = self._plant.state, self._imu_msg
             imu.header.stamp = fix.header.stamp
@@ -359,29 +363,27 @@ class SimulatorNode(Node):
             imu.linear_acceleration.y = s.speed * s.yaw_rate
             self._imu.publish(imu)
 
-    def _publish_odometry(self, publisher, msg: Odometry, t: float, x: float, y: float,
-                          yaw: float, speed: float) -> None:
-        """Fill the reused `msg` (rear-axle pose in the map frame, body twist) and publish it."""
-        self._stamp(msg.header, t)
-        pose = msg.pose.pose
-        pose.position.x, pose.position.y = x, y
-        set_yaw(pose.orientation, yaw)
-        msg.twist.twist.linear.x = speed
-        msg.twist.twist.angular.z = self._plant.state.yaw_rate
-        publisher.publish(msg)
+    def _publish_odometry(self, publisher, t: float, x: float, y: float, yaw: float,
+                          speed: float, pose_covariance: bytes) -> None:
+        """Publish the rear-axle pose in the map frame and the body twist (`OdometryWriter`)."""
+        sec, nanosec = divmod(self._stamp_ns(t), 1_000_000_000)
+        publisher.publish(self._odometry_writer.write(
+            sec, nanosec, x, y, yaw, pose_covariance, speed, self._plant.state.yaw_rate,
+            ZERO_COVARIANCE))
 
     def destroy_node(self) -> None:
         if self._hil is not None:
             self._hil.close()  # the emulated devices unplugged
         super().destroy_node()
 
-    def _covariances(self, rtk_fixed: bool) -> tuple[np.ndarray, np.ndarray]:
-        """(Odometry pose covariance 6x6, NavSatFix position covariance 3x3), flattened."""
+    def _covariances(self, rtk_fixed: bool) -> tuple[bytes, np.ndarray]:
+        """(Odometry pose covariance 6x6 as `covariance_bytes`, NavSatFix position covariance
+        3x3 flattened)."""
         config = self._plant.sensor_config
         variance = (config.position_noise_m if rtk_fixed else config.float_noise_m) ** 2
         heading = config.heading_noise_rad**2
         pose = np.diag([variance, variance, 4.0 * variance, 1e-4, 1e-4, heading]).ravel()
-        return pose, np.diag([variance, variance, 4.0 * variance]).ravel()
+        return covariance_bytes(pose), np.diag([variance, variance, 4.0 * variance]).ravel()
 
 
 main = NodeMain(SimulatorNode)

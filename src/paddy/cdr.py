@@ -5,12 +5,15 @@ encapsulation header (its second byte 1 for little-endian, 0 for big-endian) and
 in XCDR1: each primitive aligned to its size from the payload's start, a string as a uint32
 length (counting its NUL) and its bytes. rclpy turns a received `nav_msgs/Odometry` into 13
 Python objects and two 36-element arrays (some 80 µs); the tracker needs five of its numbers,
-which `odometry_pose` takes in a few µs. Nothing here imports ROS.
+which `odometry_pose` takes in a few µs; `OdometryWriter` serializes one for a publisher of
+bytes, without rclpy's conversion of the message object. Nothing here imports ROS.
 """
 
 from __future__ import annotations
 
+import math
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from paddy.errors import PaddyError
@@ -18,6 +21,8 @@ from paddy.geometry.frames import quaternion_yaw
 
 ENCAPSULATION_BYTES = 4
 """The encapsulation header before the payload (representation id, options)."""
+CDR_LE = b"\x00\x01\x00\x00"
+"""The encapsulation header of a little-endian message, as rclpy writes it."""
 _LITTLE, _BIG = 1, 0
 """The representation id's second byte: CDR_LE, CDR_BE."""
 
@@ -94,3 +99,43 @@ def nav_sat_fix_status(data: bytes) -> int:
     reader = _Reader(data)
     (status,) = reader.unpack("b", reader.after_header())
     return status
+
+
+class OdometryWriter:
+    """Serializes planar `nav_msgs/Odometry` with fixed frame ids, little-endian: the bytes
+    rclpy's `serialize_message` gives for the same message (its padding zeroed)."""
+
+    def __init__(self, frame_id: str, child_frame_id: str) -> None:
+        head, offset = "<iI", 8  # the stamp; then each string 4-aligned, the pose 8-aligned
+        self._strings: list[bytes | int] = []
+        for text in (frame_id, child_frame_id):
+            data = text.encode()
+            pad, size = -offset % 4, len(data) + 1
+            head += f"{pad}xI{size}s"
+            offset += pad + 4 + size
+            self._strings += [size, data]
+        self._head = struct.Struct(head + f"{-offset % 8}x")
+        self._pose = struct.Struct("<7d")
+        self._twist = struct.Struct("<6d")
+
+    def write(self, sec: int, nanosec: int, x: float, y: float, yaw: float,
+              pose_covariance: bytes, speed: float, yaw_rate: float,
+              twist_covariance: bytes) -> bytes:
+        """The message at (x, y) m with `yaw` rad, moving at `speed` m/s along the body axis
+        and turning at `yaw_rate` rad/s; each covariance is 36 float64 as `covariance_bytes`
+        gives them."""
+        return b"".join((
+            CDR_LE, self._head.pack(sec, nanosec, *self._strings),
+            self._pose.pack(x, y, 0.0, 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)),
+            pose_covariance,
+            self._twist.pack(speed, 0.0, 0.0, 0.0, 0.0, yaw_rate),
+            twist_covariance,
+        ))
+
+
+def covariance_bytes(covariance: Sequence[float]) -> bytes:
+    """A row-major 6x6 covariance (36 values) as an `OdometryWriter` takes it."""
+    if len(covariance) != 36:
+        raise CdrError(f"a covariance has 36 values, got {len(covariance)}")
+    return struct.pack("<36d", *covariance)
+

@@ -13,7 +13,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from paddy.cdr import CdrError, nav_sat_fix_status, odometry_pose
+from paddy.cdr import (
+    CdrError,
+    OdometryWriter,
+    covariance_bytes,
+    nav_sat_fix_status,
+    odometry_pose,
+)
 from tests.bag.conftest import blank, set_stamp, typestore
 
 FRAME_IDS = st.text(max_size=12)
@@ -56,6 +62,27 @@ def test_nav_sat_fix_status_is_the_fix_status(frame_id, status, little_endian):
     msg.header.frame_id, msg.status.status, msg.status.service = frame_id, status, 15
     data = serialized(msg, "sensor_msgs/msg/NavSatFix", little_endian=little_endian)
     assert nav_sat_fix_status(data) == status
+
+
+@given(frame_id=FRAME_IDS, child_frame_id=FRAME_IDS, sec=st.integers(0, 2**31 - 1),
+       nanosec=st.integers(0, 999_999_999), x=FINITE, y=FINITE, yaw=st.floats(-3.1, 3.1),
+       speed=FINITE, yaw_rate=FINITE, variance=st.floats(0.0, 10.0))
+def test_the_odometry_writer_writes_what_a_serializer_writes_for_the_same_message(
+        frame_id, child_frame_id, sec, nanosec, x, y, yaw, speed, yaw_rate, variance):
+    covariance = [variance * k for k in range(36)]
+    data = OdometryWriter(frame_id, child_frame_id).write(
+        sec, nanosec, x, y, yaw, covariance_bytes(covariance), speed, yaw_rate,
+        covariance_bytes([0.0] * 36))
+    msg = odometry(frame_id, child_frame_id, sec * 1_000_000_000 + nanosec, x, y, yaw, speed)
+    msg.pose.pose.position.z = 0.0
+    msg.pose.covariance[:] = covariance
+    msg.twist.twist.linear.y, msg.twist.twist.angular.z = 0.0, yaw_rate
+    assert data == serialized(msg, "nav_msgs/msg/Odometry")
+
+
+def test_a_covariance_has_36_values():
+    with pytest.raises(CdrError, match="36 values, got 9"):
+        covariance_bytes([0.0] * 9)
 
 
 def test_a_message_cut_short_or_not_cdr_is_refused_in_one_line():
