@@ -24,6 +24,8 @@ from tests.bag.conftest import blank, set_stamp, typestore
 
 FRAME_IDS = st.text(max_size=12)
 FINITE = st.floats(-1e6, 1e6)
+STAMPS_NS = st.integers(0, (2**31 - 1) * 1_000_000_000)
+"""builtin_interfaces/Time: sec is an int32."""
 
 
 def serialized(msg, msgtype: str, *, little_endian: bool = True) -> bytes:
@@ -43,7 +45,7 @@ def odometry(frame_id: str, child_frame_id: str, stamp_ns: int, x: float, y: flo
     return msg
 
 
-@given(frame_id=FRAME_IDS, child_frame_id=FRAME_IDS, stamp_ns=st.integers(0, 2**62),
+@given(frame_id=FRAME_IDS, child_frame_id=FRAME_IDS, stamp_ns=STAMPS_NS,
        x=FINITE, y=FINITE, yaw=st.floats(-3.1, 3.1), speed=FINITE,
        little_endian=st.booleans())
 def test_odometry_pose_is_the_messages_stamp_position_yaw_and_forward_speed(

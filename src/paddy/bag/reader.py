@@ -111,14 +111,18 @@ class Bag:
 
     def records(self, topics: Collection[str] = ()) -> Iterator[Record]:
         """Every message on `topics` (all when empty), decoded, in log-time order."""
-        types = {name: info.type for name, info in self.topics.items()}
         for topic, timestamp, data in self.raw(topics):
-            try:
-                message = self._reader.deserialize(data, types[topic])
-            except Exception as exc:
-                raise BagError(f"bag {self.path}: a {types[topic]} message on {topic} at "
-                               f"{timestamp} ns does not decode ({exc})") from None
-            yield Record(topic, timestamp, message)
+            yield self.decode(topic, timestamp, data)
+
+    def decode(self, topic: str, timestamp: int, data: bytes) -> Record:
+        """The message `data` of `raw(...)` on `topic`, logged at `timestamp` ns, decoded."""
+        msgtype = self.topics[topic].type
+        try:
+            message = self._reader.deserialize(data, msgtype)
+        except Exception as exc:
+            raise BagError(f"bag {self.path}: a {msgtype} message on {topic} at "
+                           f"{timestamp} ns does not decode ({exc})") from None
+        return Record(topic, timestamp, message)
 
     def _where(self, exc: Exception) -> str:
         return f"some of its messages ({' '.join(str(exc).split()) or type(exc).__name__})"

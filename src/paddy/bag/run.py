@@ -28,12 +28,13 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
 
 from paddy.bag.reader import Bag, BagError, Record, open_bag
+from paddy.cdr import CdrError, OdometryPose, odometry_pose
 from paddy.errors import PaddyError
 from paddy.field import Field
 from paddy.geo import Georeference
@@ -42,7 +43,6 @@ from paddy.machine import Machine, load_machine, machine_from_mapping
 from paddy.messages import (
     field_from_msg,
     georeference_of,
-    quaternion_to_yaw,
     route_from_msg,
     stamp_ns,
 )
@@ -52,6 +52,9 @@ from paddy.sim.scenario import TRAJECTORY_COLUMNS, SimResult
 from paddy.sim.vehicle import VehicleConfig
 from paddy.tracking.records import TrackerState
 
+T = TypeVar("T")
+ODOMETRY = "nav_msgs/msg/Odometry"
+"""The type of the pose topics."""
 GROUND_TRUTH = "/sim/ground_truth"
 SIM_JOINTS = "/sim/joint_states"
 INS_ODOMETRY = "/ins/odometry"
@@ -245,15 +248,15 @@ class _Collector:
         self.watchdogs: list[tuple[int, str, bool, str]] = []
         """(stamp ns, status name, latched, reason) of each driver's watchdog report."""
 
+    def take_pose(self, topic: str, log_time_ns: int, pose: OdometryPose) -> None:
+        """A pose message, read by `paddy.cdr` (a run has one per period on each pose topic:
+        decoding them whole was half of reading a bag)."""
+        self.poses[topic].append((pose.sec * 1_000_000_000 + pose.nanosec, log_time_ns,
+                                  pose.x, pose.y, pose.yaw, pose.speed))
+
     def take(self, record: Record) -> None:
         topic, msg = record.topic, record.message
-        if topic in self.poses:
-            pose = msg.pose.pose
-            self.poses[topic].append((stamp_ns(msg.header.stamp), record.log_time_ns,
-                                      pose.position.x, pose.position.y,
-                                      quaternion_to_yaw(pose.orientation),
-                                      msg.twist.twist.linear.x))
-        elif topic in self.joints:
+        if topic in self.joints:
             position = dict(zip(msg.name, msg.position, strict=False))
             self.joints[topic].append((stamp_ns(msg.header.stamp),
                                        position.get(STEER_JOINT, math.nan),
@@ -361,14 +364,26 @@ def read_run(
         optional = [t for t in (FIELD, DIAGNOSTICS) if t in bag.topics]
         topics = (*needed, *optional)
         collector = _Collector()
-        for record in _reporting(bag.records(topics), sum(bag.topics[t].count for t in topics),
-                                 progress):
-            collector.take(record)
+        poses = [t for t in collector.poses if t in bag.topics]
+        for topic in poses:
+            if bag.topics[topic].type != ODOMETRY:
+                raise BagError(f"bag {bag.path}: {topic} is {bag.topics[topic].type}, "
+                               f"not {ODOMETRY}")
+        for topic, log_ns, data in _reporting(bag.raw(topics),
+                                              sum(bag.topics[t].count for t in topics), progress):
+            if topic in poses:
+                try:
+                    collector.take_pose(topic, log_ns, odometry_pose(data))
+                except CdrError as exc:
+                    raise BagError(f"bag {bag.path}: a message on {topic} at {log_ns} ns does "
+                                   f"not decode ({exc})") from None
+            else:
+                collector.take(bag.decode(topic, log_ns, data))
         return _recorded_run(bag, collector, source, machine, max_time_s)
 
 
-def _reporting(records: Iterable[Record], total: int,
-               progress: Callable[[int, int], None] | None) -> Iterable[Record]:
+def _reporting(records: Iterable[T], total: int,
+               progress: Callable[[int, int], None] | None) -> Iterable[T]:
     """`records`, calling `progress(read, total)` after each tenth of `total`."""
     marks = iter(sorted({max(total * k // PROGRESS_STEPS, 1)
                          for k in range(1, PROGRESS_STEPS + 1)}))
