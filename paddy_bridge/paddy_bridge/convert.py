@@ -16,7 +16,6 @@ from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from paddy_msgs.msg import FieldBoundary, Route, RouteSummary, RouteWaypoint, TrackingStatus
-from paddy_msgs.msg import VehicleCommand as VehicleCommandMsg
 from std_msgs.msg import Header
 
 from paddy import route as core_route
@@ -24,7 +23,6 @@ from paddy.field import Field
 from paddy.geo import Georeference
 from paddy.machine import Machine
 from paddy.messages import quaternion_to_yaw
-from paddy.signals import VehicleCommand
 from paddy.tracking.records import TrackerStatus
 
 
@@ -134,22 +132,6 @@ def machine_status(machine: Machine, *, node: str, source: str) -> DiagnosticSta
 
 
 # --- tracking ------------------------------------------------------------------------------
-
-def fill_command_msg(msg: VehicleCommandMsg, command: VehicleCommand) -> None:
-    """Write `command` into `msg` (its header left as it is): a publisher reuses one message."""
-    msg.steering_angle, msg.speed, msg.throttle = (
-        command.steering_rad, command.speed_mps, command.throttle)
-    msg.direction, msg.hitch_down, msg.wings_unfolded, msg.safe_stop = (
-        command.direction, command.hitch, command.wings, command.safe_stop)
-
-
-def command_from_msg(msg: VehicleCommandMsg) -> VehicleCommand:
-    return VehicleCommand(
-        steering_rad=msg.steering_angle, speed_mps=msg.speed, throttle=msg.throttle,
-        direction=msg.direction, hitch=msg.hitch_down, wings=msg.wings_unfolded,
-        safe_stop=msg.safe_stop,
-    )
-
 
 def fill_status_msg(msg: TrackingStatus, status: TrackerStatus) -> None:
     """Write `status` into `msg` (its header left as it is): a publisher reuses one message."""

@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import Vector3
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import command_from_msg, set_yaw, stamp_to_s
+from paddy_bridge.convert import set_yaw
 from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import VehicleCommand
@@ -56,7 +56,7 @@ from sensor_msgs.msg import Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 from std_srvs.srv import SetBool
 
-from paddy.cdr import OdometryWriter, covariance_bytes
+from paddy.cdr import CdrError, OdometryWriter, covariance_bytes, vehicle_command
 from paddy.errors import ConfigError, PaddyError, require_numbers
 from paddy.geo import Georeference
 from paddy.machine import ROTARY
@@ -189,7 +189,7 @@ class SimulatorNode(Node):
         self._clock_pub = (
             self.create_publisher(Clock, "/clock", 10) if self._publish_clock else None
         )
-        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10)
+        self.create_subscription(VehicleCommand, "cmd", self._on_command, 10, raw=True)
         self.create_subscription(RouteMsg, "route", self._on_route, LATCHED)
         self.create_service(SetBool, "~/set_rtk_fixed", self._on_set_rtk)
         self.create_service(SetBool, "~/set_dropout", self._on_set_dropout)
@@ -203,11 +203,17 @@ class SimulatorNode(Node):
 
     # --- inputs --------------------------------------------------------------------------
 
-    def _on_command(self, msg: VehicleCommand) -> None:
-        if self._hil is None:
-            self._take(command_from_msg(msg), stamp_to_s(msg.header.stamp))
+    def _on_command(self, data: bytes) -> None:
+        """A command, serialized (read by `paddy.cdr.vehicle_command`)."""
+        try:
+            stamp_s, command = vehicle_command(data)
+        except CdrError as exc:
+            self.get_logger().error(f"cmd ignored: {exc}", throttle_duration_sec=5.0)
             return
-        self._received = (command_from_msg(msg), stamp_to_s(msg.header.stamp), time.monotonic())
+        if self._hil is None:
+            self._take(command, stamp_s)
+            return
+        self._received = (command, stamp_s, time.monotonic())
         self._answer_from_devices()
 
     def _answer_from_devices(self) -> None:

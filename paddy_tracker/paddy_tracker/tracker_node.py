@@ -28,7 +28,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from paddy_bridge.convert import fill_command_msg, fill_status_msg, set_stamp
+from paddy_bridge.convert import fill_status_msg, set_stamp
 from paddy_bridge.node import LATCHED, RECORDED, ConfigParameters, NodeMachine, NodeMain
 from paddy_msgs.msg import Route as RouteMsg
 from paddy_msgs.msg import TrackingStatus, VehicleCommand
@@ -38,7 +38,7 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from std_msgs.msg import Bool, Header
 from std_srvs.srv import Trigger
 
-from paddy.cdr import CdrError, nav_sat_fix_status, odometry_pose
+from paddy.cdr import CdrError, VehicleCommandWriter, nav_sat_fix_status, odometry_pose
 from paddy.errors import PaddyError
 from paddy.messages import route_from_msg
 from paddy.signals import PoseSample
@@ -94,8 +94,9 @@ class TrackerNode(Node):
         self._rtk_fixed = False
         self._pending_config: TrackerConfig | None = None
         self._last_status: TrackerStatus | None = None
-        # one message of each kind, refilled every step (publishing copies it out)
-        self._cmd_msg = VehicleCommand(header=Header(frame_id="map"))
+        # the status refilled every step (publishing copies it out); the command serialized
+        # by paddy.cdr (published as bytes)
+        self._cmd_writer = VehicleCommandWriter("map")
         self._status_msg = TrackingStatus(header=Header(frame_id="map"))
         self._cmd = self.create_publisher(VehicleCommand, "cmd", 10)
         self._status = self.create_publisher(TrackingStatus, "tracking_status", RECORDED)
@@ -198,9 +199,8 @@ class TrackerNode(Node):
         if status.state != before:
             self.get_logger().info(f"{before.name} -> {status.state.name} {status.reason}")
         # The command answers this pose: stamped with the pose's time (VehicleCommand.msg).
-        set_stamp(self._cmd_msg.header, round(self._pose.stamp_s * 1e9))
-        fill_command_msg(self._cmd_msg, command)
-        self._cmd.publish(self._cmd_msg)
+        sec, nanosec = divmod(round(self._pose.stamp_s * 1e9), 1_000_000_000)
+        self._cmd.publish(self._cmd_writer.write(sec, nanosec, command))
         set_stamp(self._status_msg.header, now_ns)
         fill_status_msg(self._status_msg, status)
         self._status.publish(self._status_msg)

@@ -6,7 +6,8 @@ in XCDR1: each primitive aligned to its size from the payload's start, a string 
 length (counting its NUL) and its bytes. rclpy turns a received `nav_msgs/Odometry` into 13
 Python objects and two 36-element arrays (some 80 µs); the tracker needs five of its numbers,
 which `odometry_pose` takes in a few µs; `OdometryWriter` serializes one for a publisher of
-bytes, without rclpy's conversion of the message object. Nothing here imports ROS.
+bytes, without rclpy's conversion of the message object; `vehicle_command` and
+`VehicleCommandWriter` do the same for the loop's commands. Nothing here imports ROS.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 
 from paddy.errors import PaddyError
 from paddy.geometry.frames import quaternion_yaw
+from paddy.signals import VehicleCommand
 
 ENCAPSULATION_BYTES = 4
 """The encapsulation header before the payload (representation id, options)."""
@@ -106,15 +108,7 @@ class OdometryWriter:
     rclpy's `serialize_message` gives for the same message (its padding zeroed)."""
 
     def __init__(self, frame_id: str, child_frame_id: str) -> None:
-        head, offset = "<iI", 8  # the stamp; then each string 4-aligned, the pose 8-aligned
-        self._strings: list[bytes | int] = []
-        for text in (frame_id, child_frame_id):
-            data = text.encode()
-            pad, size = -offset % 4, len(data) + 1
-            head += f"{pad}xI{size}s"
-            offset += pad + 4 + size
-            self._strings += [size, data]
-        self._head = struct.Struct(head + f"{-offset % 8}x")
+        self._head, self._strings = _head(frame_id, child_frame_id)
         self._pose = struct.Struct("<7d")
         self._twist = struct.Struct("<6d")
 
@@ -131,6 +125,47 @@ class OdometryWriter:
             self._twist.pack(speed, 0.0, 0.0, 0.0, 0.0, yaw_rate),
             twist_covariance,
         ))
+
+
+class VehicleCommandWriter:
+    """Serializes `paddy_msgs/VehicleCommand` with a fixed frame id, little-endian."""
+
+    def __init__(self, frame_id: str) -> None:
+        self._head, self._strings = _head(frame_id)
+        self._body = struct.Struct("<3db3?")
+
+    def write(self, sec: int, nanosec: int, command: VehicleCommand) -> bytes:
+        """`command`, stamped (sec, nanosec)."""
+        c = command
+        return b"".join((
+            CDR_LE, self._head.pack(sec, nanosec, *self._strings),
+            self._body.pack(c.steering_rad, c.speed_mps, c.throttle, c.direction, c.hitch,
+                            c.wings, c.safe_stop),
+        ))
+
+
+def vehicle_command(data: bytes) -> tuple[float, VehicleCommand]:
+    """(header.stamp in s, the command) of a serialized `paddy_msgs/VehicleCommand`."""
+    reader = _Reader(data)
+    sec, nanosec = reader.unpack("iI", 0)
+    steer, speed, throttle, direction, hitch, wings, safe_stop = reader.unpack(
+        "3db3?", _aligned(reader.after_header(), 8))
+    return sec + nanosec * 1e-9, VehicleCommand(
+        steering_rad=steer, speed_mps=speed, throttle=throttle, direction=direction,
+        hitch=hitch, wings=wings, safe_stop=safe_stop)
+
+
+def _head(*strings: str) -> tuple[struct.Struct, list[bytes | int]]:
+    """A message's leading header stamp (sec, nanosec) and `strings` (the frame ids, each
+    4-aligned), padded for the float64 after them; with the strings' packed values."""
+    head, offset, values = "<iI", 8, []
+    for text in strings:
+        data = text.encode()
+        pad, size = -offset % 4, len(data) + 1
+        head += f"{pad}xI{size}s"
+        offset += pad + 4 + size
+        values += [size, data]
+    return struct.Struct(head + f"{-offset % 8}x"), values
 
 
 def covariance_bytes(covariance: Sequence[float]) -> bytes:

@@ -16,10 +16,13 @@ from hypothesis import strategies as st
 from paddy.cdr import (
     CdrError,
     OdometryWriter,
+    VehicleCommandWriter,
     covariance_bytes,
     nav_sat_fix_status,
     odometry_pose,
+    vehicle_command,
 )
+from paddy.signals import VehicleCommand
 from tests.bag.conftest import blank, set_stamp, typestore
 
 FRAME_IDS = st.text(max_size=12)
@@ -80,6 +83,39 @@ def test_the_odometry_writer_writes_what_a_serializer_writes_for_the_same_messag
     msg.pose.covariance[:] = covariance
     msg.twist.twist.linear.y, msg.twist.twist.angular.z = 0.0, yaw_rate
     assert data == serialized(msg, "nav_msgs/msg/Odometry")
+
+
+COMMANDS = st.builds(VehicleCommand, steering_rad=FINITE, speed_mps=FINITE, throttle=FINITE,
+                     direction=st.sampled_from([-1, 0, 1]), hitch=st.booleans(),
+                     wings=st.booleans(), safe_stop=st.booleans())
+
+
+def command_message(frame_id: str, stamp_ns: int, command: VehicleCommand):
+    msg = blank("paddy_msgs/msg/VehicleCommand")
+    msg.header.frame_id = frame_id
+    set_stamp(msg, stamp_ns)
+    msg.steering_angle, msg.speed, msg.throttle = (
+        command.steering_rad, command.speed_mps, command.throttle)
+    msg.direction, msg.hitch_down, msg.wings_unfolded, msg.safe_stop = (
+        command.direction, command.hitch, command.wings, command.safe_stop)
+    return msg
+
+
+@given(frame_id=FRAME_IDS, stamp_ns=STAMPS_NS, command=COMMANDS)
+def test_the_command_writer_writes_what_a_serializer_writes_and_the_reader_reads_it_back(
+        frame_id, stamp_ns, command):
+    data = VehicleCommandWriter(frame_id).write(*divmod(stamp_ns, 1_000_000_000), command)
+    msg = command_message(frame_id, stamp_ns, command)
+    assert data == serialized(msg, "paddy_msgs/msg/VehicleCommand")
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    assert vehicle_command(data) == (sec + nanosec * 1e-9, command)
+
+
+@given(frame_id=FRAME_IDS, stamp_ns=STAMPS_NS, command=COMMANDS)
+def test_a_big_endian_command_reads_as_the_same_command(frame_id, stamp_ns, command):
+    msg = command_message(frame_id, stamp_ns, command)
+    data = serialized(msg, "paddy_msgs/msg/VehicleCommand", little_endian=False)
+    assert vehicle_command(data)[1] == command
 
 
 def test_a_covariance_has_36_values():
