@@ -33,12 +33,21 @@ def assert_same_figures(recorded: dict, simulated: dict) -> None:
     (times to the nanosecond the stamps carry)."""
     assert set(simulated) <= set(recorded)
     for key, value in simulated.items():
-        if key in ON_THE_RECORDER:
-            continue
-        if isinstance(value, float):
-            assert recorded[key] == pytest.approx(value, rel=1e-9, abs=1e-9), key
-        else:
-            assert recorded[key] == value, key
+        if key not in ON_THE_RECORDER:
+            assert_same_figure(recorded[key], value, key)
+
+
+def assert_same_figure(recorded, simulated, name: str) -> None:
+    """One figure, floats to 1e-9 (a sum over samples may round its last bit differently),
+    the figures of a group (`errors_by_kind`) one by one."""
+    if isinstance(simulated, dict):
+        assert recorded.keys() == simulated.keys(), name
+        for key, value in simulated.items():
+            assert_same_figure(recorded[key], value, f"{name}.{key}")
+    elif isinstance(simulated, float):
+        assert recorded == pytest.approx(simulated, rel=1e-9, abs=1e-9), name
+    else:
+        assert recorded == simulated, name
 
 
 # --- the run, read back ---------------------------------------------------------------------
