@@ -7,9 +7,11 @@ from collections.abc import Iterable
 
 from paddy.field import Field
 from paddy.machine import ROTARY, default_machine
+from paddy.planning.request import Operation
 from paddy.planning.sequence.ends import TrackEnds
 from paddy.planning.sequence.problem import SequenceProblem
 from paddy.route import Route, SegmentKind, Waypoint
+from paddy.sim.scenario import c_turn_route
 
 
 def rectangle(width_m: float, depth_m: float, *, x0: float = 0.0, y0: float = 0.0,
@@ -18,6 +20,12 @@ def rectangle(width_m: float, depth_m: float, *, x0: float = 0.0, y0: float = 0.
     local frame; `options` go to `Field.from_vertices` (entrance, name, ...)."""
     return Field.from_vertices([(x0, y0), (x0 + width_m, y0), (x0 + width_m, y0 + depth_m),
                                 (x0, y0 + depth_m)], **options)
+
+
+def planned_c_turn(operation: Operation = Operation.TILLAGE) -> Route:
+    """`c_turn_route` (two 25 m inner tracks joined by a C turn) as the planner publishes it
+    for `operation`: the rotary's centre."""
+    return Route(c_turn_route().waypoints, {"operation": operation.value, "pattern": "C"})
 
 
 def route_through(points: Iterable[tuple[float, float]], *, heading: float = 0.0,

@@ -8,10 +8,12 @@ the rear axle; a route's x/y is the implement centre, so its rear-axle path is
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from paddy.geometry.frames import rear_axle_from_centre
-from paddy.machine import Implement, Tractor
+from paddy.geometry.frames import point_ahead, rear_axle_from_centre
+from paddy.machine import ROTARY, Implement, Machine, Tractor
 from paddy.route import Route
 
 DENSIFY_STEP_M = 0.1
@@ -37,6 +39,20 @@ def rig_reach_m(tractor: Tractor, *implements: Implement) -> float:
 def rear_axle_xy(route: Route, implement: Implement) -> np.ndarray:
     """Tractor reference points (n, 2): the rear-axle centre at every waypoint."""
     return np.column_stack(rear_axle_from_centre(*route.xy.T, route.headings, implement.offset_m))
+
+
+def towed_route(route: Route, machine: Machine, implement: str) -> Route:
+    """A route of the rotary cultivator's centre (as the planners give it) as the route of
+    `implement`'s centre on the same hitch: the same drive (rear-axle poses unchanged), every
+    waypoint moved back along the body axis by the difference of the offsets (map frame)."""
+    back = machine.implement(implement).offset_m - machine.implement(ROTARY).offset_m
+    if back == 0.0:
+        return route
+    xs, ys = point_ahead(*route.xy.T, route.headings, -back)
+    return Route(tuple(
+        dataclasses.replace(w, x=float(x), y=float(y))
+        for w, x, y in zip(route.waypoints, xs, ys, strict=True)
+    ), dict(route.info))
 
 
 def densified_poses(

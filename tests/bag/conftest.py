@@ -14,18 +14,22 @@ from typing import Any
 
 import numpy as np
 import pytest
-from builders import rectangle
+from builders import planned_c_turn, rectangle
 from rosbags.interfaces import Nodetype
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from paddy.field import Field
 from paddy.geo import Georeference
-from paddy.machine import DEFAULT_MACHINE_FILE
+from paddy.machine import DEFAULT_MACHINE_FILE, default_machine
+from paddy.planning.request import Operation
+from paddy.rig import towed_route
 from paddy.route import Route
-from paddy.sim.scenario import SimConfig, SimResult, c_turn_route, simulate
+from paddy.sim.scenario import SimConfig, SimResult, simulate
 from paddy.sim.sensors import GnssInsConfig
+from paddy.sim.vehicle import VehicleConfig
 from paddy.tracking.records import TrackerState
+from paddy.tracking.tracker import TrackerConfig
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "paddy_msgs" / "msg"
 TYPES = {
@@ -161,9 +165,12 @@ class RunBag:
     publishes them), logged `rate_factor` times faster than the simulated time.
 
     `ins`: the tractor's topics (/ins/odometry, /cmd_safe, /joint_states) instead of the
-    simulator's ground truth; `omit`: topics left out; `extra`: more messages."""
+    simulator's ground truth; `route`: the /route published, when it is not the run's (a
+    planned route the run drove at another implement's centre); `omit`: topics left out;
+    `extra`: more messages."""
 
     result: SimResult
+    route: Route | None = None
     ins: bool = False
     rate_factor: float = 100.0
     omit: frozenset[str] = frozenset()
@@ -172,7 +179,8 @@ class RunBag:
     """Log times rounded down to multiples of this (a coarse recorder clock)."""
 
     def messages(self) -> list[Message]:
-        latched = [("/route", route_message(self.result.route, self.result.field)),
+        route = self.route or self.result.route
+        latched = [("/route", route_message(route, self.result.field)),
                    ("/machine_description", text_message(
                        "/machine_description", DEFAULT_MACHINE_FILE.read_text()))]
         if self.result.field is not None:
@@ -259,14 +267,17 @@ def write_bag(folder: Path, messages: Iterable[Message], *,
     return folder
 
 
-def run_in_field(**sim: Any) -> SimResult:
-    """Two 25 m inner tracks joined by a C turn (`c_turn_route`, tillage) driven in a
-    46 x 17 m paddy around them (at `GEOREF`), dry soil, seed 0; `sim` changes the
-    `SimConfig`."""
-    route = c_turn_route()
-    route = Route(route.waypoints, {"operation": "tillage", "pattern": "C"})
+def run_in_field(operation: Operation = Operation.TILLAGE, **sim: Any) -> SimResult:
+    """Two 25 m inner tracks joined by a C turn (`planned_c_turn`) driven in a 46 x 17 m
+    paddy around them (at `GEOREF`), dry soil, seed 0, by the operation's implement: the
+    route taken at its centre (`towed_route`), as `paddy simulate --implement` drives it;
+    `sim` changes the `SimConfig`."""
+    machine, implement = default_machine(), operation.implement
+    route = towed_route(planned_c_turn(operation), machine, implement)
     paddy = rectangle(46.0, 17.0, x0=-7.0, y0=-4.0, name="small paddy", georef=GEOREF)
-    return simulate(route, field=paddy, sim_config=SimConfig(**sim), seed=0)
+    vehicle = VehicleConfig(machine=machine, implement=machine.implement(implement))
+    return simulate(route, field=paddy, tracker_config=TrackerConfig(implement=implement),
+                    sim_config=SimConfig(vehicle=vehicle, **sim), seed=0)
 
 
 class Bags:
@@ -345,6 +356,12 @@ def bags(tmp_path) -> Bags:
 def field_run() -> SimResult:
     """`run_in_field()`: it finishes the route."""
     return run_in_field()
+
+
+@pytest.fixture(scope="session")
+def puddling_run() -> SimResult:
+    """`run_in_field(Operation.PUDDLING)`: the harrow's run of the planned route."""
+    return run_in_field(Operation.PUDDLING)
 
 
 @pytest.fixture(scope="session")

@@ -7,6 +7,7 @@ import random
 
 import numpy as np
 import pytest
+from builders import planned_c_turn
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -19,7 +20,8 @@ from paddy.bag.run import (
     join_trajectory,
     read_run,
 )
-from paddy.machine import default_machine
+from paddy.machine import HARROW, default_machine
+from paddy.planning.request import Operation
 from paddy.sim.scenario import TRAJECTORY_COLUMNS
 from paddy.tracking.records import TrackerState
 
@@ -61,6 +63,18 @@ def test_a_recorded_run_has_the_figures_of_the_run_itself(field_run, bags):
     assert metrics["finished"] and metrics["reason"] == "end of route"
     assert metrics["lateral_rmse_m"] > 0.0 and metrics["covered_pct"] > 0.0
     assert metrics["errors_by_kind"].keys() == {"inner_track", "headland_turn"}
+
+
+def test_a_puddling_run_is_measured_at_the_harrows_centre(puddling_run, bags):
+    # the bag holds the planned route (the rotary's centre); the run drove the harrow's
+    planned = planned_c_turn(Operation.PUDDLING)
+    assert not np.allclose(planned.xy, puddling_run.route.xy)
+
+    run = read_run(bags.of_run(puddling_run, route=planned))
+
+    assert run.result.vehicle_config.implement.name == HARROW
+    np.testing.assert_array_equal(run.result.route.xy, puddling_run.route.xy)
+    assert_same_figures(run.result.metrics(), puddling_run.metrics())
 
 
 def test_the_trajectory_is_the_runs_from_first_following_to_finished(field_run, bags):

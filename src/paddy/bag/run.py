@@ -17,7 +17,10 @@ The poses are the simulator's ground truth where the bag has it (/sim/ground_tru
 /joint_states measured it, each the latest stamped at or before the pose:
 `TrajectorySource.INS`). Rear-axle poses in `map`; the implement is the route's operation's
 (`Operation.implement`), its centre a rigid `offset_m` behind the rear axle. The true
-sideslip angles are unknown in a bag (NaN columns).
+sideslip angles are unknown in a bag (NaN columns). The route (the rotary cultivator's
+centre, as the planners give it and the tracker follows it) is measured at that implement's
+centre: for puddling moved to the harrow's (`paddy.rig.towed_route`), as `paddy simulate
+--implement harrow` drives it.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from paddy.messages import (
     stamp_ns,
 )
 from paddy.planning.request import Operation
+from paddy.rig import towed_route
 from paddy.route import Route
 from paddy.sim.scenario import TRAJECTORY_COLUMNS, SimResult
 from paddy.sim.vehicle import VehicleConfig
@@ -413,6 +417,7 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
         raise BagError(f"bag {bag.path}: the route's operation {operation!r} is neither "
                        f"{' nor '.join(o.value for o in Operation)}") from None
     implement = machine[0].implement(implement_name)
+    route = towed_route(route, machine[0], implement_name)
     poses = collector.poses_track(source.topics[0])
     trajectory = join_trajectory(poses, collector.joints_track(source, poses), statuses,
                                  offset_m=implement.offset_m, max_time_s=max_time_s)

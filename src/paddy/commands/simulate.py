@@ -12,7 +12,7 @@ tillage with the C pattern, or puddling with `--implement harrow`
 (`paddy.planning.request.plan`), which also gives coverage and boundary figures. With
 `--implement harrow` the run is the paddy drive harrow's, towed behind the rotary whose
 centre a puddling route's x/y is: the route is taken at the harrow's centre (the same
-rear-axle poses, `towed_route`), which the tracker keeps on it, the outline checks and
+rear-axle poses, `paddy.rig.towed_route`), which the tracker keeps on it, the outline checks and
 the coverage (leveling) sweep with the wings as the route sets them; the rotary's outline
 lies within the hull of the tractor's and the harrow's.
 
@@ -35,11 +35,11 @@ import numpy as np
 
 from paddy.errors import ConfigError, RouteError
 from paddy.field import FIELD_SPEC_HELP, Field, load_field
-from paddy.geometry.frames import point_ahead
 from paddy.machine import ROTARY, Machine, load_machine
 from paddy.outputs import OutputFolder
 from paddy.planning.request import Operation, PlanRequest, plan
 from paddy.planning.turns import STRAIGHT_STEP_M
+from paddy.rig import towed_route
 from paddy.route import KMH, MAX_STEP_M, Route, read_csv
 from paddy.sim.scenario import SimConfig, simulate
 from paddy.sim.sensors import GnssInsConfig
@@ -169,7 +169,7 @@ def load_route(
 ) -> tuple[Field | None, Route]:
     """(field or None, route) for a route.csv, or a field planned on `machine` for
     `operation` (tillage with the C pattern, or puddling), taken at `implement`'s centre
-    (`towed_route`).
+    (`paddy.rig.towed_route`).
 
     A route.csv's x/y are taken in `field`'s projected frame when a field is given (as
     `paddy plan` writes them), else as the local frame.
@@ -186,20 +186,6 @@ def load_route(
         turn_speed_mps=turn_kmh * KMH,
     )
     return field, towed_route(plan(field, request, machine=machine), machine, implement)
-
-
-def towed_route(route: Route, machine: Machine, implement: str) -> Route:
-    """A route of the rotary cultivator's centre (as `paddy plan` writes it) as the route of
-    `implement`'s centre on the same hitch: the same drive (rear-axle poses unchanged), every
-    waypoint moved back along the body axis by the difference of the offsets (map frame)."""
-    back = machine.implement(implement).offset_m - machine.implement(ROTARY).offset_m
-    if back == 0.0:
-        return route
-    xs, ys = point_ahead(*route.xy.T, route.headings, -back)
-    return Route(tuple(
-        dataclasses.replace(w, x=float(x), y=float(y))
-        for w, x, y in zip(route.waypoints, xs, ys, strict=True)
-    ), dict(route.info))
 
 
 def with_work_speed(route: Route, speed_mps: float) -> Route:
