@@ -125,6 +125,14 @@ def never_following(bags, run):
                     for m in messages])
 
 
+def cut_first(bags, run, topic):
+    """The bag of `run` with its first message on `topic` cut short."""
+    messages = bags.run_messages(run)
+    first = next(m for m in messages if m.topic == topic)
+    return bags.of([dataclasses.replace(m, data=m.data[:30]) if m is first else m
+                    for m in messages])
+
+
 @pytest.mark.parametrize(("make", "message"), [
     (lambda bags, run, tmp: tmp / "nothing", "no bag at"),
     (lambda bags, run, tmp: cut_short(bags.of_run(run)), "cannot be read"),
@@ -135,10 +143,16 @@ def never_following(bags, run):
     (lambda bags, run, tmp: bags.of_run(run, ins=True, omit={"/cmd_safe"}),
      "has no messages on /cmd_safe"),
     (lambda bags, run, tmp: never_following(bags, run), "never followed a route"),
+    (lambda bags, run, tmp: cut_first(bags, run, "/sim/ground_truth"),
+     "on /sim/ground_truth at"),
+    (lambda bags, run, tmp: cut_first(bags, run, "/sim/joint_states"),
+     "on /sim/joint_states at"),
+    (lambda bags, run, tmp: cut_first(bags, run, "/tracking_status"),
+     "on /tracking_status at"),
     (lambda bags, run, tmp: bags.of_run(run, omit={"/route"}) / "metadata.yaml",
      "has no messages on /route"),
 ], ids=["missing", "truncated", "not closed", "foreign", "no route", "no commands",
-        "no following", "metadata.yaml"])
+        "no following", "corrupt pose", "corrupt joints", "corrupt status", "metadata.yaml"])
 def test_a_bag_it_cannot_report_on_is_refused_in_one_line(paddy, field_run, bags, tmp_path,
                                                           make, message):
     out = tmp_path / "out"
