@@ -12,9 +12,9 @@ tillage with the C pattern, or puddling with `--implement harrow`
 (`paddy.planning.request.plan`), which also gives coverage and boundary figures. With
 `--implement harrow` the run is the paddy drive harrow's, towed behind the rotary whose
 centre a puddling route's x/y is: the route is taken at the harrow's centre (the same
-rear-axle poses, `paddy.rig.towed_route`), which the tracker keeps on it, the outline checks and
-the coverage (leveling) sweep with the wings as the route sets them; the rotary's outline
-lies within the hull of the tractor's and the harrow's.
+rear-axle poses, `paddy.rig.towed_route`), which the tracker keeps on it, the outline
+checks and the coverage (leveling) sweep with the wings as the route sets them; the
+rotary's outline lies within the hull of the tractor's and the harrow's.
 
 Each file appears whole or not at all, and a failed run leaves none of them in DIR
 (`paddy.outputs.OutputFolder`). A route.csv is refused (exit 2) when `paddy.route.read_csv`
