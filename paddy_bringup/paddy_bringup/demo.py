@@ -64,6 +64,7 @@ from paddy.errors import PaddyError
 from paddy.field import Field, load_field
 from paddy.messages import route_from_msg, stamp_ns
 from paddy.outputs import OutputFolder, atomic_path, write_text_atomic
+from paddy.planning.request import Operation
 from paddy.route import Route
 from paddy.sim.scenario import (
     SimConfig,
@@ -445,11 +446,14 @@ def in_process_metrics(drive: Drive, route: Route) -> dict:
 
 
 def in_process_run(drive: Drive, route: Route) -> SimResult:
-    """The same route with the same seed and soil, driven by `paddy.sim.scenario.simulate`."""
+    """The same route with the same seed and soil, driven by `paddy.sim.scenario.simulate`
+    as the graph drives it (the tracker on the rotary's centre) and measured as its report
+    measures it (at the operation's implement, `SimResult.measured_at`)."""
     sim_config = dataclasses.replace(SimConfig(), vehicle=drive.vehicle,
                                      max_time_s=drive.max_time_s)
-    return simulate(route, tracker_config=TrackerConfig(), seed=drive.seed, field=drive.field,
-                    sim_config=sim_config)
+    result = simulate(route, tracker_config=TrackerConfig(), seed=drive.seed, field=drive.field,
+                      sim_config=sim_config)
+    return result.measured_at(Operation(drive.operation).implement)
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:

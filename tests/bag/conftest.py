@@ -21,15 +21,12 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from paddy.field import Field
 from paddy.geo import Georeference
-from paddy.machine import DEFAULT_MACHINE_FILE, default_machine
+from paddy.machine import DEFAULT_MACHINE_FILE
 from paddy.planning.request import Operation
-from paddy.rig import towed_route
 from paddy.route import Route
 from paddy.sim.scenario import SimConfig, SimResult, simulate
 from paddy.sim.sensors import GnssInsConfig
-from paddy.sim.vehicle import VehicleConfig
 from paddy.tracking.records import TrackerState
-from paddy.tracking.tracker import TrackerConfig
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "paddy_msgs" / "msg"
 TYPES = {
@@ -269,15 +266,13 @@ def write_bag(folder: Path, messages: Iterable[Message], *,
 
 def run_in_field(operation: Operation = Operation.TILLAGE, **sim: Any) -> SimResult:
     """Two 25 m inner tracks joined by a C turn (`planned_c_turn`) driven in a 46 x 17 m
-    paddy around them (at `GEOREF`), dry soil, seed 0, by the operation's implement: the
-    route taken at its centre (`towed_route`), as `paddy simulate --implement` drives it;
-    `sim` changes the `SimConfig`."""
-    machine, implement = default_machine(), operation.implement
-    route = towed_route(planned_c_turn(operation), machine, implement)
+    paddy around them (at `GEOREF`), dry soil, seed 0, as the graph drives them (the tracker
+    on the rotary's centre), measured at the operation's implement
+    (`SimResult.measured_at`); `sim` changes the `SimConfig`."""
     paddy = rectangle(46.0, 17.0, x0=-7.0, y0=-4.0, name="small paddy", georef=GEOREF)
-    vehicle = VehicleConfig(machine=machine, implement=machine.implement(implement))
-    return simulate(route, field=paddy, tracker_config=TrackerConfig(implement=implement),
-                    sim_config=SimConfig(vehicle=vehicle, **sim), seed=0)
+    result = simulate(planned_c_turn(operation), field=paddy, sim_config=SimConfig(**sim),
+                      seed=0)
+    return result.measured_at(operation.implement)
 
 
 class Bags:

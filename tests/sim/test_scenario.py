@@ -11,7 +11,7 @@ import pytest
 from builders import moved, rectangle
 
 from paddy.errors import ConfigError
-from paddy.machine import ROTARY, default_machine
+from paddy.machine import HARROW, ROTARY, default_machine
 from paddy.route import Route, SegmentKind
 from paddy.sim.scenario import (
     TRAJECTORY_COLUMNS,
@@ -77,6 +77,25 @@ def test_standing_two_seconds_or_more_while_following_is_a_stop(noisy):
     metrics = stood.metrics()
     assert metrics["stops"] == 1 and metrics["stopped_s"] == stood.stops()[0][1]
     assert noisy.metrics()["stops"] == 0
+
+
+def test_a_run_measured_at_the_harrow_is_the_same_drive_at_the_harrows_centre(noisy):
+    machine = default_machine()
+    harrow = machine.implement(HARROW)
+    back = harrow.offset_m - ROTARY_CULTIVATOR.offset_m
+
+    at_harrow = noisy.measured_at(HARROW)
+
+    for name in ("t", "x", "y", "heading", "speed", "steer", "hitch", "wings", "state"):
+        np.testing.assert_array_equal(at_harrow.columns[name], noisy.columns[name])
+    shift = np.hypot(at_harrow.impl_x - noisy.impl_x, at_harrow.impl_y - noisy.impl_y)
+    np.testing.assert_allclose(shift, back, atol=1e-9)  # behind the rotary, on the body axis
+    along = np.hypot(*(noisy.route.xy - at_harrow.route.xy).T)
+    np.testing.assert_allclose(along, back, atol=1e-9)
+    assert at_harrow.vehicle_config.implement == harrow
+    assert noisy.measured_at(ROTARY) is noisy
+    with pytest.raises(ConfigError, match="recorded at the harrow's centre"):
+        at_harrow.measured_at(ROTARY)
 
 
 def test_leaving_the_field_is_counted_as_boundary_violations():

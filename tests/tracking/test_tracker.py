@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -134,3 +135,36 @@ def test_at_the_start_the_tractor_stands_until_the_implement_is_down():
     assert command.speed_mps == 0.0
     command, _ = tracker.step(replace(pose, stamp_s=1.05), 1.05)
     assert command.hitch and command.speed_mps > 0.0
+
+
+def graph_clock(origin_ns: int, period_ns: int = 50_000_000):
+    """Stamps as a graph gives them: nanosecond integers, in seconds."""
+    return ((origin_ns + k * period_ns) / 1e9 for k in itertools.count())
+
+
+def process_clock(origin_s: float, period_s: float = 0.05):
+    """Stamps as a loop in process sums them: the origin plus one period after another."""
+    t = origin_s
+    while True:
+        yield t
+        t += period_s
+
+
+@pytest.mark.parametrize(("clock", "origin"), [
+    (graph_clock, 0), (graph_clock, 140_000_000), (graph_clock, 444_090_000_000),
+    (process_clock, 0.0), (process_clock, 1.25),
+], ids=["graph at 0", "graph at 0.14 s", "graph at 444.09 s", "process at 0", "process at 1.25 s"])
+def test_a_dwell_lasts_its_periods_whatever_the_clocks_origin_and_rounding(clock, origin):
+    # the hitch takes 1 s to drop: 20 periods of 50 ms standing, on any clock
+    machine = replace(default_machine(), hitch_delay_s=1.0)
+    tracker = Tracker(TrackerConfig(initial_hitch=False), machine=machine)
+    tracker.load(straight_route(20.0))
+    assert tracker.start()
+    pose = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
+    standing = 0
+    for t in itertools.islice(clock(origin), 100):  # 5 s at most
+        command, _ = tracker.step(replace(pose, stamp_s=t), t)
+        if command.speed_mps > 0.0:
+            break
+        standing += 1
+    assert standing == 20

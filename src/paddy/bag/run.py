@@ -19,8 +19,7 @@ The poses are the simulator's ground truth where the bag has it (/sim/ground_tru
 (`Operation.implement`), its centre a rigid `offset_m` behind the rear axle. The true
 sideslip angles are unknown in a bag (NaN columns). The route (the rotary cultivator's
 centre, as the planners give it and the tracker follows it) is measured at that implement's
-centre: for puddling moved to the harrow's (`paddy.rig.towed_route`), as `paddy simulate
---implement harrow` drives it.
+centre: for puddling moved to the harrow's (`SimResult.measured_at`).
 """
 
 from __future__ import annotations
@@ -42,7 +41,7 @@ from paddy.errors import PaddyError
 from paddy.field import Field
 from paddy.geo import Georeference
 from paddy.geometry.frames import centre_from_rear_axle
-from paddy.machine import Machine, load_machine, machine_from_mapping
+from paddy.machine import ROTARY, Machine, load_machine, machine_from_mapping
 from paddy.messages import (
     field_from_msg,
     georeference_of,
@@ -50,7 +49,6 @@ from paddy.messages import (
     stamp_ns,
 )
 from paddy.planning.request import Operation
-from paddy.rig import towed_route
 from paddy.route import Route
 from paddy.sim.scenario import TRAJECTORY_COLUMNS, SimResult
 from paddy.sim.vehicle import VehicleConfig
@@ -416,11 +414,10 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
     except ValueError:
         raise BagError(f"bag {bag.path}: the route's operation {operation!r} is neither "
                        f"{' nor '.join(o.value for o in Operation)}") from None
-    implement = machine[0].implement(implement_name)
-    route = towed_route(route, machine[0], implement_name)
+    rotary = machine[0].implement(ROTARY)  # whose centre the route is, as planned
     poses = collector.poses_track(source.topics[0])
     trajectory = join_trajectory(poses, collector.joints_track(source, poses), statuses,
-                                 offset_m=implement.offset_m, max_time_s=max_time_s)
+                                 offset_m=rotary.offset_m, max_time_s=max_time_s)
     if not len(trajectory.log_ns):
         raise BagError(f"bag {bag.path}: no pose on {source.topics[0]} was answered while "
                        f"the tracker followed the route")
@@ -430,8 +427,8 @@ def _recorded_run(bag: Bag, collector: _Collector, source: TrajectorySource,
     result = SimResult(
         route=route, columns=trajectory.columns, step_s=np.zeros(0), step_cpu_s=np.zeros(0),
         wall_s=trajectory.log_span_s, final_state=final, reason=reason,
-        vehicle_config=VehicleConfig(machine=machine[0], implement=implement), field=field,
-    )
+        vehicle_config=VehicleConfig(machine=machine[0], implement=rotary), field=field,
+    ).measured_at(implement_name)
     lookahead = trajectory.columns["lookahead"][trajectory.columns["state"]
                                                 == TrackerState.FOLLOWING]
     return RecordedRun(

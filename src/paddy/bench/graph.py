@@ -22,6 +22,7 @@ from pathlib import Path
 from paddy.bench import require_positive
 from paddy.errors import PaddyError
 from paddy.field import FIELD_SPEC_HELP, load_field
+from paddy.route import Route
 from paddy.sim.vehicle import Soil
 
 
@@ -64,12 +65,15 @@ def run(args: argparse.Namespace) -> list[dict]:
             pattern=args.pattern, rate_factor=args.rate_factor, soil=Soil(args.soil),
             seed=args.seed, max_time_s=args.max_time_s, composed=not args.processes,
         )
-        graph_result = graph_run(drive).result
+        # the in-process run drives the route as planned (the graph's result is measured at
+        # the operation's implement: for puddling, the route moved back to the harrow)
+        planned: list[Route] = []
+        graph_result = graph_run(drive, on_route=planned.append).result
     graph = graph_result.metrics()
     if not graph["finished"] and args.max_time_s is None:
         raise PaddyError(f"the graph stopped before the end of the route: "
                          f"{graph['final_state']} ({graph['reason']})")
-    in_process = in_process_run(drive, graph_result.route).metrics()
+    in_process = in_process_run(drive, planned[0]).metrics()
     return [{
         "field": drive.field.name,
         "seed": args.seed,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -26,7 +26,7 @@ from paddy.geo import Georeference
 from paddy.geometry.frames import centre_from_rear_axle, place
 from paddy.machine import ROTARY, default_machine
 from paddy.outputs import atomic_open
-from paddy.rig import body_points, rig_reach_m
+from paddy.rig import body_points, rig_reach_m, towed_route
 from paddy.route import KMH, Route, SegmentKind, Waypoint
 from paddy.signals import PoseSample
 from paddy.sim.plant import Plant, period_steps
@@ -136,6 +136,25 @@ class SimResult:
             return self.__dict__["columns"][name]
         except KeyError:
             raise AttributeError(name) from None
+
+    def measured_at(self, implement: str) -> SimResult:
+        """This drive of a planned route (the rotary cultivator's centre, the implement this
+        result records) measured at the centre of the machine's `implement` on the same
+        hitch, as a graph's report measures it: its centres from the rear-axle poses, the
+        route moved back to it (`paddy.rig.towed_route`). The drive itself is unchanged."""
+        recorded = self.vehicle_config.implement.name
+        if recorded != ROTARY:
+            raise ConfigError(f"a run recorded at the {recorded}'s centre cannot be measured "
+                              f"at another implement's; run it at the {ROTARY}'s")
+        if implement == recorded:
+            return self
+        machine = self.vehicle_config.machine
+        part = machine.implement(implement)
+        c = self.columns
+        impl_x, impl_y = centre_from_rear_axle(c["x"], c["y"], c["heading"], part.offset_m)
+        return replace(self, route=towed_route(self.route, machine, implement),
+                       columns={**c, "impl_x": impl_x, "impl_y": impl_y},
+                       vehicle_config=replace(self.vehicle_config, implement=part))
 
     def work_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Implement lateral (m) and heading (rad) errors on straight work segments (eq. 3.9)."""

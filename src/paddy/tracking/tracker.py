@@ -59,6 +59,11 @@ from paddy.tracking.sideslip import SideslipObserver
 from paddy.tracking.steering import steering_angle
 from paddy.tracking.waypoints import advance
 
+CLOCK_TOLERANCE_S = 1e-6
+"""A dwell ends at the pose stamped at its end: times within this of it count as reached, so
+that float rounding of the stamps (nanosecond integers in a graph, sums of periods in
+process) cannot lengthen it by a period, whatever the clock's origin."""
+
 
 @dataclass(frozen=True, kw_only=True)
 class TrackerConfig:
@@ -339,7 +344,7 @@ class Tracker:
             waits = [machine.hitch_delay_s] if hitch != self._command.hitch else []
             waits += [machine.wings_delay_s] if wings != self._command.wings else []
             self._dwell_until = now_s + max(waits, default=0.0)
-        if now_s < self._dwell_until:
+        if now_s < self._dwell_until - CLOCK_TOLERANCE_S:
             target_speed = 0.0
         self._command = VehicleCommand(
             steering_rad=steer,
