@@ -176,7 +176,7 @@ class RunBag:
     """Log times rounded down to multiples of this (a coarse recorder clock)."""
 
     def messages(self) -> list[Message]:
-        route = self.route or self.result.route
+        route = self.result.route if self.route is None else self.route
         latched = [("/route", route_message(route, self.result.field)),
                    ("/machine_description", text_message(
                        "/machine_description", DEFAULT_MACHINE_FILE.read_text()))]

@@ -123,12 +123,21 @@ def test_the_tracker_uses_the_lookahead_policy_it_is_given():
     assert set(result.lookahead[result.state == TrackerState.FOLLOWING]) == {4.0}
 
 
-def test_at_the_start_the_tractor_stands_until_the_implement_is_down():
+STANDING = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
+"""The tractor standing at the start of `started_with_the_hitch_up`'s route."""
+
+
+def started_with_the_hitch_up() -> Tracker:
+    """A tracker started on a 20 m work line with the hitch up; the hitch takes 1 s to drop."""
     machine = replace(default_machine(), hitch_delay_s=1.0)
     tracker = Tracker(TrackerConfig(initial_hitch=False), machine=machine)
     tracker.load(straight_route(20.0))
     assert tracker.start()
-    pose = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
+    return tracker
+
+
+def test_at_the_start_the_tractor_stands_until_the_implement_is_down():
+    tracker, pose = started_with_the_hitch_up(), STANDING
     command, _ = tracker.step(pose, 0.0)
     assert command.hitch and command.speed_mps == 0.0 and not command.safe_stop
     command, _ = tracker.step(replace(pose, stamp_s=0.95), 0.95)
@@ -156,14 +165,9 @@ def process_clock(origin_s: float, period_s: float = 0.05):
 ], ids=["graph at 0", "graph at 0.14 s", "graph at 444.09 s", "process at 0", "process at 1.25 s"])
 def test_a_dwell_lasts_its_periods_whatever_the_clocks_origin_and_rounding(clock, origin):
     # the hitch takes 1 s to drop: 20 periods of 50 ms standing, on any clock
-    machine = replace(default_machine(), hitch_delay_s=1.0)
-    tracker = Tracker(TrackerConfig(initial_hitch=False), machine=machine)
-    tracker.load(straight_route(20.0))
-    assert tracker.start()
-    pose = PoseSample(x=1.6, y=0.0, yaw=0.0, speed=0.0, stamp_s=0.0)
-    standing = 0
+    tracker, standing = started_with_the_hitch_up(), 0
     for t in itertools.islice(clock(origin), 100):  # 5 s at most
-        command, _ = tracker.step(replace(pose, stamp_s=t), t)
+        command, _ = tracker.step(replace(STANDING, stamp_s=t), t)
         if command.speed_mps > 0.0:
             break
         standing += 1
